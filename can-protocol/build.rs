@@ -1,0 +1,159 @@
+//! Generates the codec from `effector.dbc`, the protocol's single source of truth.
+//!
+//! Two files land in `OUT_DIR`:
+//! - `messages.rs`: one typed struct per message (dbc-codegen), with range-checked
+//!   constructors, value-table enums and `embedded_can::Frame` impls;
+//! - `catalog.rs`: a static, allocation-free description of every message and signal
+//!   (ID, sender, cycle time, bit layout, scale, range, unit, value names) for code that
+//!   works on signals by name: recorders, docs, the harness's bus checks.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use can_dbc::{AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, ValueType};
+
+const DBC_PATH: &str = "effector.dbc";
+
+fn main() {
+    println!("cargo:rerun-if-changed={DBC_PATH}");
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let text = std::fs::read_to_string(DBC_PATH).expect("can-protocol/effector.dbc is readable");
+
+    dbc_codegen::Config::builder()
+        .dbc_name(DBC_PATH)
+        .dbc_content(&text)
+        .impl_debug(dbc_codegen::FeatureConfig::Always)
+        .impl_error(dbc_codegen::FeatureConfig::Always)
+        .build()
+        .write_to_file(out.join("messages.rs"))
+        .expect("dbc-codegen accepts effector.dbc");
+
+    let dbc = Dbc::try_from(text.as_str()).expect("effector.dbc parses");
+    std::fs::write(out.join("catalog.rs"), catalog(&dbc)).expect("OUT_DIR is writable");
+    std::fs::write(out.join("message_table.md"), message_table(&dbc)).expect("OUT_DIR is writable");
+}
+
+/// The datasheet table of the protocol, in Markdown, for the crate docs and the README.
+fn message_table(dbc: &Dbc) -> String {
+    let mut s = String::new();
+    writeln!(s, "| ID | Message | Sender | Cycle | Signal | Bits | Scale | Range | Unit |").unwrap();
+    writeln!(s, "|---|---|---|---|---|---|---|---|---|").unwrap();
+    for m in &dbc.messages {
+        let cycle = match attr_u32(dbc, m.id, "GenMsgCycleTime") {
+            0 => "event".to_string(),
+            ms => format!("{ms} ms"),
+        };
+        for (i, sig) in m.signals.iter().enumerate() {
+            let head = if i == 0 {
+                format!(
+                    "| `0x{:03X}` | **{}** | {} | {} ",
+                    m.id.raw(),
+                    m.name,
+                    m.transmitter.as_deref().unwrap_or(""),
+                    cycle
+                )
+            } else {
+                "| | | | ".to_string()
+            };
+            let values = match dbc.value_descriptions_for_signal(m.id, &sig.name) {
+                Some(vs) => {
+                    let names: Vec<String> = vs.iter().map(|v| format!("{}={}", v.id, v.description)).collect();
+                    format!(" ({})", names.join(", "))
+                }
+                None => String::new(),
+            };
+            writeln!(
+                s,
+                "{head}| `{}`{values} | {}..{} | {}{} | {} .. {} | {} |",
+                sig.name,
+                sig.start_bit,
+                sig.start_bit + sig.size - 1,
+                sig.factor,
+                if matches!(sig.value_type, ValueType::Signed) { " signed" } else { "" },
+                num(&sig.min),
+                num(&sig.max),
+                sig.unit
+            )
+            .unwrap();
+        }
+    }
+    s
+}
+
+fn num(v: &NumericValue) -> f64 {
+    match v {
+        NumericValue::Uint(u) => *u as f64,
+        NumericValue::Int(i) => *i as f64,
+        NumericValue::Double(d) => *d,
+    }
+}
+
+fn attr_u32(dbc: &Dbc, id: MessageId, name: &str) -> u32 {
+    match dbc.resolved_message_attribute(id, name) {
+        Some(AttributeValue::Uint(u)) => *u as u32,
+        Some(AttributeValue::Int(i)) => *i as u32,
+        Some(AttributeValue::Double(d)) => *d as u32,
+        _ => 0,
+    }
+}
+
+fn catalog(dbc: &Dbc) -> String {
+    let mut s = String::new();
+    let bitrate = match dbc.attribute_values_database.iter().find(|a| a.name == "Baudrate") {
+        Some(a) => match &a.value {
+            AttributeValue::Uint(u) => *u,
+            AttributeValue::Int(i) => *i as u64,
+            AttributeValue::Double(d) => *d as u64,
+            AttributeValue::String(_) => panic!("Baudrate must be a number"),
+        },
+        None => panic!("effector.dbc must set the network attribute Baudrate"),
+    };
+    writeln!(s, "/// Bus bitrate the design assumes, from the DBC's `Baudrate` attribute.").unwrap();
+    writeln!(s, "pub const BITRATE_BIT_S: u32 = {bitrate};").unwrap();
+    writeln!(s, "/// Every message and signal of `effector.dbc`, in DBC order.").unwrap();
+    writeln!(s, "pub static MESSAGES: &[MessageSpec] = &[").unwrap();
+    for m in &dbc.messages {
+        let id = m.id;
+        let raw_id = id.raw();
+        let cycle = attr_u32(dbc, id, "GenMsgCycleTime");
+        let sender = m.transmitter.clone().unwrap_or_default();
+        let comment = dbc.message_comment(id).unwrap_or("");
+        writeln!(
+            s,
+            "    MessageSpec {{ id: {raw_id:#05x}, name: {:?}, sender: {sender:?}, dlc: {}, cycle_time_ms: {cycle}, comment: {comment:?}, signals: &[",
+            m.name, m.size
+        )
+        .unwrap();
+        for sig in &m.signals {
+            assert!(
+                matches!(sig.byte_order, ByteOrder::LittleEndian),
+                "{}.{}: the protocol uses Intel byte order only",
+                m.name,
+                sig.name
+            );
+            let signed = matches!(sig.value_type, ValueType::Signed);
+            let values: Vec<String> = match dbc.value_descriptions_for_signal(id, &sig.name) {
+                Some(vs) => vs.iter().map(|v| format!("({}, {:?})", v.id, v.description)).collect(),
+                None => Vec::new(),
+            };
+            let sc = dbc.signal_comment(id, &sig.name).unwrap_or("");
+            writeln!(
+                s,
+                "        SignalSpec {{ name: {:?}, start_bit: {}, size_bits: {}, signed: {signed}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, unit: {:?}, comment: {sc:?}, values: &[{}] }},",
+                sig.name,
+                sig.start_bit,
+                sig.size,
+                sig.factor,
+                sig.offset,
+                num(&sig.min),
+                num(&sig.max),
+                sig.unit,
+                values.join(", ")
+            )
+            .unwrap();
+        }
+        writeln!(s, "    ] }},").unwrap();
+    }
+    writeln!(s, "];").unwrap();
+    s
+}

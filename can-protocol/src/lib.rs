@@ -1,0 +1,95 @@
+#![no_std]
+//! The CAN protocol of the effector's controller boards.
+//!
+//! `effector.dbc` (next to this crate's `Cargo.toml`) is the single source of truth: the
+//! build script generates [`messages`] (one typed struct per message, by `dbc-codegen`)
+//! and [`catalog`] (a static description of every message and signal) from it, so the
+//! code cannot drift from the DBC. Everything here is `#![no_std]`, allocation-free and
+//! I/O-free, so controller firmware can share it with the twin and the harness.
+//!
+//! # Layout
+//! - [`messages`]: generated typed messages and the [`messages::Messages`] dispatcher.
+//! - [`catalog`]: message/signal specs by ID and name, generic signal decoding, bus load.
+//! - [`e2e`]: end-to-end protection: rolling counter and CRC-8, freshness tracking.
+//! - [`codec`]: whole frames: [`codec::encode`] seals a message into any
+//!   [`embedded_can::Frame`]; [`codec::decode`] checks and decodes one.
+//! - [`CanFrame`]: a small `Copy` frame type for hosts and tests.
+//!
+//! # Protocol
+//! Classic CAN 2.0A (11-bit IDs), 500 kbit/s, 8-byte payloads, Intel byte order. Every
+//! frame carries a 4-bit rolling counter in byte 6 (bits 48..51) and a CRC-8 SAE J1850 in
+//! byte 7 computed over the two big-endian ID bytes and data bytes 0..6, so a stale,
+//! repeated, corrupted or mis-addressed frame is detected by the receiver.
+//!
+#![doc = include_str!(concat!(env!("OUT_DIR"), "/message_table.md"))]
+
+pub mod catalog;
+pub mod codec;
+pub mod e2e;
+mod frame;
+
+pub use codec::{DecodeError, EncodeError, decode, encode};
+pub use frame::CanFrame;
+
+/// Typed messages generated from `effector.dbc` by `dbc-codegen`.
+///
+/// Signal names carry their unit (`target_stroke_mm`, `speed_limit_deg_s`); setters
+/// reject values outside the DBC range. Counter and CRC are plain signals here:
+/// [`codec::encode`] fills them in.
+#[allow(
+    missing_docs,
+    unused_imports,
+    clippy::all,
+    reason = "generated code: its docs come from the DBC comments"
+)]
+pub mod messages {
+    include!(concat!(env!("OUT_DIR"), "/messages.rs"));
+}
+
+macro_rules! all_messages {
+    ($mac:ident) => {
+        $mac!(
+            EStop,
+            DriveControl,
+            ServoFault,
+            GearFault,
+            StageFault,
+            SensorFault,
+            MasterHeartbeat,
+            ServoCommand,
+            GearCommand,
+            StageCommand,
+            ServoStatus,
+            GearStatus,
+            StageStatus,
+            JointAnglesMiddle,
+            JointAnglesLeft,
+            JointAnglesRight,
+            ServoHeartbeat,
+            GearHeartbeat,
+            StageHeartbeat,
+            SensorHeartbeat
+        );
+    };
+}
+
+macro_rules! impl_messages_raw {
+    ($($name:ident),*) => {
+        impl messages::Messages {
+            /// The 11-bit CAN ID of this message.
+            pub fn id(&self) -> u16 {
+                let id = match self { $(Self::$name(_) => messages::$name::MESSAGE_ID,)* };
+                codec::standard_raw(id)
+            }
+            /// The 8 payload bytes as they are (counter and CRC included).
+            pub fn raw(&self) -> &[u8; 8] {
+                match self { $(Self::$name(m) => m.raw(),)* }
+            }
+            /// The message's name in the DBC.
+            pub fn name(&self) -> &'static str {
+                match self { $(Self::$name(_) => stringify!($name),)* }
+            }
+        }
+    };
+}
+all_messages!(impl_messages_raw);
