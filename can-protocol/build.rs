@@ -31,12 +31,113 @@ fn main() {
     let dbc = Dbc::try_from(text.as_str()).expect("effector.dbc parses");
     std::fs::write(out.join("catalog.rs"), catalog(&dbc)).expect("OUT_DIR is writable");
     std::fs::write(out.join("message_table.md"), message_table(&dbc)).expect("OUT_DIR is writable");
+    std::fs::write(out.join("dispatch.rs"), dispatch(&dbc)).expect("OUT_DIR is writable");
+}
+
+/// `impl Messages`: ID, name, payload and raw signal access by catalog index, over the
+/// generated typed accessors, so no hand-written list of messages can fall behind the DBC.
+fn dispatch(dbc: &Dbc) -> String {
+    use heck::ToSnakeCase;
+    let mut s = String::new();
+    let arms = |f: &dyn Fn(usize, &str) -> String| -> String {
+        dbc.messages
+            .iter()
+            .enumerate()
+            .map(|(i, m)| f(i, &m.name))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    writeln!(s, "impl Messages {{").unwrap();
+    writeln!(s, "    /// The 11-bit CAN ID of this message.").unwrap();
+    writeln!(s, "    pub fn id(&self) -> u16 {{ self.spec().id }}").unwrap();
+    writeln!(s, "    /// The message's name in the DBC.").unwrap();
+    writeln!(
+        s,
+        "    pub fn name(&self) -> &'static str {{ self.spec().name }}"
+    )
+    .unwrap();
+    writeln!(s, "    /// Its entry in [`crate::catalog::MESSAGES`].").unwrap();
+    writeln!(s, "    pub fn spec(&self) -> &'static crate::catalog::MessageSpec {{ &crate::catalog::MESSAGES[self.index()] }}").unwrap();
+    writeln!(s, "    /// Its index in [`crate::catalog::MESSAGES`].").unwrap();
+    writeln!(s, "    pub fn index(&self) -> usize {{ match self {{").unwrap();
+    writeln!(
+        s,
+        "{}",
+        arms(&|i, n| format!("        Self::{n}(_) => {i},"))
+    )
+    .unwrap();
+    writeln!(s, "    }} }}").unwrap();
+    writeln!(
+        s,
+        "    /// The 8 payload bytes as they are (counter and CRC included)."
+    )
+    .unwrap();
+    writeln!(s, "    pub fn raw(&self) -> &[u8; 8] {{ match self {{").unwrap();
+    writeln!(
+        s,
+        "{}",
+        arms(&|_, n| format!("        Self::{n}(m) => m.raw(),"))
+    )
+    .unwrap();
+    writeln!(s, "    }} }}").unwrap();
+    writeln!(
+        s,
+        "    /// Raw value of signal `signal` (index into the spec's signals), sign-extended."
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "    pub fn raw_signal(&self, signal: usize) -> Option<i64> {{ match self {{"
+    )
+    .unwrap();
+    for m in &dbc.messages {
+        writeln!(s, "        Self::{}(m) => match signal {{", m.name).unwrap();
+        for (j, sig) in m.signals.iter().enumerate() {
+            writeln!(
+                s,
+                "            {j} => Some(m.{}_raw_val() as i64),",
+                sig.name.to_snake_case()
+            )
+            .unwrap();
+        }
+        writeln!(s, "            _ => None,\n        }},").unwrap();
+    }
+    writeln!(s, "    }} }}").unwrap();
+    writeln!(
+        s,
+        "    /// Sets the raw value of signal `signal`; `false` if there is no such signal."
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "    pub fn set_raw_signal(&mut self, signal: usize, raw: i64) -> bool {{ match self {{"
+    )
+    .unwrap();
+    for m in &dbc.messages {
+        writeln!(s, "        Self::{}(m) => match signal {{", m.name).unwrap();
+        for (j, sig) in m.signals.iter().enumerate() {
+            writeln!(
+                s,
+                "            {j} => {{ m.set_{}_raw_val(raw as _); true }}",
+                sig.name.to_snake_case()
+            )
+            .unwrap();
+        }
+        writeln!(s, "            _ => false,\n        }},").unwrap();
+    }
+    writeln!(s, "    }} }}").unwrap();
+    writeln!(s, "}}").unwrap();
+    s
 }
 
 /// The datasheet table of the protocol, in Markdown, for the crate docs and the README.
 fn message_table(dbc: &Dbc) -> String {
     let mut s = String::new();
-    writeln!(s, "| ID | Message | Sender | Cycle | Signal | Bits | Scale | Range | Unit |").unwrap();
+    writeln!(
+        s,
+        "| ID | Message | Sender | Cycle | Signal | Bits | Scale | Range | Unit |"
+    )
+    .unwrap();
     writeln!(s, "|---|---|---|---|---|---|---|---|---|").unwrap();
     for m in &dbc.messages {
         let cycle = match attr_u32(dbc, m.id, "GenMsgCycleTime") {
@@ -57,7 +158,10 @@ fn message_table(dbc: &Dbc) -> String {
             };
             let values = match dbc.value_descriptions_for_signal(m.id, &sig.name) {
                 Some(vs) => {
-                    let names: Vec<String> = vs.iter().map(|v| format!("{}={}", v.id, v.description)).collect();
+                    let names: Vec<String> = vs
+                        .iter()
+                        .map(|v| format!("{}={}", v.id, v.description))
+                        .collect();
                     format!(" ({})", names.join(", "))
                 }
                 None => String::new(),
@@ -69,7 +173,11 @@ fn message_table(dbc: &Dbc) -> String {
                 sig.start_bit,
                 sig.start_bit + sig.size - 1,
                 sig.factor,
-                if matches!(sig.value_type, ValueType::Signed) { " signed" } else { "" },
+                if matches!(sig.value_type, ValueType::Signed) {
+                    " signed"
+                } else {
+                    ""
+                },
                 num(&sig.min),
                 num(&sig.max),
                 sig.unit
@@ -99,7 +207,11 @@ fn attr_u32(dbc: &Dbc, id: MessageId, name: &str) -> u32 {
 
 fn catalog(dbc: &Dbc) -> String {
     let mut s = String::new();
-    let bitrate = match dbc.attribute_values_database.iter().find(|a| a.name == "Baudrate") {
+    let bitrate = match dbc
+        .attribute_values_database
+        .iter()
+        .find(|a| a.name == "Baudrate")
+    {
         Some(a) => match &a.value {
             AttributeValue::Uint(u) => *u,
             AttributeValue::Int(i) => *i as u64,
@@ -108,9 +220,17 @@ fn catalog(dbc: &Dbc) -> String {
         },
         None => panic!("effector.dbc must set the network attribute Baudrate"),
     };
-    writeln!(s, "/// Bus bitrate the design assumes, from the DBC's `Baudrate` attribute.").unwrap();
+    writeln!(
+        s,
+        "/// Bus bitrate the design assumes, from the DBC's `Baudrate` attribute."
+    )
+    .unwrap();
     writeln!(s, "pub const BITRATE_BIT_S: u32 = {bitrate};").unwrap();
-    writeln!(s, "/// Every message and signal of `effector.dbc`, in DBC order.").unwrap();
+    writeln!(
+        s,
+        "/// Every message and signal of `effector.dbc`, in DBC order."
+    )
+    .unwrap();
     writeln!(s, "pub static MESSAGES: &[MessageSpec] = &[").unwrap();
     for m in &dbc.messages {
         let id = m.id;
@@ -133,7 +253,10 @@ fn catalog(dbc: &Dbc) -> String {
             );
             let signed = matches!(sig.value_type, ValueType::Signed);
             let values: Vec<String> = match dbc.value_descriptions_for_signal(id, &sig.name) {
-                Some(vs) => vs.iter().map(|v| format!("({}, {:?})", v.id, v.description)).collect(),
+                Some(vs) => vs
+                    .iter()
+                    .map(|v| format!("({}, {:?})", v.id, v.description))
+                    .collect(),
                 None => Vec::new(),
             };
             let sc = dbc.signal_comment(id, &sig.name).unwrap_or("");

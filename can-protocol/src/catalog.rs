@@ -80,33 +80,74 @@ impl MessageSpec {
     }
 }
 
+/// A physical value outside a signal's DBC range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfRange {
+    /// The signal.
+    pub signal: &'static str,
+    /// The value asked for.
+    pub value: f64,
+}
+
+impl core::fmt::Display for OutOfRange {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} = {} is outside its DBC range",
+            self.signal, self.value
+        )
+    }
+}
+
+impl core::error::Error for OutOfRange {}
+
 impl SignalSpec {
-    /// The raw integer value, sign-extended for signed signals.
-    pub fn raw(&self, data: &[u8; 8]) -> i64 {
-        let word = u64::from_le_bytes(*data);
-        let size = u32::from(self.size_bits);
-        let mask = if size == 64 { u64::MAX } else { (1u64 << size) - 1 };
-        let raw = (word >> self.start_bit) & mask;
-        if self.signed && size < 64 && raw & (1 << (size - 1)) != 0 {
-            (raw | !mask) as i64
-        } else {
-            raw as i64
-        }
+    /// The physical value of a raw value (`raw · factor + offset`).
+    pub fn physical(&self, raw: i64) -> f64 {
+        raw as f64 * self.factor + self.offset
     }
 
-    /// The physical value (`raw · factor + offset`).
-    pub fn decode(&self, data: &[u8; 8]) -> f64 {
-        self.raw(data) as f64 * self.factor + self.offset
+    /// The raw value nearest to a physical value, if that lies inside the DBC range.
+    pub fn raw_from_physical(&self, value: f64) -> Result<i64, OutOfRange> {
+        // Half a step of slack so that a value printed from this signal reads back.
+        let slack = self.factor.abs() / 2.0;
+        if !(value >= self.min - slack && value <= self.max + slack) {
+            return Err(OutOfRange {
+                signal: self.name,
+                value,
+            });
+        }
+        let raw = libm_round((value - self.offset) / self.factor);
+        let (lo, hi) = self.raw_bounds();
+        Ok((raw as i64).clamp(lo, hi))
+    }
+
+    /// Smallest and largest raw value the bit field holds.
+    pub fn raw_bounds(&self) -> (i64, i64) {
+        let size = u32::from(self.size_bits);
+        if self.signed {
+            (-(1i64 << (size - 1)), (1i64 << (size - 1)) - 1)
+        } else {
+            (0, ((1u64 << size) - 1) as i64)
+        }
     }
 
     /// The value-table name of a raw value, if the DBC names it.
     pub fn value_name(&self, raw: i64) -> Option<&'static str> {
         self.values.iter().find(|(v, _)| *v == raw).map(|(_, n)| *n)
     }
+}
 
-    /// One step of the raw value in physical units.
-    pub fn resolution(&self) -> f64 {
-        self.factor
+/// Round half away from zero without `std` (the raw values fit in 32 bits).
+fn libm_round(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    let frac = x - t;
+    if frac >= 0.5 {
+        t + 1.0
+    } else if frac <= -0.5 {
+        t - 1.0
+    } else {
+        t
     }
 }
 

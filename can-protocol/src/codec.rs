@@ -2,6 +2,7 @@
 
 use embedded_can::{Frame, Id, StandardId};
 
+use crate::catalog::{MessageSpec, OutOfRange, SignalSpec};
 use crate::e2e::{self, CrcMismatch};
 use crate::messages::{CanError, Messages};
 
@@ -57,7 +58,11 @@ pub struct EncodeError {
 
 impl core::fmt::Display for EncodeError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "frame type refused an 8-byte frame with id {:#05x}", self.id)
+        write!(
+            f,
+            "frame type refused an 8-byte frame with id {:#05x}",
+            self.id
+        )
     }
 }
 
@@ -70,14 +75,6 @@ pub struct Decoded {
     pub message: Messages,
     /// Its rolling counter, for freshness tracking ([`e2e::Freshness`]).
     pub counter: u8,
-}
-
-pub(crate) fn standard_raw(id: Id) -> u16 {
-    match id {
-        Id::Standard(s) => s.as_raw(),
-        // Every ID in effector.dbc is an 11-bit ID; the build would have to change first.
-        Id::Extended(e) => (e.as_raw() & 0x7FF) as u16,
-    }
 }
 
 /// Seals `message` with `counter` and its CRC into a frame of any `embedded-can` type.
@@ -101,14 +98,58 @@ pub fn decode(frame: &impl Frame) -> Result<Decoded, DecodeError> {
     if crate::catalog::message(id).is_none() {
         return Err(DecodeError::UnknownId(id));
     }
-    let data: &[u8; 8] = frame
-        .data()
-        .try_into()
-        .map_err(|_| DecodeError::Length { id, dlc: frame.dlc() as u8 })?;
+    let data: &[u8; 8] = frame.data().try_into().map_err(|_| DecodeError::Length {
+        id,
+        dlc: frame.dlc() as u8,
+    })?;
     e2e::check_crc(id, data).map_err(|mismatch| DecodeError::Crc { id, mismatch })?;
     let message = Messages::from_can_message(frame.id(), data).map_err(|e| match e {
         CanError::InvalidPayloadSize => DecodeError::Length { id, dlc: 8 },
         _ => DecodeError::UnknownId(id),
     })?;
-    Ok(Decoded { message, counter: e2e::counter(data) })
+    Ok(Decoded {
+        message,
+        counter: e2e::counter(data),
+    })
+}
+
+impl Messages {
+    /// Every signal with its physical value, in DBC order.
+    pub fn signals(&self) -> impl Iterator<Item = (&'static SignalSpec, f64)> + '_ {
+        let spec = self.spec();
+        spec.signals
+            .iter()
+            .enumerate()
+            .filter_map(move |(i, s)| self.raw_signal(i).map(|raw| (s, s.physical(raw))))
+    }
+
+    /// The physical value of the signal called `name`.
+    pub fn signal(&self, name: &str) -> Option<f64> {
+        self.signals().find(|(s, _)| s.name == name).map(|(_, v)| v)
+    }
+}
+
+/// Builds a message from physical values by signal name, e.g. from a scenario file or a
+/// foreign tool. Signals `values` returns `None` for are zero; counter and CRC are
+/// filled in later by [`encode`].
+pub fn build(
+    spec: &MessageSpec,
+    mut values: impl FnMut(&SignalSpec) -> Option<f64>,
+) -> Result<Messages, OutOfRange> {
+    let sid = StandardId::new(spec.id).ok_or(OutOfRange {
+        signal: spec.name,
+        value: f64::from(spec.id),
+    })?;
+    let mut message =
+        Messages::from_can_message(Id::Standard(sid), &[0; 8]).map_err(|_| OutOfRange {
+            signal: spec.name,
+            value: f64::from(spec.id),
+        })?;
+    for (i, s) in spec.signals.iter().enumerate() {
+        if let Some(v) = values(s) {
+            let raw = s.raw_from_physical(v)?;
+            message.set_raw_signal(i, raw);
+        }
+    }
+    Ok(message)
 }

@@ -51,7 +51,11 @@ pub struct CrcMismatch {
 pub fn check_crc(id: u16, data: &[u8; 8]) -> Result<(), CrcMismatch> {
     let expected = crc8(id, data);
     let actual = data[CRC_BYTE];
-    if expected == actual { Ok(()) } else { Err(CrcMismatch { expected, actual }) }
+    if expected == actual {
+        Ok(())
+    } else {
+        Err(CrcMismatch { expected, actual })
+    }
 }
 
 /// Transmit side: the next counter value of one message stream.
@@ -146,11 +150,17 @@ mod tests {
         seal(0x110, &mut data, 5);
         assert_eq!(counter(&data), 5);
         assert_eq!(check_crc(0x110, &data), Ok(()));
-        assert!(check_crc(0x120, &data).is_err(), "same bytes under another ID must fail");
+        assert!(
+            check_crc(0x120, &data).is_err(),
+            "same bytes under another ID must fail"
+        );
         for bit in 0..64 {
             let mut bad = data;
             bad[bit / 8] ^= 1 << (bit % 8);
-            assert!(check_crc(0x110, &bad).is_err(), "flip of bit {bit} went undetected");
+            assert!(
+                check_crc(0x110, &bad).is_err(),
+                "flip of bit {bit} went undetected"
+            );
         }
     }
 
@@ -160,7 +170,11 @@ mod tests {
         assert_eq!(f.observe(14), Sequence::First);
         assert_eq!(f.observe(15), Sequence::Fresh { lost: 0 });
         assert_eq!(f.observe(15), Sequence::Repeated);
-        assert_eq!(f.observe(1), Sequence::Fresh { lost: 1 }, "wraps 15 -> 1 past 0");
+        assert_eq!(
+            f.observe(1),
+            Sequence::Fresh { lost: 1 },
+            "wraps 15 -> 1 past 0"
+        );
         assert_eq!(f.observe(9), Sequence::Broken { delta: 8 });
         assert_eq!(f.observe(10), Sequence::Fresh { lost: 0 });
         f.reset();

@@ -40,14 +40,24 @@ impl Frame for CanFrame {
         }
         let mut buf = [0u8; 8];
         buf[..data.len()].copy_from_slice(data);
-        Some(Self { id: id.into(), remote: false, dlc: data.len() as u8, data: buf })
+        Some(Self {
+            id: id.into(),
+            remote: false,
+            dlc: data.len() as u8,
+            data: buf,
+        })
     }
 
     fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
         if dlc > 8 {
             return None;
         }
-        Some(Self { id: id.into(), remote: true, dlc: dlc as u8, data: [0; 8] })
+        Some(Self {
+            id: id.into(),
+            remote: true,
+            dlc: dlc as u8,
+            data: [0; 8],
+        })
     }
 
     fn is_extended(&self) -> bool {
@@ -67,6 +77,10 @@ impl Frame for CanFrame {
     }
 
     fn data(&self) -> &[u8] {
-        if self.remote { &[] } else { &self.data[..usize::from(self.dlc)] }
+        if self.remote {
+            &[]
+        } else {
+            &self.data[..usize::from(self.dlc)]
+        }
     }
 }

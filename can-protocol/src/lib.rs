@@ -46,50 +46,7 @@ pub mod messages {
     include!(concat!(env!("OUT_DIR"), "/messages.rs"));
 }
 
-macro_rules! all_messages {
-    ($mac:ident) => {
-        $mac!(
-            EStop,
-            DriveControl,
-            ServoFault,
-            GearFault,
-            StageFault,
-            SensorFault,
-            MasterHeartbeat,
-            ServoCommand,
-            GearCommand,
-            StageCommand,
-            ServoStatus,
-            GearStatus,
-            StageStatus,
-            JointAnglesMiddle,
-            JointAnglesLeft,
-            JointAnglesRight,
-            ServoHeartbeat,
-            GearHeartbeat,
-            StageHeartbeat,
-            SensorHeartbeat
-        );
-    };
+mod dispatch {
+    use crate::messages::Messages;
+    include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 }
-
-macro_rules! impl_messages_raw {
-    ($($name:ident),*) => {
-        impl messages::Messages {
-            /// The 11-bit CAN ID of this message.
-            pub fn id(&self) -> u16 {
-                let id = match self { $(Self::$name(_) => messages::$name::MESSAGE_ID,)* };
-                codec::standard_raw(id)
-            }
-            /// The 8 payload bytes as they are (counter and CRC included).
-            pub fn raw(&self) -> &[u8; 8] {
-                match self { $(Self::$name(m) => m.raw(),)* }
-            }
-            /// The message's name in the DBC.
-            pub fn name(&self) -> &'static str {
-                match self { $(Self::$name(_) => stringify!($name),)* }
-            }
-        }
-    };
-}
-all_messages!(impl_messages_raw);
