@@ -1,0 +1,99 @@
+//! The bridge from measured signals to the twin's kinematic model, so interference is
+//! checked from what the bus says (the same code runs against real boards), and from the
+//! twin's ground truth when the target is the twin.
+
+use twin::model::{HandGeometry, TwinConfig};
+use twin::{Finger as TwinFinger, Injection, Twin};
+
+use crate::observe::Observed;
+use crate::scenario::model::{Fault, Finger, Joint};
+use crate::scenario::raw::Board;
+
+/// Clearances from a pose: finger–finger and the nearer of vent rim and cavity wall.
+pub fn clearances_mm(geometry: &HandGeometry, theta_deg: &[[f64; 3]; 3], depth_mm: f64) -> (f64, f64) {
+    let c = geometry.clearances(theta_deg, depth_mm);
+    let carcass = match (c.vent_mm, c.cavity_mm) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => f64::INFINITY,
+    };
+    (c.finger_finger_mm, carcass)
+}
+
+/// The hand geometry the checks use (the twin's default configuration: the real hand's
+/// dimensions from the paper).
+pub fn default_geometry() -> HandGeometry {
+    HandGeometry::new(&TwinConfig::default())
+}
+
+/// Recomputes the clearances of `obs` from its measured angles and depth.
+pub fn update_clearances(geometry: &HandGeometry, obs: &mut Observed) {
+    let (f, c) = clearances_mm(geometry, &obs.theta_deg, obs.stage.position);
+    obs.finger_clearance_mm = f;
+    obs.carcass_clearance_mm = c;
+}
+
+/// The twin's ground truth, as if every sensor were perfect.
+pub fn truth(twin: &Twin) -> Observed {
+    let s = twin.plant().state();
+    let mut o = Observed::default();
+    for (i, f) in s.fingers.iter().enumerate() {
+        o.theta_deg[i] = f.theta_deg;
+        o.theta_seen[i] = true;
+    }
+    o.servo.position = s.servo.position;
+    o.servo.speed = s.servo.speed;
+    o.servo.current_a = s.servo.current_a.abs();
+    o.gear.position = s.gear.position;
+    o.stage.position = s.stage.position;
+    for d in [&mut o.servo, &mut o.gear, &mut o.stage] {
+        d.seen = true;
+    }
+    o.tension_n = s.fingers.iter().map(|f| f.tension_n).fold(0.0, f64::max);
+    o.finger_clearance_mm = s.clearances.finger_finger_mm;
+    o.carcass_clearance_mm = match (s.clearances.vent_mm, s.clearances.cavity_mm) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => f64::INFINITY,
+    };
+    o
+}
+
+fn finger(f: Finger) -> TwinFinger {
+    match f {
+        Finger::Middle => TwinFinger::Middle,
+        Finger::Left => TwinFinger::Left,
+        Finger::Right => TwinFinger::Right,
+    }
+}
+
+/// A scenario fault as the twin's injection (`HeartbeatStop` is the harness's own).
+pub fn injection(fault: Fault) -> Injection {
+    match fault {
+        Fault::ServoStall => Injection::ServoStall,
+        Fault::TendonSlack { extra_mm } => Injection::TendonSlack { extra_mm },
+        Fault::TendonBreak => Injection::TendonBreak,
+        Fault::GearStall => Injection::GearStall,
+        Fault::StageStall => Injection::StageStall,
+        Fault::SensorNoise { std_deg } => Injection::SensorNoise { std_deg },
+        Fault::SensorOffset { finger: f, joint, offset_deg } => Injection::SensorOffset {
+            finger: finger(f),
+            joint: match joint {
+                Joint::Theta1 => 1,
+                Joint::Theta2 => 2,
+                Joint::Theta3 => 3,
+            },
+            offset_deg,
+        },
+        Fault::BoardSilent { board } => Injection::BoardSilent {
+            board: match board {
+                Board::Servo => twin::boards::BoardId::Servo,
+                Board::Gear => twin::boards::BoardId::Gear,
+                Board::Stage => twin::boards::BoardId::Stage,
+                Board::Sensor => twin::boards::BoardId::Sensor,
+            },
+        },
+        // Handled by the runner before it gets here; a no-op for the twin.
+        Fault::HeartbeatStop => Injection::SensorNoise { std_deg: 0.0 },
+    }
+}

@@ -1,0 +1,176 @@
+//! What the bus says about the machine: the latest decoded value of every signal the
+//! checks and steps watch, built only from frames, so the same code runs against real
+//! boards.
+
+use can_protocol::messages::Messages;
+
+use crate::scenario::model::{Finger, Joint, Signal};
+use crate::scenario::raw::{Board, FaultCode};
+
+/// State of a drive board as reported in its status frames.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DriveStatus {
+    /// Position (stroke mm, θ1 deg, depth mm).
+    pub position: f64,
+    /// Speed in the same unit per second.
+    pub speed: f64,
+    /// Current.
+    pub current_a: f64,
+    /// Raw `State` (0 Boot, 1 Disabled, 2 Enabled, 3 Fault, 4 EStop).
+    pub state: u8,
+    /// Whether a status frame has been seen.
+    pub seen: bool,
+}
+
+/// DBC `State` values.
+pub mod state {
+    /// Booting.
+    pub const BOOT: u8 = 0;
+    /// Drive off.
+    pub const DISABLED: u8 = 1;
+    /// Drive on.
+    pub const ENABLED: u8 = 2;
+    /// Faulted.
+    pub const FAULT: u8 = 3;
+    /// Emergency-stopped.
+    pub const ESTOP: u8 = 4;
+}
+
+/// A fault event seen on the bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FaultEvent {
+    /// From which board.
+    pub board: Board,
+    /// Which fault.
+    pub code: FaultCode,
+    /// Raised (true) or cleared.
+    pub active: bool,
+}
+
+/// The latest measured values.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Observed {
+    /// Joint angles per finger (middle, left, right) × (θ1, θ2, θ3), degrees.
+    pub theta_deg: [[f64; 3]; 3],
+    /// Whether joint-angle frames have been seen for each finger.
+    pub theta_seen: [bool; 3],
+    /// Servo board status (stroke).
+    pub servo: DriveStatus,
+    /// Gear board status (θ1 of the left finger).
+    pub gear: DriveStatus,
+    /// Stage board status (depth).
+    pub stage: DriveStatus,
+    /// Minimum knuckle clearance between fingers, from the measured pose.
+    pub finger_clearance_mm: f64,
+    /// Minimum knuckle clearance to the carcass, from the measured pose.
+    pub carcass_clearance_mm: f64,
+    /// Tendon tension (twin ground truth only; NaN on real boards).
+    pub tension_n: f64,
+}
+
+impl Observed {
+    /// Updates from one decoded frame; returns a fault event if the frame is one.
+    pub fn update(&mut self, message: &Messages) -> Option<FaultEvent> {
+        match message {
+            Messages::JointAnglesMiddle(m) => {
+                self.theta_deg[0] = [0.0, f64::from(m.theta2_deg()), f64::from(m.theta3_deg())];
+                self.theta_seen[0] = true;
+            }
+            Messages::JointAnglesLeft(m) => {
+                self.theta_deg[1] = [f64::from(m.theta1_deg()), f64::from(m.theta2_deg()), f64::from(m.theta3_deg())];
+                self.theta_seen[1] = true;
+            }
+            Messages::JointAnglesRight(m) => {
+                self.theta_deg[2] = [f64::from(m.theta1_deg()), f64::from(m.theta2_deg()), f64::from(m.theta3_deg())];
+                self.theta_seen[2] = true;
+            }
+            Messages::ServoStatus(m) => {
+                self.servo = status(m.stroke_mm(), m.speed_mm_s(), m.current_a(), m.state_raw_val());
+            }
+            Messages::GearStatus(m) => {
+                self.gear = status(m.angle_deg(), m.speed_deg_s(), m.current_a(), m.state_raw_val());
+            }
+            Messages::StageStatus(m) => {
+                self.stage = status(m.depth_mm(), m.speed_mm_s(), m.current_a(), m.state_raw_val());
+            }
+            Messages::ServoFault(m) => return Some(event(Board::Servo, m.code_raw_val(), m.active())),
+            Messages::GearFault(m) => return Some(event(Board::Gear, m.code_raw_val(), m.active())),
+            Messages::StageFault(m) => return Some(event(Board::Stage, m.code_raw_val(), m.active())),
+            Messages::SensorFault(m) => return Some(event(Board::Sensor, m.code_raw_val(), m.active())),
+            _ => {}
+        }
+        None
+    }
+
+    /// The current value of a scenario signal.
+    pub fn get(&self, signal: Signal) -> f64 {
+        match signal {
+            Signal::Theta { finger, joint } => self.theta_deg[finger_index(finger)][joint_index(joint)],
+            Signal::StrokeMm => self.servo.position,
+            Signal::TensionN => self.tension_n,
+            Signal::ServoSpeedMmS => self.servo.speed,
+            Signal::ServoCurrentA => self.servo.current_a,
+            Signal::GearAngleDeg => self.gear.position,
+            Signal::GearSpeedDegS => self.gear.speed,
+            Signal::GearCurrentA => self.gear.current_a,
+            Signal::StageDepthMm => self.stage.position,
+            Signal::StageSpeedMmS => self.stage.speed,
+            Signal::StageCurrentA => self.stage.current_a,
+            Signal::FingerClearanceMm => self.finger_clearance_mm,
+            Signal::CarcassClearanceMm => self.carcass_clearance_mm,
+        }
+    }
+
+    /// The drive status of a board (`None` for the sensor board).
+    pub fn drive(&self, board: Board) -> Option<&DriveStatus> {
+        match board {
+            Board::Servo => Some(&self.servo),
+            Board::Gear => Some(&self.gear),
+            Board::Stage => Some(&self.stage),
+            Board::Sensor => None,
+        }
+    }
+}
+
+fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
+    DriveStatus { position: f64::from(position), speed: f64::from(speed), current_a: f64::from(current_a), state, seen: true }
+}
+
+fn event(board: Board, code: u8, active: bool) -> FaultEvent {
+    FaultEvent { board, code: fault_code(code), active }
+}
+
+/// Index of a finger in `theta_deg`.
+pub fn finger_index(f: Finger) -> usize {
+    match f {
+        Finger::Middle => 0,
+        Finger::Left => 1,
+        Finger::Right => 2,
+    }
+}
+
+/// Index of a joint in `theta_deg[f]`.
+pub fn joint_index(j: Joint) -> usize {
+    match j {
+        Joint::Theta1 => 0,
+        Joint::Theta2 => 1,
+        Joint::Theta3 => 2,
+    }
+}
+
+/// The DBC's fault value table.
+pub fn fault_code(raw: u8) -> FaultCode {
+    match raw {
+        1 => FaultCode::Stall,
+        2 => FaultCode::Overcurrent,
+        3 => FaultCode::Watchdog,
+        4 => FaultCode::CommandInvalid,
+        5 => FaultCode::CommandStale,
+        6 => FaultCode::EStop,
+        7 => FaultCode::TendonSlack,
+        8 => FaultCode::TendonBreak,
+        9 => FaultCode::Limit,
+        10 => FaultCode::SensorRange,
+        _ => FaultCode::None,
+    }
+}

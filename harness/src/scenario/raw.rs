@@ -1,0 +1,563 @@
+//! Serde types that mirror the scenario YAML exactly, one struct per mapping.
+//!
+//! Nothing here is checked beyond its shape: every mapping denies unknown keys, steps are an
+//! externally tagged enum (`- grasp: { … }`) and values that later validation must point at are
+//! wrapped in [`Sp`], which keeps their line and column. [`super::model`] turns these into the
+//! validated [`super::Scenario`]. Doc comments on these types are the descriptions in the JSON
+//! Schema that editors show, so they are written for the person typing the YAML.
+
+use std::borrow::Cow;
+
+use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
+use serde::{Deserialize, Deserializer};
+use serde_saphyr::{Location, Spanned};
+
+/// A value with the place in the YAML it came from.
+///
+/// `serde_saphyr::Spanned` does not implement `JsonSchema`, so this wrapper delegates the schema
+/// to `T` and keeps only the location the validator reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sp<T> {
+    /// The value as written.
+    pub value: T,
+    /// Where it was written (1-based line and column; `Location::UNKNOWN` if not known).
+    pub loc: Location,
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Sp<T> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let spanned = Spanned::<T>::deserialize(deserializer)?;
+        Ok(Self {
+            value: spanned.value,
+            loc: spanned.referenced,
+        })
+    }
+}
+
+impl<T: JsonSchema> JsonSchema for Sp<T> {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> Cow<'static, str> {
+        T::schema_name()
+    }
+
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        generator.subschema_for::<T>()
+    }
+}
+
+/// A signal name as written; checked against the signal list by the validator, which can then
+/// suggest the nearest name. The schema lists every name so editors can complete it.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(transparent)]
+pub struct SignalName(pub String);
+
+impl JsonSchema for SignalName {
+    fn schema_name() -> Cow<'static, str> {
+        "Signal".into()
+    }
+
+    fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
+        let names: Vec<&str> = super::model::Signal::ALL.iter().map(|s| s.name()).collect();
+        json_schema!({
+            "description": "A signal: `middle|left|right.theta1_deg|theta2_deg|theta3_deg` (the \
+                middle finger has no theta1), `stroke_mm`, `tension_n` (twin only), \
+                `servo.*`, `gear.*`, `stage.*`, `clearance.*`.",
+            "type": "string",
+            "enum": names,
+        })
+    }
+}
+
+/// A scenario: metadata, the carcass, whole-run checks, the steps in order and, for a negative
+/// scenario, the failure it must produce.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(title = "effector-hil scenario")]
+pub struct RawScenario {
+    /// Short name, used in reports (kebab-case, e.g. `full-cycle`).
+    pub name: Sp<String>,
+    /// What the scenario proves, in a sentence or two.
+    pub description: Sp<String>,
+    /// The carcass preset the twin models (geometry of vent and cavity).
+    pub carcass: Sp<CarcassPreset>,
+    /// Twin RNG seed; when absent the seed given on the command line is used.
+    pub seed: Option<u64>,
+    /// Whole-run deadline in seconds (default 30).
+    pub timeout_s: Option<Sp<f64>>,
+    /// Whole-run checks. Each has defaults; override parameters or set `enabled: false`.
+    #[serde(default)]
+    pub checks: RawChecks,
+    /// The steps, played in order.
+    #[schemars(length(min = 1))]
+    pub steps: Sp<Vec<Sp<RawStep>>>,
+    /// For a negative scenario: the failure it must produce. The run then counts as an expected
+    /// failure, and as an error if it passes or fails for another reason.
+    pub expected_failure: Option<Sp<RawExpectedFailure>>,
+}
+
+/// Carcass presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum CarcassPreset {
+    /// Cherry Valley duck: 35 mm vent, 73 mm cavity, 180 mm from vent to the top of the viscera.
+    CherryValleyDuck,
+}
+
+/// Check parameters. At the top level they apply to the whole run; under a step they override
+/// the whole-run values for the duration of that step.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawChecks {
+    /// Joint angles stay inside their limits (default: Table 1 of the paper).
+    pub joint_limits: Option<Sp<RawJointLimits>>,
+    /// Tendon stroke stays inside its bounds and under a rate limit.
+    pub stroke: Option<Sp<RawStrokeCheck>>,
+    /// Fingers keep a clearance from each other and from the carcass.
+    pub interference: Option<Sp<RawInterference>>,
+    /// Every cyclic CAN message arrives at its DBC `GenMsgCycleTime`, within a tolerance.
+    pub cycle_time: Option<Sp<RawCycleTime>>,
+    /// Bus error frames, unknown ids, counter gaps, CRC failures and load.
+    pub bus_health: Option<Sp<RawBusHealth>>,
+    /// Board faults: any fault not listed here nor expected by a step fails the run.
+    pub faults: Option<Sp<RawFaults>>,
+}
+
+/// Joint limit check. Ranges are `[lo, hi]` in degrees, per finger and joint.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawJointLimits {
+    /// Set `false` to disable this check.
+    pub enabled: Option<bool>,
+    /// Slack allowed beyond a limit before it counts as violated, degrees (default 0.5).
+    pub tolerance_deg: Option<Sp<f64>>,
+    /// The middle finger (fixed; it has no theta1).
+    pub middle: Option<Sp<RawFingerLimits>>,
+    /// The left side finger.
+    pub left: Option<Sp<RawFingerLimits>>,
+    /// The right side finger.
+    pub right: Option<Sp<RawFingerLimits>>,
+}
+
+/// Joint ranges of one finger, `[lo, hi]` in degrees (D-H angles).
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawFingerLimits {
+    /// Rotation about the base axis (default `[-90, 90]`).
+    pub theta1_deg: Option<Sp<[f64; 2]>>,
+    /// Middle knuckle (default `[86, 100]`).
+    pub theta2_deg: Option<Sp<[f64; 2]>>,
+    /// Distal knuckle (default `[-37, 0]`).
+    pub theta3_deg: Option<Sp<[f64; 2]>>,
+}
+
+/// Tendon stroke check (0 = rest posture, positive = reeled in).
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStrokeCheck {
+    /// Set `false` to disable this check.
+    pub enabled: Option<bool>,
+    /// Lowest allowed stroke, mm (default -0.5).
+    pub min_mm: Option<Sp<f64>>,
+    /// Highest allowed stroke, mm (default 9.5; full bend is about 9.4).
+    pub max_mm: Option<Sp<f64>>,
+    /// Highest allowed stroke rate, mm/s (default 40).
+    pub max_rate_mm_s: Option<Sp<f64>>,
+}
+
+/// Interference check: minimum distances, mm.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawInterference {
+    /// Set `false` to disable this check.
+    pub enabled: Option<bool>,
+    /// Smallest allowed distance between knuckles of different fingers (default 0.5;
+    /// fingertip contact at the grasp pose is intended and not counted).
+    pub min_finger_clearance_mm: Option<Sp<f64>>,
+    /// Smallest allowed distance between a finger and the carcass wall (default 0).
+    pub min_carcass_clearance_mm: Option<Sp<f64>>,
+}
+
+/// Cycle time check of cyclic CAN messages.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCycleTime {
+    /// Set `false` to disable this check.
+    pub enabled: Option<bool>,
+    /// Allowed deviation from the DBC cycle time, percent (default 50).
+    pub tolerance_pct: Option<Sp<f64>>,
+}
+
+/// Bus health check: counts over the run (or the step).
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawBusHealth {
+    /// Set `false` to disable this check.
+    pub enabled: Option<bool>,
+    /// Error frames allowed (default 0).
+    pub max_error_frames: Option<u32>,
+    /// Frames with ids not in the DBC allowed (default 0).
+    pub max_unknown_ids: Option<u32>,
+    /// Gaps in rolling message counters allowed (default 0).
+    pub max_counter_gaps: Option<u32>,
+    /// Frames failing their CRC allowed (default 0).
+    pub max_crc_failures: Option<u32>,
+    /// Highest bus load, percent (default 50).
+    pub max_load_pct: Option<Sp<f64>>,
+}
+
+/// Board fault check.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawFaults {
+    /// Set `false` to disable this check.
+    pub enabled: Option<bool>,
+    /// Faults that may appear without failing the run.
+    pub allowed: Option<Vec<RawFaultMatch>>,
+}
+
+/// A board fault: a code, optionally on one board only.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawFaultMatch {
+    /// The board; any board when absent.
+    pub board: Option<Board>,
+    /// The fault code.
+    pub code: FaultCode,
+}
+
+/// Controller boards on the bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Board {
+    /// Tendon servo board.
+    Servo,
+    /// Rotation motor (gear) board.
+    Gear,
+    /// Insertion stage board.
+    Stage,
+    /// Joint angle sensor board.
+    Sensor,
+}
+
+/// Fault codes, as in the CAN protocol's value table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, JsonSchema)]
+pub enum FaultCode {
+    /// No fault.
+    None,
+    /// A drive stalled.
+    Stall,
+    /// A drive exceeded its current limit.
+    Overcurrent,
+    /// The harness heartbeat stopped arriving.
+    Watchdog,
+    /// A command was out of range or malformed.
+    CommandInvalid,
+    /// Commands stopped arriving while moving.
+    CommandStale,
+    /// Emergency stop.
+    EStop,
+    /// The tendon went slack.
+    TendonSlack,
+    /// The tendon broke.
+    TendonBreak,
+    /// A travel limit was reached.
+    Limit,
+    /// A sensor reading was out of range.
+    SensorRange,
+}
+
+/// One step. Write it as a one-key mapping: `- grasp: { stroke_mm: 7.5, within_s: 2 }`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RawStep {
+    /// Enable drives: `{}` enables all; list a drive as `false` to leave it off.
+    Enable(RawEnable),
+    /// Drive the stage in to a depth, fingers side by side.
+    Insert(RawInsert),
+    /// Turn the side fingers (opposite directions through the spur gears) to theta1.
+    Rotate(RawRotate),
+    /// Reel the tendon in to a stroke, or until a condition holds.
+    Grasp(RawGrasp),
+    /// Let the tendon out to the rest stroke; the springs restore the rest posture.
+    Release(RawRelease),
+    /// Draw the stage back out (to depth 0 unless given).
+    Retract(RawRetract),
+    /// Within a deadline, a signal must reach a value (or a band).
+    Expect(RawExpect),
+    /// For a duration, a signal must stay inside a band.
+    Hold(RawHold),
+    /// Do nothing for a while (checks keep running).
+    Wait(RawWait),
+    /// Emergency stop of every board.
+    Estop(RawEstop),
+    /// Inject a fault into the twin (twin targets only).
+    Inject(RawInject),
+    /// Within a deadline, a board must report a fault.
+    ExpectFault(RawExpectFault),
+}
+
+/// `enable` step.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawEnable {
+    /// Enable the tendon servo (default true).
+    pub servo: Option<bool>,
+    /// Enable the rotation motor (default true).
+    pub gear: Option<bool>,
+    /// Enable the insertion stage (default true).
+    pub stage: Option<bool>,
+    /// Seconds for the boards to report enabled (default 1).
+    pub within_s: Option<Sp<f64>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `insert` step.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawInsert {
+    /// Target depth past the vent, mm (the viscera top is at 180).
+    pub depth_mm: Sp<f64>,
+    /// Stage speed, mm/s (default 120).
+    pub speed_mm_s: Option<Sp<f64>>,
+    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
+    pub within_s: Option<Sp<f64>>,
+    /// Start the motion and go straight on to the next step (to act while it is still
+    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
+    pub no_wait: Option<Sp<bool>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `rotate` step.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRotate {
+    /// Target theta1 of the side fingers, degrees (left turns to +theta1, right to -theta1).
+    pub theta1_deg: Sp<f64>,
+    /// Rotation speed, degrees/s (default 90).
+    pub speed_deg_s: Option<Sp<f64>>,
+    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
+    pub within_s: Option<Sp<f64>>,
+    /// Start the motion and go straight on to the next step (to act while it is still
+    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
+    pub no_wait: Option<Sp<bool>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `grasp` step: give exactly one of `stroke_mm` and `until`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawGrasp {
+    /// Target tendon stroke, mm (0 = rest, about 9.4 = full bend).
+    pub stroke_mm: Option<Sp<f64>>,
+    /// Reel in until this condition holds.
+    pub until: Option<Sp<RawUntil>>,
+    /// Reel speed, mm/s (default 15).
+    pub speed_mm_s: Option<Sp<f64>>,
+    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
+    pub within_s: Option<Sp<f64>>,
+    /// Start the motion and go straight on to the next step (to act while it is still
+    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
+    pub no_wait: Option<Sp<bool>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// A threshold on a signal: give exactly one of `below` and `above`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawUntil {
+    /// The signal watched.
+    pub signal: Sp<SignalName>,
+    /// Holds once the signal is at or below this value.
+    pub below: Option<Sp<f64>>,
+    /// Holds once the signal is at or above this value.
+    pub above: Option<Sp<f64>>,
+}
+
+/// `release` step.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRelease {
+    /// Unreel speed, mm/s (default 20).
+    pub speed_mm_s: Option<Sp<f64>>,
+    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
+    pub within_s: Option<Sp<f64>>,
+    /// Start the motion and go straight on to the next step (to act while it is still
+    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
+    pub no_wait: Option<Sp<bool>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `retract` step.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRetract {
+    /// Depth to retract to, mm (default 0, clear of the carcass).
+    pub depth_mm: Option<Sp<f64>>,
+    /// Stage speed, mm/s (default 120).
+    pub speed_mm_s: Option<Sp<f64>>,
+    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
+    pub within_s: Option<Sp<f64>>,
+    /// Start the motion and go straight on to the next step (to act while it is still
+    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
+    pub no_wait: Option<Sp<bool>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `expect` step: give exactly one of `value` (with `tolerance`), `below`, `above`, `between`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawExpect {
+    /// The signal watched.
+    pub signal: Sp<SignalName>,
+    /// Deadline, seconds.
+    pub within_s: Sp<f64>,
+    /// Target value; needs `tolerance`.
+    pub value: Option<Sp<f64>>,
+    /// Allowed distance from `value` (> 0).
+    pub tolerance: Option<Sp<f64>>,
+    /// Passes once the signal is at or below this.
+    pub below: Option<Sp<f64>>,
+    /// Passes once the signal is at or above this.
+    pub above: Option<Sp<f64>>,
+    /// Passes once the signal is inside `[lo, hi]`.
+    pub between: Option<Sp<[f64; 2]>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `hold` step: give exactly one of `value` (with `tolerance`), `below`, `above`, `between`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawHold {
+    /// How long the condition must hold, seconds.
+    pub for_s: Sp<f64>,
+    /// The signal watched.
+    pub signal: Sp<SignalName>,
+    /// Target value; needs `tolerance`.
+    pub value: Option<Sp<f64>>,
+    /// Allowed distance from `value` (> 0).
+    pub tolerance: Option<Sp<f64>>,
+    /// The signal must stay at or below this.
+    pub below: Option<Sp<f64>>,
+    /// The signal must stay at or above this.
+    pub above: Option<Sp<f64>>,
+    /// The signal must stay inside `[lo, hi]`.
+    pub between: Option<Sp<[f64; 2]>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `wait` step.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawWait {
+    /// How long, seconds.
+    pub for_s: Sp<f64>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `estop` step.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawEstop {
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// Faults the twin can inject.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKind {
+    /// The tendon servo stalls.
+    ServoStall,
+    /// The tendon gains slack; needs `extra_mm`.
+    TendonSlack,
+    /// The tendon breaks.
+    TendonBreak,
+    /// The rotation motor stalls.
+    GearStall,
+    /// The insertion stage stalls.
+    StageStall,
+    /// Joint sensors get Gaussian noise; needs `std_deg`.
+    SensorNoise,
+    /// One joint sensor gets an offset; needs `joint` and `offset_deg`.
+    SensorOffset,
+    /// A board stops sending; needs `board`.
+    BoardSilent,
+    /// The harness stops its own heartbeat.
+    HeartbeatStop,
+}
+
+/// `inject` step (twin targets only).
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawInject {
+    /// The fault.
+    pub fault: Sp<FaultKind>,
+    /// `tendon_slack`: extra tendon length, mm.
+    pub extra_mm: Option<Sp<f64>>,
+    /// `sensor_noise`: standard deviation, degrees.
+    pub std_deg: Option<Sp<f64>>,
+    /// `sensor_offset`: the joint, as a joint signal such as `left.theta2_deg`.
+    pub joint: Option<Sp<SignalName>>,
+    /// `sensor_offset`: the offset, degrees.
+    pub offset_deg: Option<Sp<f64>>,
+    /// `board_silent`: the board that goes silent.
+    pub board: Option<Sp<Board>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `expect_fault` step.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawExpectFault {
+    /// The board that must report the fault.
+    pub board: Board,
+    /// The fault code it must report.
+    pub code: FaultCode,
+    /// Deadline, seconds.
+    pub within_s: Sp<f64>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// The failure a negative scenario must produce.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawExpectedFailure {
+    /// The check that must fail.
+    pub check: Sp<CheckName>,
+    /// The signal the violation must name (optional).
+    pub signal: Option<Sp<SignalName>>,
+}
+
+/// Names of the checks a failure can come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CheckName {
+    /// Joint limit check.
+    JointLimits,
+    /// Stroke check.
+    Stroke,
+    /// Interference check.
+    Interference,
+    /// Cycle time check.
+    CycleTime,
+    /// Bus health check.
+    BusHealth,
+    /// Board fault check.
+    Faults,
+    /// An `expect`, `hold` or `expect_fault` step, or a motion step's `within_s` deadline.
+    Step,
+}

@@ -1,0 +1,576 @@
+//! JSON Schemas and JSON messages for the MCAP channels.
+//!
+//! Foxglove recognises its well-known schemas by name (`foxglove.FrameTransforms`,
+//! `foxglove.SceneUpdate`, `foxglove.Log`) whatever the encoding, so JSON channels with
+//! those schema names show in the 3D and Log panels without setup. The schemas below
+//! describe only the fields this crate writes; Foxglove's units are metres and radians,
+//! so millimetres are converted here, at the edge.
+
+use can_protocol::catalog::MessageSpec;
+use can_protocol::messages::Messages;
+use serde::Serialize;
+use serde::ser::SerializeMap;
+use serde_json::{Value, json};
+
+use crate::{Pose, carcass};
+
+/// Names of the fingers, in the order of [`Pose`] arrays.
+pub const FINGERS: [&str; 3] = ["middle", "left", "right"];
+/// Names of the knuckle frames of a finger, in the order of [`Pose::knuckles_mm`].
+pub const KNUCKLES: [&str; 4] = ["base", "joint2", "joint3", "tip"];
+/// The fixed frame: vent plane at z = 0, the cavity at z > 0.
+pub const CARCASS_FRAME: &str = "carcass";
+/// The hand frame, in which [`Pose::knuckles_mm`] are given.
+pub const HAND_FRAME: &str = "hand";
+
+const MM: f64 = 1e-3;
+
+fn time() -> Value {
+    json!({"type": "object", "title": "time", "properties": {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}})
+}
+fn xyz(title: &str) -> Value {
+    json!({"title": title, "type": "object", "properties": {
+        "x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}})
+}
+fn quaternion() -> Value {
+    json!({"title": "foxglove.Quaternion", "type": "object", "properties": {
+        "x": {"type": "number"}, "y": {"type": "number"},
+        "z": {"type": "number"}, "w": {"type": "number"}}})
+}
+fn pose() -> Value {
+    json!({"title": "foxglove.Pose", "type": "object", "properties": {
+        "position": xyz("foxglove.Vector3"), "orientation": quaternion()}})
+}
+fn color() -> Value {
+    json!({"title": "foxglove.Color", "type": "object", "properties": {
+        "r": {"type": "number"}, "g": {"type": "number"},
+        "b": {"type": "number"}, "a": {"type": "number"}}})
+}
+fn array(items: Value) -> Value {
+    json!({"type": "array", "items": items})
+}
+fn object(title: &str, description: &str, properties: Value) -> Value {
+    json!({"title": title, "description": description, "type": "object",
+           "properties": properties})
+}
+
+/// `foxglove.FrameTransforms`.
+pub fn frame_transforms_schema() -> Value {
+    object(
+        "foxglove.FrameTransforms",
+        "An array of FrameTransform messages",
+        json!({"transforms": array(object(
+            "foxglove.FrameTransform",
+            "A transform between two reference frames in 3D space",
+            json!({
+                "timestamp": time(),
+                "parent_frame_id": {"type": "string"},
+                "child_frame_id": {"type": "string"},
+                "translation": xyz("foxglove.Vector3"),
+                "rotation": quaternion(),
+            }),
+        ))}),
+    )
+}
+
+/// `foxglove.SceneUpdate` with the primitives used here: lines, spheres, cylinders.
+pub fn scene_update_schema() -> Value {
+    let line = object(
+        "foxglove.LinePrimitive",
+        "A primitive representing a series of points connected by lines",
+        json!({
+            "type": {"title": "foxglove.LineType", "oneOf": [
+                {"title": "LINE_STRIP", "const": 0},
+                {"title": "LINE_LOOP", "const": 1},
+                {"title": "LINE_LIST", "const": 2}]},
+            "pose": pose(),
+            "thickness": {"type": "number"},
+            "scale_invariant": {"type": "boolean"},
+            "points": array(xyz("foxglove.Point3")),
+            "color": color(),
+        }),
+    );
+    let sphere = object(
+        "foxglove.SpherePrimitive",
+        "A primitive representing a sphere or ellipsoid",
+        json!({"pose": pose(), "size": xyz("foxglove.Vector3"), "color": color()}),
+    );
+    let cylinder = object(
+        "foxglove.CylinderPrimitive",
+        "A primitive representing a cylinder, elliptic cylinder, or truncated cone",
+        json!({"pose": pose(), "size": xyz("foxglove.Vector3"),
+               "bottom_scale": {"type": "number"}, "top_scale": {"type": "number"},
+               "color": color()}),
+    );
+    let entity = object(
+        "foxglove.SceneEntity",
+        "A visual element in a 3D scene",
+        json!({
+            "timestamp": time(),
+            "frame_id": {"type": "string"},
+            "id": {"type": "string"},
+            "lifetime": {"type": "object", "title": "duration", "properties": {
+                "sec": {"type": "integer"},
+                "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}},
+            "frame_locked": {"type": "boolean"},
+            "lines": array(line),
+            "spheres": array(sphere),
+            "cylinders": array(cylinder),
+        }),
+    );
+    object(
+        "foxglove.SceneUpdate",
+        "An update to the entities displayed in a 3D scene",
+        json!({"deletions": array(json!({"type": "object"})), "entities": array(entity)}),
+    )
+}
+
+/// `foxglove.Log`, for the verdicts in the Log panel.
+pub fn log_schema() -> Value {
+    object(
+        "foxglove.Log",
+        "A log message",
+        json!({
+            "timestamp": time(),
+            "level": {"title": "foxglove.LogLevel", "oneOf": [
+                {"title": "UNKNOWN", "const": 0}, {"title": "DEBUG", "const": 1},
+                {"title": "INFO", "const": 2}, {"title": "WARNING", "const": 3},
+                {"title": "ERROR", "const": 4}, {"title": "FATAL", "const": 5}]},
+            "message": {"type": "string"},
+            "name": {"type": "string"},
+            "file": {"type": "string"},
+            "line": {"type": "integer", "minimum": 0},
+        }),
+    )
+}
+
+/// `effector.CanFrame`: one raw frame on `/can/raw`.
+pub fn can_frame_schema() -> Value {
+    object(
+        "effector.CanFrame",
+        "A raw classic CAN frame as seen by the harness",
+        json!({
+            "timestamp": time(),
+            "id": {"type": "integer", "description": "11- or 29-bit identifier"},
+            "extended": {"type": "boolean"},
+            "remote": {"type": "boolean"},
+            "dlc": {"type": "integer", "minimum": 0, "maximum": 8},
+            "data": array(json!({"type": "integer", "minimum": 0, "maximum": 255})),
+            "dir": {"type": "string", "enum": ["tx", "rx"],
+                    "description": "tx: sent by the harness, rx: received by it"},
+            "name": {"type": ["string", "null"], "description": "DBC message name if it decoded"},
+            "error": {"type": ["string", "null"], "description": "why it did not decode"},
+        }),
+    )
+}
+
+/// `effector.<Message>`: the physical signal values of one DBC message.
+pub fn decoded_schema(spec: &MessageSpec) -> Value {
+    let mut props = serde_json::Map::new();
+    props.insert("timestamp".into(), time());
+    props.insert(
+        "dir".into(),
+        json!({"type": "string", "enum": ["tx", "rx"]}),
+    );
+    props.insert("counter".into(), json!({"type": "integer"}));
+    for s in spec.signals {
+        // The DBC range goes into the description, not `minimum`/`maximum`: a faulty
+        // board can send raw values outside it, and the recording must still be valid.
+        let unit = if s.unit.is_empty() { "1" } else { s.unit };
+        let description = format!("{} ({unit}, DBC range {} … {})", s.comment, s.min, s.max);
+        props.insert(
+            s.name.into(),
+            json!({"type": "number", "description": description.trim_start()}),
+        );
+    }
+    object(
+        &format!("effector.{}", spec.name),
+        spec.comment,
+        Value::Object(props),
+    )
+}
+
+/// `effector.Joints` on `/joints`: the pose as plain numbers for the Plot panel.
+pub fn joints_schema() -> Value {
+    let finger = json!({"type": "object", "properties": {
+        "theta1_deg": {"type": "number"}, "theta2_deg": {"type": "number"},
+        "theta3_deg": {"type": "number"}}});
+    object(
+        "effector.Joints",
+        "Joint angles (deg) per finger, servo stroke, stage depth (mm) and gear angle (deg)",
+        json!({"timestamp": time(), "middle": finger, "left": finger, "right": finger,
+               "stroke_mm": {"type": "number"}, "depth_mm": {"type": "number"},
+               "gear_deg": {"type": "number"}}),
+    )
+}
+
+/// `effector.Verdict` on `/verdicts`.
+pub fn verdict_schema() -> Value {
+    object(
+        "effector.Verdict",
+        "The outcome of one check of the scenario",
+        json!({"timestamp": time(), "check": {"type": "string"},
+               "passed": {"type": "boolean"}, "message": {"type": "string"}}),
+    )
+}
+
+/// A Foxglove `time`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Time {
+    sec: u64,
+    nsec: u32,
+}
+
+impl Time {
+    pub fn from_ns(t_ns: u64) -> Self {
+        Self {
+            sec: t_ns / 1_000_000_000,
+            nsec: (t_ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+#[derive(Serialize)]
+pub struct RawFrame<'a> {
+    pub timestamp: Time,
+    pub id: u32,
+    pub extended: bool,
+    pub remote: bool,
+    pub dlc: u8,
+    pub data: &'a [u8],
+    pub dir: &'static str,
+    pub name: Option<&'static str>,
+    pub error: Option<String>,
+}
+
+/// The decoded signals as one flat JSON object, written without building a map.
+pub struct DecodedFrame<'a> {
+    pub timestamp: Time,
+    pub dir: &'static str,
+    pub counter: u8,
+    pub message: &'a Messages,
+}
+
+impl Serialize for DecodedFrame<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(None)?;
+        map.serialize_entry("timestamp", &self.timestamp)?;
+        map.serialize_entry("dir", self.dir)?;
+        map.serialize_entry("counter", &self.counter)?;
+        for (spec, value) in self.message.signals() {
+            map.serialize_entry(spec.name, &value)?;
+        }
+        map.end()
+    }
+}
+
+#[derive(Serialize)]
+struct FingerJoints {
+    theta1_deg: f64,
+    theta2_deg: f64,
+    theta3_deg: f64,
+}
+
+impl From<[f64; 3]> for FingerJoints {
+    fn from([theta1_deg, theta2_deg, theta3_deg]: [f64; 3]) -> Self {
+        Self {
+            theta1_deg,
+            theta2_deg,
+            theta3_deg,
+        }
+    }
+}
+
+#[derive(Serialize)]
+pub struct Joints {
+    timestamp: Time,
+    middle: FingerJoints,
+    left: FingerJoints,
+    right: FingerJoints,
+    stroke_mm: f64,
+    depth_mm: f64,
+    gear_deg: f64,
+}
+
+impl From<&Pose> for Joints {
+    fn from(p: &Pose) -> Self {
+        Self {
+            timestamp: Time::from_ns(p.t_ns),
+            middle: p.theta_deg[0].into(),
+            left: p.theta_deg[1].into(),
+            right: p.theta_deg[2].into(),
+            stroke_mm: p.stroke_mm,
+            depth_mm: p.depth_mm,
+            gear_deg: p.gear_deg,
+        }
+    }
+}
+
+#[derive(Serialize)]
+pub struct Verdict<'a> {
+    pub timestamp: Time,
+    pub check: &'a str,
+    pub passed: bool,
+    pub message: &'a str,
+}
+
+#[derive(Serialize)]
+pub struct Log<'a> {
+    pub timestamp: Time,
+    pub level: u8,
+    pub message: String,
+    pub name: &'a str,
+    pub file: &'a str,
+    pub line: u32,
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Xyz {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl Xyz {
+    fn mm(p: [f64; 3]) -> Self {
+        Self {
+            x: p[0] * MM,
+            y: p[1] * MM,
+            z: p[2] * MM,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct Quat {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+const IDENTITY: Quat = Quat {
+    x: 0.0,
+    y: 0.0,
+    z: 0.0,
+    w: 1.0,
+};
+
+#[derive(Serialize)]
+struct FrameTransform<'a> {
+    timestamp: Time,
+    parent_frame_id: &'a str,
+    child_frame_id: String,
+    translation: Xyz,
+    rotation: Quat,
+}
+
+#[derive(Serialize)]
+struct FrameTransforms<'a> {
+    transforms: Vec<FrameTransform<'a>>,
+}
+
+/// Name of the frame of knuckle `k` of finger `f`, e.g. `middle/joint2`.
+pub fn knuckle_frame(f: usize, k: usize) -> String {
+    format!("{}/{}", FINGERS[f], KNUCKLES[k])
+}
+
+/// `/tf`: the hand in the carcass frame at the stage depth, and one frame per knuckle
+/// in the hand frame (translation only: the caller's kinematics gives positions).
+pub fn frame_transforms(p: &Pose) -> impl Serialize {
+    let timestamp = Time::from_ns(p.t_ns);
+    let mut transforms = Vec::with_capacity(1 + 12);
+    transforms.push(FrameTransform {
+        timestamp,
+        parent_frame_id: CARCASS_FRAME,
+        child_frame_id: HAND_FRAME.into(),
+        translation: Xyz::mm([0.0, 0.0, carcass::hand_z_mm(p.depth_mm)]),
+        rotation: IDENTITY,
+    });
+    for (f, finger) in p.knuckles_mm.iter().enumerate() {
+        for (k, &pos) in finger.iter().enumerate() {
+            transforms.push(FrameTransform {
+                timestamp,
+                parent_frame_id: HAND_FRAME,
+                child_frame_id: knuckle_frame(f, k),
+                translation: Xyz::mm(pos),
+                rotation: IDENTITY,
+            });
+        }
+    }
+    FrameTransforms { transforms }
+}
+
+#[derive(Serialize)]
+struct Rgba {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+/// Finger colours, shared with the plot: middle blue, left green, right red.
+pub const FINGER_RGB: [(u8, u8, u8); 3] = [(31, 119, 180), (44, 160, 44), (214, 39, 40)];
+
+fn rgba((r, g, b): (u8, u8, u8), a: f64) -> Rgba {
+    Rgba {
+        r: f64::from(r) / 255.0,
+        g: f64::from(g) / 255.0,
+        b: f64::from(b) / 255.0,
+        a,
+    }
+}
+
+#[derive(Serialize)]
+struct FoxPose {
+    position: Xyz,
+    orientation: Quat,
+}
+
+fn at_mm(p: [f64; 3]) -> FoxPose {
+    FoxPose {
+        position: Xyz::mm(p),
+        orientation: IDENTITY,
+    }
+}
+
+#[derive(Serialize)]
+struct Line {
+    #[serde(rename = "type")]
+    kind: u8,
+    pose: FoxPose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<Xyz>,
+    color: Rgba,
+}
+
+#[derive(Serialize)]
+struct Solid {
+    pose: FoxPose,
+    size: Xyz,
+    color: Rgba,
+}
+
+#[derive(Serialize)]
+struct Cylinder {
+    pose: FoxPose,
+    size: Xyz,
+    bottom_scale: f64,
+    top_scale: f64,
+    color: Rgba,
+}
+
+#[derive(Serialize)]
+struct Duration {
+    sec: i64,
+    nsec: u32,
+}
+
+#[derive(Serialize)]
+struct Entity {
+    timestamp: Time,
+    frame_id: &'static str,
+    id: &'static str,
+    lifetime: Duration,
+    frame_locked: bool,
+    lines: Vec<Line>,
+    spheres: Vec<Solid>,
+    cylinders: Vec<Cylinder>,
+}
+
+#[derive(Serialize)]
+struct SceneUpdate {
+    deletions: [(); 0],
+    entities: Vec<Entity>,
+}
+
+const LINE_STRIP: u8 = 0;
+const LINE_LOOP: u8 = 1;
+const FOREVER: Duration = Duration { sec: 0, nsec: 0 };
+
+/// `/scene`: the fingers as line strips through their knuckles (plus a sphere on each
+/// joint), and, if `with_carcass`, the vent, the cavity and the viscera.
+pub fn scene_update(p: &Pose, with_carcass: bool) -> impl Serialize {
+    let timestamp = Time::from_ns(p.t_ns);
+    let mut fingers = Entity {
+        timestamp,
+        frame_id: HAND_FRAME,
+        id: "fingers",
+        lifetime: FOREVER,
+        frame_locked: true,
+        lines: Vec::with_capacity(3),
+        spheres: Vec::with_capacity(12),
+        cylinders: Vec::new(),
+    };
+    for (f, knuckles) in p.knuckles_mm.iter().enumerate() {
+        fingers.lines.push(Line {
+            kind: LINE_STRIP,
+            pose: at_mm([0.0; 3]),
+            thickness: carcass::FINGER_DRAW_WIDTH_MM * MM,
+            scale_invariant: false,
+            points: knuckles.iter().map(|&k| Xyz::mm(k)).collect(),
+            color: rgba(FINGER_RGB[f], 1.0),
+        });
+        for &k in knuckles {
+            let d = carcass::JOINT_DRAW_DIAMETER_MM;
+            fingers.spheres.push(Solid {
+                pose: at_mm(k),
+                size: Xyz::mm([d, d, d]),
+                color: rgba((60, 60, 60), 1.0),
+            });
+        }
+    }
+    let mut entities = vec![fingers];
+    if with_carcass {
+        entities.push(carcass_entity(timestamp));
+    }
+    SceneUpdate {
+        deletions: [],
+        entities,
+    }
+}
+
+fn carcass_entity(timestamp: Time) -> Entity {
+    use carcass::*;
+    let r = VENT_WIDTH_MM / 2.0;
+    let vent = Line {
+        kind: LINE_LOOP,
+        pose: at_mm([0.0; 3]),
+        thickness: 2.0 * MM,
+        scale_invariant: false,
+        points: (0..48)
+            .map(|i| {
+                let a = f64::from(i) * std::f64::consts::TAU / 48.0;
+                Xyz::mm([r * a.cos(), r * a.sin(), 0.0])
+            })
+            .collect(),
+        color: rgba((230, 120, 0), 1.0),
+    };
+    let cavity_len = VENT_TO_VISCERA_TOP_MM + 2.0 * VISCERA_SEMI_AXES_MM[2];
+    let cavity = Cylinder {
+        pose: at_mm([0.0, 0.0, cavity_len / 2.0]),
+        size: Xyz::mm([CAVITY_WIDTH_MM, CAVITY_WIDTH_MM, cavity_len]),
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: rgba((240, 200, 170), 0.15),
+    };
+    let [ax, ay, az] = VISCERA_SEMI_AXES_MM;
+    let viscera = Solid {
+        pose: at_mm(viscera_center_mm()),
+        size: Xyz::mm([2.0 * ax, 2.0 * ay, 2.0 * az]),
+        color: rgba((150, 40, 60), 0.45),
+    };
+    Entity {
+        timestamp,
+        frame_id: CARCASS_FRAME,
+        id: "carcass",
+        lifetime: FOREVER,
+        frame_locked: false,
+        lines: vec![vent],
+        spheres: vec![viscera],
+        cylinders: vec![cavity],
+    }
+}

@@ -1,0 +1,619 @@
+//! What a scenario run leaves behind: one [`Recording`] per run, written into an output
+//! folder as it happens.
+//!
+//! # Files
+//! - `<scenario>.mcap`: everything, for [Foxglove](https://foxglove.dev) and for offline
+//!   re-checking ([`read_mcap_frames`]). Open it in Foxglove: the 3D panel shows the
+//!   fingers in the carcass, the Plot panel takes `/joints.middle.theta2_deg` or
+//!   `/can/ServoStatus.Stroke_mm`, the Log panel shows the verdicts.
+//! - `<scenario>.candump.log`: the raw frames in `candump -L` format, for can-utils
+//!   (`canplayer`, `log2asc`), python-can and [`read_candump`].
+//! - `<scenario>.svg`: joint angles, gear angle, stroke and depth vs time, failed checks
+//!   marked; drawn by [`Recording::finish`] (or on drop).
+//!
+//! # MCAP channels (all JSON, with JSON Schemas)
+//! | topic | schema | written by |
+//! |---|---|---|
+//! | `/can/raw` | `effector.CanFrame` | [`Recording::frame`] |
+//! | `/can/<Message>` (e.g. `/can/ServoStatus`) | `effector.<Message>`: physical values by DBC signal name | [`Recording::frame`], frames that decode |
+//! | `/joints` | `effector.Joints` | [`Recording::pose`] |
+//! | `/tf` | `foxglove.FrameTransforms` | [`Recording::pose`], at most every [`SCENE_PERIOD_NS`] |
+//! | `/scene` | `foxglove.SceneUpdate` | [`Recording::pose`], at most every [`SCENE_PERIOD_NS`] |
+//! | `/verdicts` | `effector.Verdict` | [`Recording::verdict`] |
+//! | `/log` | `foxglove.Log` | [`Recording::verdict`] (INFO passed, ERROR failed) |
+//!
+//! Plus an attachment (the scenario YAML, named by its path, `application/yaml`) and a
+//! metadata record `effector-hil` (scenario, seed, version, target, …) written first,
+//! and a metadata record `effector-hil.result` (counts, checks passed/failed) written
+//! by [`Recording::finish`]. Message log times are the run's time in ns (virtual time
+//! for the in-process twin); candump times are the same with an epoch of 0.
+//!
+//! # Crash safety
+//! A run that fails a check, panics or is interrupted must still leave its evidence:
+//! - the candump log is written line by line, so even SIGKILL loses at most the line
+//!   being written;
+//! - the MCAP is flushed (chunk closed, file written) every [`FLUSH_PERIOD_NS`] of
+//!   recorded time and after every verdict, so a killed process leaves a file that
+//!   [`read_mcap_frames`] and Foxglove read up to the last flush;
+//! - [`Drop`] finishes the recording (summary, index, plot), so an unwinding panic or an
+//!   early `return` leaves complete files. Ctrl-C kills without unwinding unless the
+//!   harness catches SIGINT and drops the recording: it should.
+#![deny(missing_docs)]
+
+mod candump;
+pub mod carcass;
+mod error;
+mod foxglove;
+mod plot;
+mod read;
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufWriter, LineWriter, Write as _};
+use std::path::{Path, PathBuf};
+
+use can_protocol::CanFrame;
+use embedded_can::Frame as _;
+use mcap::records::{MessageHeader, Metadata};
+use serde::Serialize;
+
+pub use candump::read_candump;
+pub use error::RecordError;
+pub use foxglove::{CARCASS_FRAME, FINGERS, HAND_FRAME, KNUCKLES};
+pub use read::read_mcap_frames;
+
+/// Topic of the raw CAN frames.
+pub const RAW_TOPIC: &str = "/can/raw";
+/// The MCAP is flushed at least this often, in recorded time: what a SIGKILL can lose.
+pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+/// `/tf` and `/scene` are written at most this often (50 Hz): enough for the 3D panel,
+/// and it keeps a 1 kHz pose stream from tripling the file. `/joints` gets every pose.
+pub const SCENE_PERIOD_NS: u64 = 20_000_000;
+/// The static carcass entity is repeated this often on `/scene`, so that it is there
+/// wherever Foxglove's playback starts.
+const CARCASS_PERIOD_NS: u64 = 1_000_000_000;
+/// Chunks are closed at this uncompressed size (or at a flush, whichever comes first).
+const CHUNK_SIZE: u64 = 256 * 1024;
+
+/// What the run was: written into the MCAP metadata and attachment.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordingMeta {
+    /// Scenario name: also the stem of the output files (characters other than ASCII
+    /// letters, digits, `-`, `_`, `.` replaced by `_`).
+    pub scenario_name: String,
+    /// Path of the scenario file, as given: the attachment's name.
+    pub scenario_path: String,
+    /// The scenario file's text, attached verbatim.
+    pub scenario_yaml: String,
+    /// The seed that replays the run.
+    pub seed: u64,
+    /// What was tested: `"in-process twin"` or the CAN interface, e.g. `"vcan0"`.
+    pub target: String,
+    /// Version of the harness that ran it.
+    pub harness_version: String,
+    /// Interface name for the candump lines, e.g. `"vcan0"` or `"twin0"`.
+    pub iface: String,
+}
+
+/// The hand's state at one instant, from the caller's kinematics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Time, ns.
+    pub t_ns: u64,
+    /// Joint angles, deg: [middle, left, right] × [θ1, θ2, θ3].
+    pub theta_deg: [[f64; 3]; 3],
+    /// Servo (tendon) stroke, mm.
+    pub stroke_mm: f64,
+    /// Insertion stage depth, mm.
+    pub depth_mm: f64,
+    /// Gear angle γ of the side fingers, deg.
+    pub gear_deg: f64,
+    /// Per finger ([`FINGERS`]): base, joint 2, joint 3 and tip origins ([`KNUCKLES`]) in
+    /// the hand frame, mm.
+    pub knuckles_mm: [[[f64; 3]; 4]; 3],
+}
+
+/// The outcome of one check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Verdict {
+    /// When it was decided, ns.
+    pub t_ns: u64,
+    /// Name of the check.
+    pub check: String,
+    /// Whether it passed.
+    pub passed: bool,
+    /// What the check saw.
+    pub message: String,
+}
+
+/// The files of a finished recording.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordingFiles {
+    /// `<dir>/<scenario>.mcap`.
+    pub mcap: PathBuf,
+    /// `<dir>/<scenario>.candump.log`.
+    pub candump: PathBuf,
+    /// `<dir>/<scenario>.svg`.
+    pub plot: PathBuf,
+}
+
+/// Channel IDs of the fixed topics.
+struct Channels {
+    raw: u16,
+    joints: u16,
+    tf: u16,
+    scene: u16,
+    verdicts: u16,
+    log: u16,
+    /// `/can/<Message>` by CAN ID, added on first sight.
+    decoded: HashMap<u16, u16>,
+}
+
+struct Inner {
+    files: RecordingFiles,
+    title: String,
+    iface: String,
+    mcap: mcap::Writer<BufWriter<File>>,
+    candump: LineWriter<File>,
+    channels: Channels,
+    sequence: u32,
+    last_can_ns: u64,
+    next_flush_ns: u64,
+    next_scene_ns: u64,
+    next_carcass_ns: u64,
+    samples: plot::Samples,
+    failures_s: Vec<f64>,
+    frames: u64,
+    poses: u64,
+    passed: u64,
+    failed: u64,
+    line: String,
+    json: Vec<u8>,
+}
+
+/// One scenario run being recorded. See the [crate docs](crate) for the files and
+/// channels. Dropping it finishes it (errors ignored): call [`Recording::finish`] to see
+/// them.
+pub struct Recording {
+    inner: Option<Inner>,
+}
+
+impl std::fmt::Debug for Recording {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Recording");
+        if let Some(inner) = &self.inner {
+            d.field("files", &inner.files)
+                .field("frames", &inner.frames);
+        }
+        d.finish_non_exhaustive()
+    }
+}
+
+/// The scenario name made safe as a file name: anything but ASCII letters, digits, `-`,
+/// `_` and `.` becomes `_`, so a name can never point outside the output folder.
+fn file_stem(name: &str) -> String {
+    let stem: String = name
+        .chars()
+        .map(|c| match c {
+            'a'..='z' | 'A'..='Z' | '0'..='9' | '-' | '_' | '.' => c,
+            _ => '_',
+        })
+        .collect();
+    match stem.trim_start_matches('.') {
+        "" => "recording".into(),
+        _ => stem,
+    }
+}
+
+fn json_bytes(value: &serde_json::Value) -> Vec<u8> {
+    serde_json::to_vec(value).expect("a serde_json::Value always serializes")
+}
+
+impl Recording {
+    /// Creates `dir` if needed and starts `<dir>/<scenario_name>.mcap` and
+    /// `<dir>/<scenario_name>.candump.log` (replacing earlier ones); the plot is drawn
+    /// at the end. The scenario attachment and the `effector-hil` metadata are written
+    /// first, so that even a cut-short file says what ran.
+    ///
+    /// # Errors
+    /// [`RecordError::Create`] if the folder or a file cannot be created,
+    /// [`RecordError::McapWrite`] if the MCAP header cannot be written.
+    pub fn create(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
+        std::fs::create_dir_all(dir).map_err(|source| RecordError::Create {
+            path: dir.to_owned(),
+            source,
+        })?;
+        let stem = file_stem(&meta.scenario_name);
+        let files = RecordingFiles {
+            mcap: dir.join(format!("{stem}.mcap")),
+            candump: dir.join(format!("{stem}.candump.log")),
+            plot: dir.join(format!("{stem}.svg")),
+        };
+        let create = |path: &Path| {
+            File::create(path).map_err(|source| RecordError::Create {
+                path: path.to_owned(),
+                source,
+            })
+        };
+        let candump = LineWriter::new(create(&files.candump)?);
+        let mcap_file = BufWriter::new(create(&files.mcap)?);
+        let mcap_err = |source| RecordError::McapWrite {
+            path: files.mcap.clone(),
+            source,
+        };
+        let mut mcap = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Lz4))
+            .chunk_size(Some(CHUNK_SIZE))
+            .profile("")
+            .library(concat!("effector-hil recorder ", env!("CARGO_PKG_VERSION")))
+            .create(mcap_file)
+            .map_err(mcap_err)?;
+
+        mcap.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: meta.scenario_path.clone(),
+            media_type: "application/yaml".into(),
+            data: meta.scenario_yaml.as_bytes().into(),
+        })
+        .map_err(mcap_err)?;
+        let metadata = BTreeMap::from([
+            ("scenario".to_owned(), meta.scenario_name.clone()),
+            ("scenario_path".to_owned(), meta.scenario_path.clone()),
+            ("seed".to_owned(), meta.seed.to_string()),
+            ("version".to_owned(), meta.harness_version.clone()),
+            ("target".to_owned(), meta.target.clone()),
+            ("iface".to_owned(), meta.iface.clone()),
+        ]);
+        mcap.write_metadata(&Metadata {
+            name: "effector-hil".into(),
+            metadata,
+        })
+        .map_err(mcap_err)?;
+
+        let no_meta = BTreeMap::new();
+        let mut channel = |topic: &str, schema_name: &str, schema: serde_json::Value| {
+            let schema_id = mcap.add_schema(schema_name, "jsonschema", &json_bytes(&schema))?;
+            mcap.add_channel(schema_id, topic, "json", &no_meta)
+        };
+        let channels = (|| {
+            Ok(Channels {
+                raw: channel(RAW_TOPIC, "effector.CanFrame", foxglove::can_frame_schema())?,
+                joints: channel("/joints", "effector.Joints", foxglove::joints_schema())?,
+                tf: channel(
+                    "/tf",
+                    "foxglove.FrameTransforms",
+                    foxglove::frame_transforms_schema(),
+                )?,
+                scene: channel(
+                    "/scene",
+                    "foxglove.SceneUpdate",
+                    foxglove::scene_update_schema(),
+                )?,
+                verdicts: channel("/verdicts", "effector.Verdict", foxglove::verdict_schema())?,
+                log: channel("/log", "foxglove.Log", foxglove::log_schema())?,
+                decoded: HashMap::new(),
+            })
+        })()
+        .map_err(mcap_err)?;
+        mcap.flush().map_err(mcap_err)?;
+
+        Ok(Self {
+            inner: Some(Inner {
+                title: format!(
+                    "{} — seed {}, {}",
+                    meta.scenario_name, meta.seed, meta.target
+                ),
+                files,
+                iface: meta.iface.clone(),
+                mcap,
+                candump,
+                channels,
+                sequence: 0,
+                last_can_ns: 0,
+                next_flush_ns: FLUSH_PERIOD_NS,
+                next_scene_ns: 0,
+                next_carcass_ns: 0,
+                samples: plot::Samples::default(),
+                failures_s: Vec::new(),
+                frames: 0,
+                poses: 0,
+                passed: 0,
+                failed: 0,
+                line: String::with_capacity(64),
+                json: Vec::with_capacity(1024),
+            }),
+        })
+    }
+
+    fn inner(&mut self) -> &mut Inner {
+        self.inner
+            .as_mut()
+            .expect("a Recording is only emptied by finish(self) or drop")
+    }
+
+    /// Records a CAN frame at `t_ns`, sent by the harness (`tx`) or received by it: on
+    /// `/can/raw`, on `/can/<Message>` with its physical signal values if it decodes, and
+    /// as a candump line.
+    ///
+    /// CAN times are kept monotonic: a frame stamped before the previous one (two
+    /// sources with slightly different clocks) is recorded at the previous frame's time.
+    ///
+    /// # Errors
+    /// [`RecordError::Write`] or [`RecordError::McapWrite`] naming the file.
+    pub fn frame(&mut self, t_ns: u64, tx: bool, frame: &CanFrame) -> Result<(), RecordError> {
+        let inner = self.inner();
+        let t_ns = t_ns.max(inner.last_can_ns);
+        inner.last_can_ns = t_ns;
+        inner.frames += 1;
+
+        inner.line.clear();
+        candump::format_line(&mut inner.line, t_ns, &inner.iface, frame);
+        inner
+            .candump
+            .write_all(inner.line.as_bytes())
+            .map_err(|source| RecordError::Write {
+                path: inner.files.candump.clone(),
+                source,
+            })?;
+
+        let decoded = can_protocol::decode(frame);
+        let timestamp = foxglove::Time::from_ns(t_ns);
+        let dir = if tx { "tx" } else { "rx" };
+        let (name, error) = match &decoded {
+            Ok(d) => (Some(d.message.spec().name), None),
+            Err(e) => (None, Some(e.to_string())),
+        };
+        let raw = foxglove::RawFrame {
+            timestamp,
+            id: frame.raw_id(),
+            extended: frame.is_extended(),
+            remote: frame.is_remote_frame(),
+            dlc: frame.dlc() as u8,
+            data: frame.data(),
+            dir,
+            name,
+            error,
+        };
+        let raw_channel = inner.channels.raw;
+        inner.write(raw_channel, t_ns, &raw)?;
+        if let Ok(d) = &decoded {
+            let channel = inner.decoded_channel(d.message.spec())?;
+            let msg = foxglove::DecodedFrame {
+                timestamp,
+                dir,
+                counter: d.counter,
+                message: &d.message,
+            };
+            inner.write(channel, t_ns, &msg)?;
+        }
+        inner.maybe_flush(t_ns)
+    }
+
+    /// Records the hand's pose: `/joints` every time, `/tf` and `/scene` at most every
+    /// [`SCENE_PERIOD_NS`]; the pose is also kept (decimated) for the plot.
+    ///
+    /// # Errors
+    /// [`RecordError::McapWrite`] naming the file.
+    pub fn pose(&mut self, pose: &Pose) -> Result<(), RecordError> {
+        let inner = self.inner();
+        inner.poses += 1;
+        inner.samples.push(pose);
+        let joints = foxglove::Joints::from(pose);
+        inner.write(inner.channels.joints, pose.t_ns, &joints)?;
+        if pose.t_ns >= inner.next_scene_ns {
+            inner.next_scene_ns = pose.t_ns.saturating_add(SCENE_PERIOD_NS);
+            inner.write(
+                inner.channels.tf,
+                pose.t_ns,
+                &foxglove::frame_transforms(pose),
+            )?;
+            let with_carcass = pose.t_ns >= inner.next_carcass_ns;
+            if with_carcass {
+                inner.next_carcass_ns = pose.t_ns.saturating_add(CARCASS_PERIOD_NS);
+            }
+            inner.write(
+                inner.channels.scene,
+                pose.t_ns,
+                &foxglove::scene_update(pose, with_carcass),
+            )?;
+        }
+        inner.maybe_flush(pose.t_ns)
+    }
+
+    /// Records a check's verdict on `/verdicts` and `/log`, then flushes the MCAP: a
+    /// verdict is what the run is for, so it must survive what comes after it.
+    ///
+    /// # Errors
+    /// [`RecordError::McapWrite`] naming the file.
+    pub fn verdict(&mut self, v: &Verdict) -> Result<(), RecordError> {
+        let inner = self.inner();
+        if v.passed {
+            inner.passed += 1;
+        } else {
+            inner.failed += 1;
+            inner.failures_s.push(v.t_ns as f64 * 1e-9);
+        }
+        let timestamp = foxglove::Time::from_ns(v.t_ns);
+        let verdict = foxglove::Verdict {
+            timestamp,
+            check: &v.check,
+            passed: v.passed,
+            message: &v.message,
+        };
+        inner.write(inner.channels.verdicts, v.t_ns, &verdict)?;
+        let log = foxglove::Log {
+            timestamp,
+            level: if v.passed { 2 } else { 4 },
+            message: format!(
+                "{} {}: {}",
+                if v.passed { "PASS" } else { "FAIL" },
+                v.check,
+                v.message
+            ),
+            name: &v.check,
+            file: "",
+            line: 0,
+        };
+        inner.write(inner.channels.log, v.t_ns, &log)?;
+        inner.flush()
+    }
+
+    /// Closes the current MCAP chunk and writes everything out, so that a reader (or a
+    /// crash) sees all records so far. [`Recording::frame`] and friends do this
+    /// periodically; call it before something risky.
+    ///
+    /// # Errors
+    /// [`RecordError::McapWrite`] or [`RecordError::Write`] naming the file.
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        self.inner().flush()
+    }
+
+    /// Finishes the recording: the `effector-hil.result` metadata, the MCAP summary and
+    /// index, the candump log flushed, the SVG plot drawn.
+    ///
+    /// # Errors
+    /// The first error met; the other files are still finished.
+    pub fn finish(mut self) -> Result<RecordingFiles, RecordError> {
+        let inner = self
+            .inner
+            .take()
+            .expect("a Recording is only emptied by finish(self) or drop");
+        inner.finish()
+    }
+}
+
+impl Drop for Recording {
+    fn drop(&mut self) {
+        if let Some(inner) = self.inner.take() {
+            let _ = inner.finish();
+        }
+    }
+}
+
+impl Inner {
+    fn mcap_err(&self) -> impl Fn(mcap::McapError) -> RecordError + '_ {
+        |source| RecordError::McapWrite {
+            path: self.files.mcap.clone(),
+            source,
+        }
+    }
+
+    fn write(
+        &mut self,
+        channel_id: u16,
+        t_ns: u64,
+        msg: &impl Serialize,
+    ) -> Result<(), RecordError> {
+        self.json.clear();
+        serde_json::to_writer(&mut self.json, msg).expect("message types always serialize");
+        let header = MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        let result = self.mcap.write_to_known_channel(&header, &self.json);
+        result.map_err(self.mcap_err())
+    }
+
+    fn decoded_channel(
+        &mut self,
+        spec: &'static can_protocol::catalog::MessageSpec,
+    ) -> Result<u16, RecordError> {
+        if let Some(&id) = self.channels.decoded.get(&spec.id) {
+            return Ok(id);
+        }
+        let schema = json_bytes(&foxglove::decoded_schema(spec));
+        let schema_name = format!("effector.{}", spec.name);
+        let topic = format!("/can/{}", spec.name);
+        let added = self
+            .mcap
+            .add_schema(&schema_name, "jsonschema", &schema)
+            .and_then(|schema_id| {
+                self.mcap
+                    .add_channel(schema_id, &topic, "json", &BTreeMap::new())
+            });
+        let id = added.map_err(self.mcap_err())?;
+        self.channels.decoded.insert(spec.id, id);
+        Ok(id)
+    }
+
+    fn maybe_flush(&mut self, t_ns: u64) -> Result<(), RecordError> {
+        if t_ns >= self.next_flush_ns {
+            self.next_flush_ns = t_ns.saturating_add(FLUSH_PERIOD_NS);
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), RecordError> {
+        let result = self.mcap.flush();
+        result.map_err(self.mcap_err())?;
+        self.candump.flush().map_err(|source| RecordError::Write {
+            path: self.files.candump.clone(),
+            source,
+        })
+    }
+
+    fn finish(mut self) -> Result<RecordingFiles, RecordError> {
+        let metadata = BTreeMap::from([
+            ("frames".to_owned(), self.frames.to_string()),
+            ("poses".to_owned(), self.poses.to_string()),
+            ("checks_passed".to_owned(), self.passed.to_string()),
+            ("checks_failed".to_owned(), self.failed.to_string()),
+        ]);
+        let result = self.mcap.write_metadata(&Metadata {
+            name: "effector-hil.result".into(),
+            metadata,
+        });
+        let mut first = result.map_err(self.mcap_err()).err();
+        let finished = self.mcap.finish();
+        if let Err(e) = finished.map_err(self.mcap_err()) {
+            first.get_or_insert(e);
+        }
+        let Self {
+            files,
+            title,
+            mcap,
+            mut candump,
+            samples,
+            failures_s,
+            ..
+        } = self;
+        if let Err(e) = mcap.into_inner().flush() {
+            first.get_or_insert(RecordError::Write {
+                path: files.mcap.clone(),
+                source: e,
+            });
+        }
+        if let Err(source) = candump.flush() {
+            first.get_or_insert(RecordError::Write {
+                path: files.candump.clone(),
+                source,
+            });
+        }
+        if let Err(e) = plot::draw(&files.plot, &title, &samples, &failures_s) {
+            first.get_or_insert(e);
+        }
+        match first {
+            Some(e) => Err(e),
+            None => Ok(files),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::file_stem;
+
+    #[test]
+    fn scenario_names_stay_inside_the_output_folder() {
+        assert_eq!(file_stem("grasp"), "grasp");
+        assert_eq!(file_stem("full-cycle_2.v1"), "full-cycle_2.v1");
+        assert_eq!(file_stem("../../etc/passwd"), ".._.._etc_passwd");
+        assert_eq!(file_stem(".."), "recording");
+        assert_eq!(file_stem("tip contact (3 mm)"), "tip_contact__3_mm_");
+    }
+}

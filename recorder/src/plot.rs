@@ -1,0 +1,243 @@
+//! The SVG summary plot: joint angles per finger, gear angle, stroke and depth vs time.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::{Pose, RecordError};
+
+/// Samples kept for the plot. Beyond this the series is decimated 2:1 (and the stride
+/// doubled), so memory stays bounded for long runs; 2048 points is finer than the
+/// plot's pixels.
+const MAX_SAMPLES: usize = 2048;
+
+/// One plotted instant.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample {
+    t_s: f64,
+    theta_deg: [[f64; 3]; 3],
+    gear_deg: f64,
+    stroke_mm: f64,
+    depth_mm: f64,
+}
+
+/// Poses thinned to at most [`MAX_SAMPLES`], evenly in arrival order.
+#[derive(Debug, Default)]
+pub struct Samples {
+    kept: Vec<Sample>,
+    stride: u64,
+    seen: u64,
+}
+
+impl Samples {
+    pub fn push(&mut self, p: &Pose) {
+        let stride = self.stride.max(1);
+        if self.seen.is_multiple_of(stride) {
+            self.kept.push(Sample {
+                t_s: p.t_ns as f64 * 1e-9,
+                theta_deg: p.theta_deg,
+                gear_deg: p.gear_deg,
+                stroke_mm: p.stroke_mm,
+                depth_mm: p.depth_mm,
+            });
+            if self.kept.len() >= MAX_SAMPLES {
+                let mut i = 0;
+                self.kept.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                self.stride = stride * 2;
+            }
+        }
+        self.seen += 1;
+    }
+}
+
+const JOINT_COLORS: [RGBColor; 3] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+];
+const GEAR_COLOR: RGBColor = RGBColor(90, 90, 90);
+const STROKE_COLOR: RGBColor = RGBColor(148, 103, 189);
+const DEPTH_COLOR: RGBColor = RGBColor(140, 86, 75);
+const FAIL_COLOR: RGBColor = RGBColor(214, 39, 40);
+const FONT: &str = "sans-serif";
+const WIDTH_PX: u32 = 1400;
+const HEIGHT_PX: u32 = 1200;
+const LEGEND_PX: u32 = 190;
+
+struct Legend<'a> {
+    entries: Vec<(&'a str, RGBColor)>,
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+type Failure = Box<dyn std::error::Error>;
+
+fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return -1.0..1.0;
+    }
+    let pad = ((hi - lo) * 0.06).max(0.5);
+    (lo - pad)..(hi + pad)
+}
+
+fn draw_legend(area: &Area, legend: &Legend) -> Result<(), Failure> {
+    for (i, (label, color)) in legend.entries.iter().enumerate() {
+        let y = 40 + 24 * i as i32;
+        area.draw(&PathElement::new(
+            vec![(10, y), (40, y)],
+            color.stroke_width(3),
+        ))?;
+        area.draw(&Text::new(
+            label.to_string(),
+            (48, y - 8),
+            (FONT, 16).into_font(),
+        ))?;
+    }
+    Ok(())
+}
+
+/// Draws the plot to `path`; `failures` are the times (s) of failed checks.
+pub fn draw(
+    path: &Path,
+    title: &str,
+    samples: &Samples,
+    failures: &[f64],
+) -> Result<(), RecordError> {
+    draw_inner(path, title, samples, failures).map_err(|e| RecordError::Plot {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
+fn draw_inner(
+    path: &Path,
+    title: &str,
+    samples: &Samples,
+    failures: &[f64],
+) -> Result<(), Failure> {
+    let root = SVGBackend::new(path, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FONT, 26))?;
+    let s = &samples.kept;
+    if s.is_empty() {
+        root.draw(&Text::new(
+            "no poses were recorded",
+            (40, 40),
+            (FONT, 20).into_font(),
+        ))?;
+        root.present()?;
+        return Ok(());
+    }
+    let t0 = s[0].t_s;
+    let t = t0..s[s.len() - 1].t_s.max(t0 + 1e-3);
+    let rows = root.split_evenly((4, 1));
+    let fail_label = "failed check";
+
+    for (f, finger) in ["middle", "left", "right"].iter().enumerate() {
+        let (plot_area, legend_area) = rows[f].split_horizontally(WIDTH_PX - LEGEND_PX);
+        let with_gear = f > 0;
+        let y = range(s.iter().flat_map(|p| {
+            let gear = if with_gear { Some(p.gear_deg) } else { None };
+            p.theta_deg[f].into_iter().chain(gear)
+        }));
+        let mut chart = ChartBuilder::on(&plot_area)
+            .caption(format!("{finger} finger"), (FONT, 18))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(70)
+            .build_cartesian_2d(t.clone(), y.clone())?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("angle (deg)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .draw()?;
+        let mut legend = Legend {
+            entries: Vec::new(),
+        };
+        for (j, label) in ["θ1 (deg)", "θ2 (deg)", "θ3 (deg)"].iter().enumerate() {
+            chart.draw_series(LineSeries::new(
+                s.iter().map(|p| (p.t_s, p.theta_deg[f][j])),
+                JOINT_COLORS[j].stroke_width(2),
+            ))?;
+            legend.entries.push((label, JOINT_COLORS[j]));
+        }
+        if with_gear {
+            chart.draw_series(LineSeries::new(
+                s.iter().map(|p| (p.t_s, p.gear_deg)),
+                GEAR_COLOR.stroke_width(1),
+            ))?;
+            legend.entries.push(("gear γ (deg)", GEAR_COLOR));
+        }
+        for &tf in failures {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(tf, y.start), (tf, y.end)],
+                FAIL_COLOR.stroke_width(2),
+            )))?;
+        }
+        if !failures.is_empty() {
+            legend.entries.push((fail_label, FAIL_COLOR));
+        }
+        draw_legend(&legend_area, &legend)?;
+    }
+
+    let (plot_area, legend_area) = rows[3].split_horizontally(WIDTH_PX - LEGEND_PX);
+    let stroke = range(s.iter().map(|p| p.stroke_mm));
+    let depth = range(s.iter().map(|p| p.depth_mm));
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption("servo stroke and stage depth", (FONT, 18))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .right_y_label_area_size(70)
+        .build_cartesian_2d(t.clone(), stroke.clone())?
+        .set_secondary_coord(t.clone(), depth.clone());
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("stroke (mm)")
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("depth (mm)")
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.t_s, p.stroke_mm)),
+        STROKE_COLOR.stroke_width(2),
+    ))?;
+    chart.draw_secondary_series(LineSeries::new(
+        s.iter().map(|p| (p.t_s, p.depth_mm)),
+        DEPTH_COLOR.stroke_width(2),
+    ))?;
+    for &tf in failures {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(tf, stroke.start), (tf, stroke.end)],
+            FAIL_COLOR.stroke_width(2),
+        )))?;
+    }
+    let mut legend = Legend {
+        entries: vec![
+            ("stroke (mm, left)", STROKE_COLOR),
+            ("depth (mm, right)", DEPTH_COLOR),
+        ],
+    };
+    if !failures.is_empty() {
+        legend.entries.push((fail_label, FAIL_COLOR));
+    }
+    draw_legend(&legend_area, &legend)?;
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! Reading the raw CAN channel back out of an MCAP file, complete or cut short.
+
+use std::path::Path;
+
+use can_protocol::CanFrame;
+use embedded_can::{ExtendedId, Frame as _, Id, StandardId};
+use serde::Deserialize;
+
+use crate::{RAW_TOPIC, RecordError};
+
+#[derive(Deserialize)]
+struct RawFrameIn {
+    id: u32,
+    extended: bool,
+    remote: bool,
+    dlc: u8,
+    data: Vec<u8>,
+    dir: String,
+}
+
+fn to_frame(m: RawFrameIn) -> Result<(bool, CanFrame), String> {
+    let id: Id = if m.extended {
+        ExtendedId::new(m.id)
+            .ok_or("extended ID out of range")?
+            .into()
+    } else {
+        let id = u16::try_from(m.id).map_err(|_| "standard ID out of range")?;
+        StandardId::new(id)
+            .ok_or("standard ID out of range")?
+            .into()
+    };
+    let frame = if m.remote {
+        CanFrame::new_remote(id, usize::from(m.dlc))
+    } else {
+        CanFrame::new(id, &m.data)
+    }
+    .ok_or("more than 8 data bytes")?;
+    let tx = match m.dir.as_str() {
+        "tx" => true,
+        "rx" => false,
+        other => return Err(format!("direction `{other}` is neither tx nor rx")),
+    };
+    Ok((tx, frame))
+}
+
+/// Reads the `/can/raw` channel of a recording back: (log time in ns, sent by the
+/// harness, frame), in file order. For offline re-checking of a run.
+///
+/// A file cut short (the process was killed before [`Recording::finish`](crate::Recording)
+/// or [`Drop`] could write the summary) is read as far as its last complete chunk:
+/// the error that ends a truncated file is not reported.
+///
+/// # Errors
+/// [`RecordError::Read`] if the file cannot be read; [`RecordError::McapRead`] if it is
+/// not an MCAP file, or a `/can/raw` message is not a frame written by this crate.
+pub fn read_mcap_frames(path: &Path) -> Result<Vec<(u64, bool, CanFrame)>, RecordError> {
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let bad = |reason: String| RecordError::McapRead {
+        path: path.to_owned(),
+        reason,
+    };
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(bad("no MCAP magic at the start of the file".into()));
+    }
+    let stream = mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))?;
+    let mut frames = Vec::new();
+    // An error here means the file ends early: everything before it is good.
+    for message in stream.map_while(Result::ok) {
+        if message.channel.topic != RAW_TOPIC {
+            continue;
+        }
+        let n = frames.len();
+        let raw: RawFrameIn = serde_json::from_slice(&message.data)
+            .map_err(|e| bad(format!("{RAW_TOPIC} message {n}: {e}")))?;
+        let (tx, frame) =
+            to_frame(raw).map_err(|e| bad(format!("{RAW_TOPIC} message {n}: {e}")))?;
+        frames.push((message.log_time, tx, frame));
+    }
+    Ok(frames)
+}

@@ -1,0 +1,319 @@
+//! A recording written with synthetic frames, poses and verdicts reads back the same,
+//! from both files, whether it was finished, dropped in a panic, killed or truncated.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use can_protocol::catalog::message_by_name;
+use can_protocol::codec::build;
+use can_protocol::{CanFrame, encode};
+use embedded_can::{ExtendedId, Frame as _, StandardId};
+use recorder::{
+    FLUSH_PERIOD_NS, Pose, RecordError, Recording, RecordingMeta, Verdict, read_candump,
+    read_mcap_frames,
+};
+
+fn out_dir(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("recorder")
+        .join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn meta(name: &str) -> RecordingMeta {
+    RecordingMeta {
+        scenario_name: name.into(),
+        scenario_path: format!("scenarios/{name}.yaml"),
+        scenario_yaml: format!("name: {name}\nsteps:\n  - enable: {{}}\n"),
+        seed: 7,
+        target: "in-process twin".into(),
+        harness_version: "0.1.0-test".into(),
+        iface: "twin0".into(),
+    }
+}
+
+fn servo_status(stroke_mm: f64, counter: u8) -> CanFrame {
+    let spec = message_by_name("ServoStatus").unwrap();
+    let m = build(spec, |s| (s.name == "Stroke_mm").then_some(stroke_mm)).unwrap();
+    encode(&m, counter).unwrap()
+}
+
+/// `n` frames 1 ms apart (µs-exact times, as candump keeps µs), of every kind: decodable,
+/// unknown ID, extended, remote, short.
+fn frames(n: u64) -> Vec<(u64, bool, CanFrame)> {
+    (0..n)
+        .map(|i| {
+            let t_ns = 1_000 + i * 1_000_000;
+            let frame = match i % 5 {
+                0 | 1 => servo_status(i as f64 % 20.0, (i % 16) as u8),
+                2 => CanFrame::standard(0x7AB, &[i as u8, 0xFF, 0x00]).unwrap(),
+                3 => CanFrame::new(ExtendedId::new(0x18DA_F110 + i as u32).unwrap(), &[1; 8])
+                    .unwrap(),
+                _ => {
+                    CanFrame::new_remote(StandardId::new(0x210).unwrap(), (i % 9) as usize).unwrap()
+                }
+            };
+            (t_ns, i % 3 == 0, frame)
+        })
+        .collect()
+}
+
+fn pose(t_ns: u64) -> Pose {
+    let a = t_ns as f64 * 1e-8;
+    Pose {
+        t_ns,
+        theta_deg: [[0.0, 100.0 - a, -a], [a, 100.0, 0.0], [-a, 100.0, 0.0]],
+        stroke_mm: a / 10.0,
+        depth_mm: a,
+        gear_deg: a,
+        knuckles_mm: [[
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 81.0],
+            [0.0, 0.0, 151.0],
+            [0.0, 0.0, 211.0],
+        ]; 3],
+    }
+}
+
+/// Writes `frames` with a pose every 5 ms and a verdict per second.
+fn record(rec: &mut Recording, frames: &[(u64, bool, CanFrame)]) {
+    for (i, (t, tx, f)) in frames.iter().enumerate() {
+        rec.frame(*t, *tx, f).unwrap();
+        if i % 5 == 0 {
+            rec.pose(&pose(*t)).unwrap();
+        }
+        if i % 1000 == 999 {
+            rec.verdict(&Verdict {
+                t_ns: *t,
+                check: format!("check {i}"),
+                passed: i % 2000 == 999,
+                message: "synthetic".into(),
+            })
+            .unwrap();
+        }
+    }
+}
+
+fn assert_candump(path: &Path, frames: &[(u64, bool, CanFrame)]) {
+    let back = read_candump(path).unwrap();
+    assert_eq!(back.len(), frames.len());
+    for ((t, iface, f), (t0, _, f0)) in back.iter().zip(frames) {
+        assert_eq!((t, iface.as_str(), f), (t0, "twin0", f0));
+    }
+}
+
+#[test]
+fn candump_log_gives_back_the_frames_and_times() {
+    let dir = out_dir("candump");
+    let frames = frames(500);
+    let mut rec = Recording::create(&dir, &meta("candump")).unwrap();
+    record(&mut rec, &frames);
+    let files = rec.finish().unwrap();
+    assert_eq!(files.candump, dir.join("candump.candump.log"));
+    assert_candump(&files.candump, &frames);
+    let svg = std::fs::read_to_string(&files.plot).unwrap();
+    assert!(svg.contains("angle (deg)") && svg.contains("stroke (mm)"));
+}
+
+#[test]
+fn mcap_gives_back_the_frames_and_says_what_ran() {
+    let dir = out_dir("mcap");
+    let frames = frames(2500);
+    let mut rec = Recording::create(&dir, &meta("mcap")).unwrap();
+    record(&mut rec, &frames);
+    let files = rec.finish().unwrap();
+    assert_eq!(read_mcap_frames(&files.mcap).unwrap(), frames);
+
+    let bytes = std::fs::read(&files.mcap).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let schema_of: BTreeMap<&str, &str> = summary
+        .channels
+        .values()
+        .map(|c| (c.topic.as_str(), c.schema.as_ref().unwrap().name.as_str()))
+        .collect();
+    for (topic, schema) in [
+        ("/tf", "foxglove.FrameTransforms"),
+        ("/scene", "foxglove.SceneUpdate"),
+        ("/log", "foxglove.Log"),
+        ("/can/raw", "effector.CanFrame"),
+        ("/can/ServoStatus", "effector.ServoStatus"),
+        ("/joints", "effector.Joints"),
+        ("/verdicts", "effector.Verdict"),
+    ] {
+        assert_eq!(
+            schema_of.get(topic),
+            Some(&schema),
+            "{topic}: {schema_of:?}"
+        );
+    }
+    for c in summary.channels.values() {
+        assert_eq!(c.message_encoding, "json");
+        assert_eq!(c.schema.as_ref().unwrap().encoding, "jsonschema");
+    }
+
+    assert_eq!(summary.attachment_indexes.len(), 1);
+    let att = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    assert_eq!(att.name, "scenarios/mcap.yaml");
+    assert_eq!(att.media_type, "application/yaml");
+    assert_eq!(&*att.data, meta("mcap").scenario_yaml.as_bytes());
+
+    let metadata: BTreeMap<String, BTreeMap<String, String>> = summary
+        .metadata_indexes
+        .iter()
+        .map(|i| {
+            let m = mcap::read::metadata(&bytes, i).unwrap();
+            (m.name, m.metadata)
+        })
+        .collect();
+    let run = &metadata["effector-hil"];
+    assert_eq!(run["seed"], "7");
+    assert_eq!(run["version"], "0.1.0-test");
+    assert_eq!(run["target"], "in-process twin");
+    assert_eq!(run["scenario"], "mcap");
+    let result = &metadata["effector-hil.result"];
+    assert_eq!(result["frames"], "2500");
+    assert_eq!(
+        (
+            result["checks_passed"].as_str(),
+            result["checks_failed"].as_str()
+        ),
+        ("1", "1")
+    );
+
+    let mut seen = BTreeMap::<String, usize>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let topic = m.channel.topic.as_str();
+        let stamped = v
+            .get("timestamp")
+            .or_else(|| v.pointer("/transforms/0/timestamp"));
+        let stamped = stamped.or_else(|| v.pointer("/entities/0/timestamp"));
+        assert!(
+            stamped.is_some_and(|t| t["sec"].is_u64() && t["nsec"].is_u64()),
+            "{topic}"
+        );
+        match m.channel.topic.as_str() {
+            "/can/ServoStatus" => assert!(v["Stroke_mm"].is_f64()),
+            "/tf" => assert_eq!(v["transforms"].as_array().unwrap().len(), 13),
+            "/scene" => assert!(v["entities"][0]["lines"][0]["points"].is_array()),
+            "/joints" => assert!(v["middle"]["theta2_deg"].is_f64()),
+            _ => {}
+        }
+        *seen.entry(m.channel.topic.clone()).or_default() += 1;
+    }
+    assert_eq!(seen["/can/raw"], 2500);
+    assert_eq!(seen["/can/ServoStatus"], 1000);
+    assert_eq!(seen["/joints"], 500);
+    assert_eq!(seen["/verdicts"], 2);
+    // 2.5 s of poses at 200 Hz, 3D topics at 50 Hz.
+    assert!((120..=130).contains(&seen["/tf"]), "{seen:?}");
+}
+
+#[test]
+fn a_recording_dropped_by_a_panic_is_complete() {
+    let dir = out_dir("panic");
+    let frames = frames(1500);
+    let result = std::panic::catch_unwind(|| {
+        let mut rec = Recording::create(&dir, &meta("panic")).unwrap();
+        record(&mut rec, &frames);
+        panic!("a check blew up mid-run");
+    });
+    assert!(result.is_err());
+    let mcap_path = dir.join("panic.mcap");
+    let bytes = std::fs::read(&mcap_path).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "drop wrote the summary"
+    );
+    assert_eq!(read_mcap_frames(&mcap_path).unwrap(), frames);
+    assert_candump(&dir.join("panic.candump.log"), &frames);
+    assert!(dir.join("panic.svg").exists());
+}
+
+#[test]
+fn a_killed_recording_keeps_the_log_and_the_mcap_up_to_the_last_flush() {
+    let dir = out_dir("killed");
+    let frames = frames(3500);
+    let mut rec = Recording::create(&dir, &meta("killed")).unwrap();
+    record(&mut rec, &frames);
+    // Neither finish nor Drop runs, as under SIGKILL.
+    std::mem::forget(rec);
+    assert_candump(&dir.join("killed.candump.log"), &frames);
+    let back = read_mcap_frames(&dir.join("killed.mcap")).unwrap();
+    assert_eq!(back[..], frames[..back.len()]);
+    let last = frames.last().unwrap().0;
+    let flushed_until = back.last().unwrap().0;
+    assert!(
+        last - flushed_until <= FLUSH_PERIOD_NS,
+        "{flushed_until} vs {last}"
+    );
+}
+
+#[test]
+fn a_truncated_mcap_is_read_as_far_as_it_goes() {
+    let dir = out_dir("truncated");
+    let frames = frames(3000);
+    let mut rec = Recording::create(&dir, &meta("truncated")).unwrap();
+    record(&mut rec, &frames);
+    let files = rec.finish().unwrap();
+    let bytes = std::fs::read(&files.mcap).unwrap();
+    let cut_path = dir.join("cut.mcap");
+    let mut longest = 0;
+    for k in 1..100 {
+        let cut = bytes.len() * k / 100 + k % 7;
+        std::fs::write(&cut_path, &bytes[..cut.min(bytes.len())]).unwrap();
+        let back = read_mcap_frames(&cut_path).unwrap();
+        assert_eq!(back[..], frames[..back.len()], "cut at {cut}");
+        assert!(
+            back.len() >= longest,
+            "a longer prefix never reads fewer frames"
+        );
+        longest = back.len();
+    }
+    assert!(longest > 2000, "{longest}");
+    std::fs::write(&cut_path, &bytes[..4]).unwrap();
+    assert!(matches!(
+        read_mcap_frames(&cut_path),
+        Err(RecordError::McapRead { .. })
+    ));
+}
+
+#[test]
+fn times_stay_monotonic_and_errors_name_the_file() {
+    let dir = out_dir("monotonic");
+    let f = servo_status(1.0, 0);
+    let mut rec = Recording::create(&dir, &meta("monotonic")).unwrap();
+    rec.frame(5_000_000, true, &f).unwrap();
+    rec.frame(3_000_000, false, &f).unwrap();
+    let files = rec.finish().unwrap();
+    let times: Vec<u64> = read_candump(&files.candump)
+        .unwrap()
+        .iter()
+        .map(|x| x.0)
+        .collect();
+    assert_eq!(times, [5_000_000, 5_000_000]);
+
+    let bad = dir.join("bad.log");
+    std::fs::write(
+        &bad,
+        "(0000000000.000001) vcan0 110#00\n\n(1.0) vcan0 110#XYZ\n",
+    )
+    .unwrap();
+    let err = read_candump(&bad).unwrap_err().to_string();
+    assert!(err.contains("bad.log line 3"), "{err}");
+    let err = read_candump(&dir.join("missing.log"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("failed to read") && err.contains("missing.log"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_recording_can_move_to_another_thread() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Recording>();
+}

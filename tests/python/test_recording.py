@@ -1,0 +1,136 @@
+"""Cross-check of the recorder's files against peers nobody here wrote.
+
+The `recorder` crate's demo example writes a recording; the MCAP must open with the
+`mcap` package (Foxglove's own reader) with the Foxglove schemas, JSON messages with
+the expected fields, the scenario attachment and the run metadata, and python-can's
+candump reader must see the same frames, in the same order, as the MCAP's raw channel.
+"""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import can
+import pytest
+from mcap.reader import make_reader
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    out = tmp_path_factory.mktemp("recording")
+    exe = os.environ.get("DEMO_RECORDING")
+    if not exe:
+        subprocess.run(
+            ["cargo", "build", "-q", "-p", "recorder", "--example", "demo_recording"], cwd=ROOT, check=True
+        )
+        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+        exe = str(target / "debug" / "examples" / "demo_recording")
+    printed = subprocess.run([exe, str(out)], check=True, capture_output=True, text=True).stdout.split()
+    mcap_path, candump_path, svg_path = (Path(p) for p in printed)
+    assert mcap_path == out / "demo.mcap" and candump_path == out / "demo.candump.log"
+    return mcap_path, candump_path, svg_path
+
+
+@pytest.fixture(scope="module")
+def mcap_messages(recording):
+    with open(recording[0], "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        messages = [(s, c, m, json.loads(m.data)) for s, c, m in reader.iter_messages(log_time_order=False)]
+        attachments = list(reader.iter_attachments())
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return summary, messages, attachments, metadata
+
+
+def test_mcap_has_foxglove_schemas_on_json_channels(mcap_messages):
+    summary, _, _, _ = mcap_messages
+    by_topic = {c.topic: (summary.schemas[c.schema_id], c) for c in summary.channels.values()}
+    for topic, schema in [
+        ("/tf", "foxglove.FrameTransforms"),
+        ("/scene", "foxglove.SceneUpdate"),
+        ("/log", "foxglove.Log"),
+        ("/can/raw", "effector.CanFrame"),
+        ("/joints", "effector.Joints"),
+        ("/verdicts", "effector.Verdict"),
+        ("/can/ServoStatus", "effector.ServoStatus"),
+    ]:
+        s, c = by_topic[topic]
+        assert s.name == schema
+        assert s.encoding == "jsonschema" and c.message_encoding == "json"
+        assert json.loads(s.data)["title"] == schema
+    assert summary.statistics.message_count > 0
+
+
+def test_foxglove_messages_have_the_expected_fields(mcap_messages):
+    _, messages, _, _ = mcap_messages
+    by_topic = {}
+    for _, c, _, v in messages:
+        by_topic.setdefault(c.topic, []).append(v)
+
+    tf = by_topic["/tf"][-1]["transforms"]
+    children = {t["child_frame_id"]: t for t in tf}
+    assert children["hand"]["parent_frame_id"] == "carcass"
+    for finger in ("middle", "left", "right"):
+        for knuckle in ("base", "joint2", "joint3", "tip"):
+            t = children[f"{finger}/{knuckle}"]
+            assert t["parent_frame_id"] == "hand"
+            assert set(t["translation"]) == {"x", "y", "z"}
+            assert set(t["rotation"]) == {"x", "y", "z", "w"}
+            assert set(t["timestamp"]) == {"sec", "nsec"}
+
+    scenes = by_topic["/scene"]
+    fingers = scenes[-1]["entities"][0]
+    assert fingers["frame_id"] == "hand" and len(fingers["lines"]) == 3
+    assert all(len(line["points"]) == 4 for line in fingers["lines"])
+    carcass = next(e for s in scenes for e in s["entities"] if e["id"] == "carcass")
+    viscera = carcass["spheres"][0]["size"]
+    assert (viscera["x"], viscera["y"], viscera["z"]) == pytest.approx((0.073, 0.073, 0.180))
+    assert carcass["spheres"][0]["pose"]["position"]["z"] == pytest.approx(0.270)
+
+    joints = by_topic["/joints"][-1]
+    assert set(joints["left"]) == {"theta1_deg", "theta2_deg", "theta3_deg"}
+    assert joints["stroke_mm"] == pytest.approx(7.5)
+
+    verdicts = by_topic["/verdicts"]
+    assert [v["passed"] for v in verdicts] == [True, False]
+    assert [log["level"] for log in by_topic["/log"]] == [2, 4]
+
+    status = by_topic["/can/ServoStatus"][-1]
+    assert status["Stroke_mm"] == pytest.approx(7.5, abs=1e-3) and status["dir"] == "rx"
+
+
+def test_mcap_has_the_scenario_attachment_and_run_metadata(mcap_messages):
+    _, _, attachments, metadata = mcap_messages
+    assert [(a.name, a.media_type) for a in attachments] == [("scenarios/demo.yaml", "application/yaml")]
+    assert attachments[0].data.decode().startswith("name: demo")
+    run = metadata["effector-hil"]
+    assert run["seed"] == "42" and run["target"] == "in-process twin" and run["scenario"] == "demo"
+    assert "version" in run
+    assert metadata["effector-hil.result"]["checks_failed"] == "1"
+
+
+def test_python_can_reads_the_same_frames_as_the_mcap_raw_channel(recording, mcap_messages):
+    _, messages, _, _ = mcap_messages
+    raw = [(m.log_time, v) for _, c, m, v in messages if c.topic == "/can/raw"]
+    logged = list(can.LogReader(str(recording[1])))
+    assert len(logged) == len(raw) > 2000
+    for msg, (log_time, v) in zip(logged, raw):
+        assert msg.channel == "twin0"
+        assert msg.arbitration_id == v["id"]
+        assert msg.is_extended_id == v["extended"]
+        assert msg.is_remote_frame == v["remote"]
+        assert msg.dlc == v["dlc"]
+        assert bytes(msg.data or b"") == bytes(v["data"])
+        assert round(msg.timestamp * 1e6) == log_time // 1000
+    kinds = {(v["extended"], v["remote"], v["name"] is None) for _, v in raw}
+    assert kinds == {(False, False, False), (False, False, True), (True, False, True), (False, True, True)}
+
+
+def test_plot_is_an_svg_with_labelled_axes(recording):
+    svg = recording[2].read_text()
+    assert svg.lstrip().startswith("<svg")
+    for label in ("time (s)", "angle (deg)", "stroke (mm)", "depth (mm)", "θ2 (deg)", "failed check"):
+        assert label in svg

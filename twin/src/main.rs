@@ -1,0 +1,5 @@
+//! `twin`: see [`twin::cli`].
+
+fn main() -> std::process::ExitCode {
+    twin::cli::main()
+}

@@ -1,0 +1,541 @@
+//! Every parameter of the twin, with its source.
+//!
+//! Values the paper gives carry their section or table; values it leaves open say
+//! "chosen" and why. A YAML or JSON file may override any subset: unknown keys are
+//! errors, missing keys keep their defaults.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use thiserror::Error;
+
+/// Why a configuration could not be loaded or is not usable.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("failed to read config file {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid YAML/JSON for [`TwinConfig`]; the message names line and column.
+    #[error("invalid config file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A value is outside what the model can work with.
+    #[error("invalid config value `{field}`: {reason}")]
+    Invalid {
+        /// Dotted key path of the offending value.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+/// A joint's allowed interval, in D-H degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointRange {
+    /// Lower bound, degrees.
+    pub min_deg: f64,
+    /// Upper bound, degrees.
+    pub max_deg: f64,
+}
+
+impl JointRange {
+    /// Whether `deg` lies inside, with a tolerance for round-off of computed angles.
+    pub fn contains(&self, deg: f64) -> bool {
+        deg >= self.min_deg - 1e-9 && deg <= self.max_deg + 1e-9
+    }
+}
+
+/// Link lengths and joint ranges of one finger (all three are alike).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FingerConfig {
+    /// Base (chassis) knuckle length L1 = D-H d of joint 1, mm. §2.3 optimum.
+    pub l1_mm: f64,
+    /// Middle knuckle length L2 = D-H a of joint 2, mm. §2.3 optimum.
+    pub l2_mm: f64,
+    /// Distal knuckle length L3 = D-H a of joint 3, mm. §2.3 optimum.
+    pub l3_mm: f64,
+    /// θ1 range. Table 1: −90…90°.
+    pub theta1_deg: JointRange,
+    /// θ2 (D-H) range. Table 1: 86…100° (= 90° − 4° inward … 90° + 10° outward).
+    pub theta2_deg: JointRange,
+    /// θ3 (D-H) range. Table 1: −37…0°.
+    pub theta3_deg: JointRange,
+}
+
+impl Default for FingerConfig {
+    fn default() -> Self {
+        Self {
+            l1_mm: 85.0,
+            l2_mm: 85.0,
+            l3_mm: 41.0,
+            theta1_deg: JointRange {
+                min_deg: -90.0,
+                max_deg: 90.0,
+            },
+            theta2_deg: JointRange {
+                min_deg: 86.0,
+                max_deg: 100.0,
+            },
+            theta3_deg: JointRange {
+                min_deg: -37.0,
+                max_deg: 0.0,
+            },
+        }
+    }
+}
+
+/// Where the fingers sit on the base.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MountConfig {
+    /// Distance of every finger's joint-1 axis from the hand (insertion) axis, mm.
+    /// Chosen: 11 mm, so the three chassis (radius `knuckles.base_radius_mm`) stay
+    /// inside the 35 mm vent with 1.5 mm to spare — the paper gives no mounting, and
+    /// the ~38 mm its grasp pose would need (PAPER.md §2.1) cannot pass the vent.
+    pub radius_mm: f64,
+    /// Azimuth of the fixed middle finger's axis about the hand axis, degrees. Chosen:
+    /// 180° (on −x); the side fingers sit ±120° from it (an equilateral layout).
+    pub middle_azimuth_deg: f64,
+    /// Angle between the middle finger and each side finger around the hand axis,
+    /// degrees. Chosen: 120°, the symmetric layout in which three tips can meet on the axis.
+    pub side_spacing_deg: f64,
+}
+
+impl Default for MountConfig {
+    fn default() -> Self {
+        Self {
+            radius_mm: 11.0,
+            middle_azimuth_deg: 180.0,
+            side_spacing_deg: 120.0,
+        }
+    }
+}
+
+/// The tendon (eq. 3 geometry and the wire's mechanics).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TendonConfig {
+    /// a1 = AB, mm. §1.5, eq. 3.
+    pub a1_mm: f64,
+    /// a2 = BC, mm. §1.5, eq. 3.
+    pub a2_mm: f64,
+    /// Pin radius r, mm. §1.5, eq. 3.
+    pub pin_radius_mm: f64,
+    /// Axial stiffness of one tendon, N/mm. Chosen: 100 N/mm. The Ø1 mm 304 wire alone
+    /// (EA ≈ 150 kN over ~250 mm) is ~600 N/mm; the crimp in the 12×2×4 mm anchor slot,
+    /// the holes and the roller wrap add compliance, and 100 N/mm keeps the tendon mode
+    /// (1–3 krad/s) resolved by the 200 µs sub-step.
+    pub stiffness_n_per_mm: f64,
+    /// Tendon damping, N·s/mm, acting only while taut. Chosen: 0.02, about 0.5 of
+    /// critical for the distal joint's tendon mode, so tension does not ring.
+    pub damping_n_s_per_mm: f64,
+    /// Smallest bending lever arm the tendon has on a joint, mm. Chosen: the pin
+    /// radius, 1.5 mm. Eq. 3 gives zero and even reversed lever arms within ~1.5° of the
+    /// straight finger (its r·θ terms), which would pin a pulled finger on a ridge;
+    /// a tendon routed through holes beside the pin always keeps at least that arm.
+    pub min_lever_arm_mm: f64,
+}
+
+impl Default for TendonConfig {
+    fn default() -> Self {
+        Self {
+            a1_mm: 80.0,
+            a2_mm: 36.0,
+            pin_radius_mm: 1.5,
+            stiffness_n_per_mm: 100.0,
+            damping_n_s_per_mm: 0.02,
+            min_lever_arm_mm: 1.5,
+        }
+    }
+}
+
+/// Torsion springs, joint inertia and damping of the two bending joints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointDynamicsConfig {
+    /// Spring preload at the rest posture, degrees. §1.2: initial angle 120°.
+    pub spring_preload_deg: f64,
+    /// Joint-2 spring stiffness, N·mm/rad. Chosen: 10 N·mm/rad (a small 65Mn spring of
+    /// ~0.8 mm wire), giving 21 N·mm preload torque: enough to hold the rest posture,
+    /// small against the servo (a few N of tendon tension).
+    pub spring2_n_mm_per_rad: f64,
+    /// Joint-3 spring stiffness, N·mm/rad. Chosen: as joint 2.
+    pub spring3_n_mm_per_rad: f64,
+    /// Inertia about joint 2 of middle + distal knuckle, kg·mm². Chosen: ~25 g at ~50 mm
+    /// radius of gyration (printed shells).
+    pub inertia2_kg_mm2: f64,
+    /// Inertia of the distal knuckle about joint 3, kg·mm². Chosen: ~10 g at ~24 mm.
+    pub inertia3_kg_mm2: f64,
+    /// Joint-2 viscous damping, N·mm·s/rad. Chosen: ~0.6 of critical for the spring.
+    pub damping2_n_mm_s_per_rad: f64,
+    /// Joint-3 viscous damping, N·mm·s/rad. Chosen: ~0.6 of critical for the spring.
+    pub damping3_n_mm_s_per_rad: f64,
+    /// Coefficient of restitution at the chamfer stops. Chosen: 0 (printed plastic
+    /// on plastic, inelastic).
+    pub stop_restitution: f64,
+}
+
+impl Default for JointDynamicsConfig {
+    fn default() -> Self {
+        Self {
+            spring_preload_deg: 120.0,
+            spring2_n_mm_per_rad: 10.0,
+            spring3_n_mm_per_rad: 10.0,
+            inertia2_kg_mm2: 60.0,
+            inertia3_kg_mm2: 6.0,
+            damping2_n_mm_s_per_rad: 1.0,
+            damping3_n_mm_s_per_rad: 0.3,
+            stop_restitution: 0.0,
+        }
+    }
+}
+
+/// The bending servo and its roller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServoConfig {
+    /// Roller radius, mm. Chosen: 8 mm: the 15 mm reel travel is 107° of roller
+    /// (a standard servo's range) and 1.5 N·m gives ~190 N of pull over three tendons.
+    pub roller_radius_mm: f64,
+    /// Stall torque at the output, N·mm. Chosen: 1500 N·mm (a 15 kg·cm hobby servo).
+    pub max_torque_n_mm: f64,
+    /// No-load output speed, rad/s. Chosen: 6 rad/s (0.17 s/60°, typical at 6 V).
+    pub max_speed_rad_s: f64,
+    /// Output torque per ampere, N·mm/A. Chosen: 600 (2.5 A at stall).
+    pub torque_per_amp_n_mm: f64,
+    /// Reflected output inertia (rotor × ratio² + roller), kg·mm². Chosen: 100.
+    pub inertia_kg_mm2: f64,
+    /// Output viscous friction, N·mm·s/rad; it alone stops a back-driven roller. Chosen: 2.
+    pub friction_n_mm_s_per_rad: f64,
+    /// Position-loop gain (commanded speed per position error), 1/s. Chosen: 40.
+    pub position_gain_per_s: f64,
+    /// Speed-loop gain, N·mm·s/rad. Chosen: 300 (3000 rad/s loop bandwidth), so the
+    /// torque saturates for speed errors above 5 rad/s, like a hobby servo.
+    pub speed_gain_n_mm_s_per_rad: f64,
+    /// Reel travel, mm of tendon (negative = paid out from rest). Chosen: −5…15 mm,
+    /// covering eq. 3's 9.35 mm full-bend stroke and a release margin.
+    pub reel_min_mm: f64,
+    /// Upper reel travel, mm.
+    pub reel_max_mm: f64,
+}
+
+impl Default for ServoConfig {
+    fn default() -> Self {
+        Self {
+            roller_radius_mm: 8.0,
+            max_torque_n_mm: 1500.0,
+            max_speed_rad_s: 6.0,
+            torque_per_amp_n_mm: 600.0,
+            inertia_kg_mm2: 100.0,
+            friction_n_mm_s_per_rad: 2.0,
+            position_gain_per_s: 40.0,
+            speed_gain_n_mm_s_per_rad: 300.0,
+            reel_min_mm: -5.0,
+            reel_max_mm: 15.0,
+        }
+    }
+}
+
+/// The rotation drive: DC motor, gearbox, external spur pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GearConfig {
+    /// Gearbox ratio (motor turns per gear-shaft turn). Chosen: 100:1.
+    pub gearbox_ratio: f64,
+    /// Spur pair ratio (1:1: both side fingers turn by the same angle, opposite ways).
+    pub spur_ratio: f64,
+    /// Motor torque constant, N·mm/A. Chosen: 10 (a 12 V, 6000 rpm can motor).
+    pub motor_torque_per_amp_n_mm: f64,
+    /// Gearbox efficiency. Chosen: 0.7.
+    pub efficiency: f64,
+    /// Motor no-load speed, rad/s. Chosen: 628 (6000 rpm) → 360°/s at the fingers.
+    pub motor_no_load_rad_s: f64,
+    /// Output-referred inertia, kg·mm². Chosen: 2000 (rotor 2·10⁻⁷ kg·m² × 100²).
+    pub inertia_kg_mm2: f64,
+    /// Position-loop gain, 1/s. Chosen: 30.
+    pub position_gain_per_s: f64,
+    /// Speed-loop gain, N·mm·s/rad. Chosen: 1000 (500 rad/s loop bandwidth), so the
+    /// torque saturates for speed errors above ~40°/s.
+    pub speed_gain_n_mm_s_per_rad: f64,
+}
+
+impl Default for GearConfig {
+    fn default() -> Self {
+        Self {
+            gearbox_ratio: 100.0,
+            spur_ratio: 1.0,
+            motor_torque_per_amp_n_mm: 10.0,
+            efficiency: 0.7,
+            motor_no_load_rad_s: 628.0,
+            inertia_kg_mm2: 2000.0,
+            position_gain_per_s: 30.0,
+            speed_gain_n_mm_s_per_rad: 1000.0,
+        }
+    }
+}
+
+/// The insertion stage (depth axis, along the hand axis).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StageConfig {
+    /// Travel, mm. Chosen: 0…200: the tips go 20 mm past the top of the viscera
+    /// (180 mm, §1.1) to close over the gullet.
+    pub depth_max_mm: f64,
+    /// Moving mass, kg. Chosen: 2 kg (hand + carriage).
+    pub mass_kg: f64,
+    /// Force per ampere, N/A. Chosen: 200 (lead-screw stepper/servo).
+    pub force_per_amp_n: f64,
+    /// Top speed of the axis itself, mm/s. Chosen: 200.
+    pub max_speed_mm_s: f64,
+    /// Position-loop gain, 1/s. Chosen: 20.
+    pub position_gain_per_s: f64,
+    /// Speed-loop gain, N·s/mm. Chosen: 5 (2500 rad/s loop bandwidth), so the force
+    /// saturates for speed errors above 40 mm/s at 1 A.
+    pub speed_gain_n_s_per_mm: f64,
+}
+
+impl Default for StageConfig {
+    fn default() -> Self {
+        Self {
+            depth_max_mm: 200.0,
+            mass_kg: 2.0,
+            force_per_amp_n: 200.0,
+            max_speed_mm_s: 200.0,
+            position_gain_per_s: 20.0,
+            speed_gain_n_s_per_mm: 5.0,
+        }
+    }
+}
+
+/// Knuckle shapes for clearance: capsules around the D-H segments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct KnuckleConfig {
+    /// Base (chassis) knuckle radius, mm. Chosen: 5 (10 mm wide).
+    pub base_radius_mm: f64,
+    /// Middle knuckle radius, mm. Chosen: 5.
+    pub middle_radius_mm: f64,
+    /// Distal knuckle radius, mm. Chosen: 4 (the pointed shell, averaged).
+    pub distal_radius_mm: f64,
+    /// Length from the tip within which distal–distal contact counts as the intended
+    /// tip contact, mm. Chosen: 8 (two distal radii).
+    pub tip_zone_mm: f64,
+    /// Penetration allowed for intended tip contact before it counts as interference,
+    /// mm. Chosen: 2 (shell and viscera compliance; more means the tips pass each other).
+    pub tip_penetration_max_mm: f64,
+}
+
+impl Default for KnuckleConfig {
+    fn default() -> Self {
+        Self {
+            base_radius_mm: 5.0,
+            middle_radius_mm: 5.0,
+            distal_radius_mm: 4.0,
+            tip_zone_mm: 8.0,
+            tip_penetration_max_mm: 2.0,
+        }
+    }
+}
+
+/// The carcass preset (Cherry Valley duck, §1.1, §2.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CarcassConfig {
+    /// Vent opening width, mm (§1.1); treated as a round opening on the hand axis.
+    pub vent_width_mm: f64,
+    /// Abdominal cavity width, mm (§1.1); treated as a cylinder on the hand axis.
+    pub cavity_width_mm: f64,
+    /// Vent to top of viscera, mm (§1.1).
+    pub vent_to_viscera_top_mm: f64,
+    /// Viscera ellipsoid semi-axes (x, y, z along the insertion axis), mm (§2.3).
+    pub viscera_semi_axes_mm: [f64; 3],
+    /// Hand-frame height of the vent plane at stage depth 0, mm. Chosen: 211 = L1+L2+L3,
+    /// so at depth 0 the straight fingertips just touch the vent plane.
+    pub vent_z_at_zero_depth_mm: f64,
+}
+
+impl Default for CarcassConfig {
+    fn default() -> Self {
+        Self {
+            vent_width_mm: 35.0,
+            cavity_width_mm: 73.0,
+            vent_to_viscera_top_mm: 180.0,
+            viscera_semi_axes_mm: [36.5, 36.5, 90.0],
+            vent_z_at_zero_depth_mm: 211.0,
+        }
+    }
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Longest internal sub-step, ns. Chosen: 200 µs (5 per 1 ms step): the stiffest
+    /// mode (distal joint on the tendon, ~3 krad/s at full bend) then has ω·dt ≈ 0.6,
+    /// inside semi-implicit Euler's limit (≈ 1.2 with that mode's damping), and the
+    /// servo's speed loop (3000 rad/s) 0.6.
+    pub max_substep_ns: u64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            max_substep_ns: 200_000,
+        }
+    }
+}
+
+/// The whole twin's parameters.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TwinConfig {
+    /// Finger links and joint ranges.
+    pub finger: FingerConfig,
+    /// Finger placement on the base.
+    pub mount: MountConfig,
+    /// Tendon geometry and mechanics.
+    pub tendon: TendonConfig,
+    /// Springs, inertia, damping, stops.
+    pub joints: JointDynamicsConfig,
+    /// Bending servo.
+    pub servo: ServoConfig,
+    /// Rotation drive.
+    pub gear: GearConfig,
+    /// Insertion stage.
+    pub stage: StageConfig,
+    /// Knuckle capsules.
+    pub knuckles: KnuckleConfig,
+    /// Carcass preset.
+    pub carcass: CarcassConfig,
+    /// Integration.
+    pub sim: SimConfig,
+}
+
+fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            field,
+            reason: format!("must be a positive number, got {v}"),
+        })
+    }
+}
+
+fn range(field: &'static str, r: &JointRange) -> Result<(), ConfigError> {
+    if r.min_deg.is_finite() && r.max_deg.is_finite() && r.min_deg < r.max_deg {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            field,
+            reason: format!("needs min_deg < max_deg, got {} … {}", r.min_deg, r.max_deg),
+        })
+    }
+}
+
+impl TwinConfig {
+    /// Parses YAML (a superset of JSON) and validates.
+    pub fn from_yaml_str(text: &str, path_for_errors: &str) -> Result<Self, ConfigError> {
+        let cfg: Self = serde_saphyr::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path_for_errors.to_owned(),
+            message: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads a YAML or JSON file. This is the only I/O in the model, kept for the CLI edge.
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: shown.clone(),
+            source,
+        })?;
+        if path.extension().is_some_and(|e| e == "json") {
+            let cfg: Self = serde_json::from_str(&text).map_err(|e| ConfigError::Parse {
+                path: shown,
+                message: e.to_string(),
+            })?;
+            cfg.validate()?;
+            Ok(cfg)
+        } else {
+            Self::from_yaml_str(&text, &shown)
+        }
+    }
+
+    /// Checks what the equations need (positive lengths, ordered ranges, rest posture
+    /// inside the ranges).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let f = &self.finger;
+        positive("finger.l1_mm", f.l1_mm)?;
+        positive("finger.l2_mm", f.l2_mm)?;
+        positive("finger.l3_mm", f.l3_mm)?;
+        range("finger.theta1_deg", &f.theta1_deg)?;
+        range("finger.theta2_deg", &f.theta2_deg)?;
+        range("finger.theta3_deg", &f.theta3_deg)?;
+        if !(self.mount.radius_mm.is_finite() && self.mount.radius_mm >= 0.0) {
+            return Err(ConfigError::Invalid {
+                field: "mount.radius_mm",
+                reason: format!("must be a distance ≥ 0, got {}", self.mount.radius_mm),
+            });
+        }
+        positive("knuckles.base_radius_mm", self.knuckles.base_radius_mm)?;
+        positive("knuckles.middle_radius_mm", self.knuckles.middle_radius_mm)?;
+        positive("knuckles.distal_radius_mm", self.knuckles.distal_radius_mm)?;
+        positive("tendon.a1_mm", self.tendon.a1_mm)?;
+        positive("tendon.a2_mm", self.tendon.a2_mm)?;
+        positive("tendon.pin_radius_mm", self.tendon.pin_radius_mm)?;
+        positive("tendon.stiffness_n_per_mm", self.tendon.stiffness_n_per_mm)?;
+        positive("tendon.min_lever_arm_mm", self.tendon.min_lever_arm_mm)?;
+        positive("joints.inertia2_kg_mm2", self.joints.inertia2_kg_mm2)?;
+        positive("joints.inertia3_kg_mm2", self.joints.inertia3_kg_mm2)?;
+        positive("servo.roller_radius_mm", self.servo.roller_radius_mm)?;
+        positive("servo.inertia_kg_mm2", self.servo.inertia_kg_mm2)?;
+        positive("servo.torque_per_amp_n_mm", self.servo.torque_per_amp_n_mm)?;
+        positive("gear.inertia_kg_mm2", self.gear.inertia_kg_mm2)?;
+        positive("gear.gearbox_ratio", self.gear.gearbox_ratio)?;
+        positive("gear.spur_ratio", self.gear.spur_ratio)?;
+        positive("stage.mass_kg", self.stage.mass_kg)?;
+        positive("stage.depth_max_mm", self.stage.depth_max_mm)?;
+        positive("carcass.vent_width_mm", self.carcass.vent_width_mm)?;
+        positive("carcass.cavity_width_mm", self.carcass.cavity_width_mm)?;
+        if self.sim.max_substep_ns == 0 {
+            return Err(ConfigError::Invalid {
+                field: "sim.max_substep_ns",
+                reason: "must be at least 1 ns".into(),
+            });
+        }
+        if !(0.0..=1.0).contains(&self.joints.stop_restitution) {
+            return Err(ConfigError::Invalid {
+                field: "joints.stop_restitution",
+                reason: format!("must be within 0…1, got {}", self.joints.stop_restitution),
+            });
+        }
+        if self.servo.reel_min_mm > 0.0 || self.servo.reel_max_mm <= 0.0 {
+            return Err(ConfigError::Invalid {
+                field: "servo.reel_min_mm",
+                reason: "the reel travel must contain 0 (the rest posture)".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The rest posture (D-H θ2, θ3): outward against both upper chamfer stops, where
+    /// the preloaded springs hold it.
+    pub fn rest_theta23_deg(&self) -> [f64; 2] {
+        [
+            self.finger.theta2_deg.max_deg,
+            self.finger.theta3_deg.max_deg,
+        ]
+    }
+}

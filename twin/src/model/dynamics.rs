@@ -1,0 +1,587 @@
+//! The plant: servo + roller + three tendons + sprung fingers, the gear drive, the stage.
+//!
+//! Integrated by semi-implicit (symplectic) Euler at sub-steps of at most
+//! `sim.max_substep_ns`; [`Plant::step`] may be called with any `dt`.
+//!
+//! # Finger joints (θ2, θ3 of each finger, D-H, rad)
+//! `I_j·θ̈_j = τ_tendon,j + τ_spring,j − c_j·θ̇_j`, with a diagonal inertia (the knuckles
+//! are light and slow against the tendon; the coupling inertia is neglected), no gravity
+//! (the hand's orientation is the robot's business).
+//! - spring: `τ_spring,j = k_j·(preload + θ_rest,j − θ_j)`, pushing toward the rest
+//!   posture, which is the upper chamfer stop of both joints.
+//! - tendon: tension `T = max(0, k_t·e + c_t·ė)` while the stretch
+//!   `e = reel − stroke(θ) − slack` is positive, else 0 (a tendon cannot push);
+//!   `τ_tendon,j = −T·max(−∂S/∂θ_j, r_min)` (see `TendonConfig::min_lever_arm_mm`).
+//! - chamfer stops: after each sub-step a joint beyond its range is put back on the
+//!   limit and its speed reversed × restitution (0 by default: inelastic). The stops
+//!   are therefore never exceeded, by construction.
+//!
+//! # Servo (one roller, three tendons)
+//! A position servo: commanded speed `clamp(k_p·error, ±speed limit)`, torque
+//! `clamp(k_v·(ω_cmd − ω), ±min(τ_max, k_t·I_limit))`, `J·ω̇ = τ − R·ΣT − b·ω`. Disabled it
+//! gives no torque: the springs pull the fingers back to rest and the tensions
+//! back-drive the roller until friction stops it.
+//!
+//! # Gear drive and stage
+//! The same cascade for the side fingers' gear angle γ (θ1 = ±γ) and the stage depth.
+//! Disabled, the gear drive holds by gearbox friction (a 100:1 gearbox is not
+//! back-drivable by the side fingers' negligible load) and the stage holds by its brake.
+//!
+//! # Faults
+//! [`PlantFaults`]: a stalled drive is locked where it is (its current then rises to the
+//! limit as the loop winds up); tendon slack adds free length; a broken tendon carries
+//! no tension.
+
+use super::config::TwinConfig;
+use super::geometry::{Clearances, HandGeometry};
+use super::kinematics::HandKinematics;
+use super::tendon::TendonModel;
+use crate::time::{DurationNs, TimeNs};
+use serde::Serialize;
+
+/// The command to one drive.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DriveInput {
+    /// Whether the drive is powered.
+    pub enabled: bool,
+    /// Target: servo = stroke in mm (reeled in, +); gear = side-finger θ1 in deg;
+    /// stage = depth in mm.
+    pub target: f64,
+    /// Speed limit in target units per second (mm/s, deg/s, mm/s); capped by the drive.
+    pub speed_limit: f64,
+    /// Current limit, A.
+    pub current_limit_a: f64,
+}
+
+/// Commands to all drives for one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantInputs {
+    /// Bending servo.
+    pub servo: DriveInput,
+    /// Rotation (gear) motor.
+    pub gear: DriveInput,
+    /// Insertion stage.
+    pub stage: DriveInput,
+}
+
+/// Injected faults.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantFaults {
+    /// The servo output is mechanically locked.
+    pub servo_stall: bool,
+    /// Extra free tendon length per finger, mm (a slipped anchor or stretched wire).
+    pub tendon_slack_mm: [f64; 3],
+    /// The tendon of a finger is broken.
+    pub tendon_broken: [bool; 3],
+    /// The gear train is jammed.
+    pub gear_stall: bool,
+    /// The stage is jammed.
+    pub stage_stall: bool,
+}
+
+/// What a drive reports.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct DriveReading {
+    /// Position: servo reel in mm of tendon (+ = reeled in); gear γ in deg; stage mm.
+    pub position: f64,
+    /// Speed in position units per second.
+    pub speed: f64,
+    /// Motor current, A (signed with the torque).
+    pub current_a: f64,
+    /// Powered.
+    pub enabled: bool,
+    /// Locked by a fault, or pushing at its torque limit without moving.
+    pub stalled: bool,
+}
+
+/// One finger's state.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct FingerState {
+    /// θ1, θ2, θ3 (D-H), deg.
+    pub theta_deg: [f64; 3],
+    /// θ̇2, θ̇3, deg/s.
+    pub omega_deg_s: [f64; 2],
+    /// Stroke of the pose (eq. 3, reeled-in convention), mm.
+    pub stroke_mm: f64,
+    /// Tendon tension, N.
+    pub tension_n: f64,
+    /// Whether θ2, θ3 sit on a chamfer stop.
+    pub at_stop: [bool; 2],
+}
+
+/// Stored energy, N·mm (= mJ).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Energy {
+    /// Torsion springs (from their free angle, so including the preload).
+    pub spring_n_mm: f64,
+    /// Elastic tendon stretch.
+    pub tendon_n_mm: f64,
+    /// Kinetic energy of joints, roller, gear train and stage.
+    pub kinetic_n_mm: f64,
+}
+
+impl Energy {
+    /// Sum.
+    pub fn total_n_mm(&self) -> f64 {
+        self.spring_n_mm + self.tendon_n_mm + self.kinetic_n_mm
+    }
+}
+
+/// Everything observable about the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlantState {
+    /// Simulated time since [`Plant::new`].
+    #[serde(serialize_with = "ser_time")]
+    pub time: TimeNs,
+    /// Middle, left, right.
+    pub fingers: [FingerState; 3],
+    /// Bending servo.
+    pub servo: DriveReading,
+    /// Gear motor (position = γ, the left finger's θ1).
+    pub gear: DriveReading,
+    /// Insertion stage.
+    pub stage: DriveReading,
+    /// Clearances at the end of the step.
+    pub clearances: Clearances,
+    /// Stored energy.
+    pub energy: Energy,
+}
+
+fn ser_time<S: serde::Serializer>(t: &TimeNs, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_u64(t.0)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Joint {
+    theta_rad: f64,
+    omega_rad_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Axis {
+    pos: f64,
+    vel: f64,
+    effort: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Params {
+    k_spring: [f64; 2],
+    preload_rad: f64,
+    rest_rad: [f64; 2],
+    inertia: [f64; 2],
+    damping: [f64; 2],
+    lim_lo: [f64; 2],
+    lim_hi: [f64; 2],
+    restitution: f64,
+    k_t: f64,
+    c_t: f64,
+    min_arm: f64,
+    roller_r: f64,
+    servo_j: f64,
+    servo_b: f64,
+    servo_tmax: f64,
+    servo_wmax: f64,
+    servo_kt: f64,
+    servo_kp: f64,
+    servo_kv: f64,
+    reel_lo: f64,
+    reel_hi: f64,
+    gear_j: f64,
+    gear_kt_out: f64,
+    gear_wmax_deg_s: f64,
+    gear_kp: f64,
+    gear_kv: f64,
+    gear_lo_deg: f64,
+    gear_hi_deg: f64,
+    stage_m: f64,
+    stage_kf: f64,
+    stage_vmax: f64,
+    stage_kp: f64,
+    stage_kv: f64,
+    stage_max: f64,
+    max_substep_ns: u64,
+}
+
+/// The steppable plant. Pure and deterministic: same config, inputs and faults give
+/// bit-identical states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    p: Params,
+    tendon: TendonModel,
+    geometry: HandGeometry,
+    joints: [[Joint; 2]; 3],
+    tension_n: [f64; 3],
+    servo: Axis,
+    gear: Axis,
+    stage: Axis,
+    faults: PlantFaults,
+    last_inputs: PlantInputs,
+    state: PlantState,
+}
+
+const KG_MM2_TO_N_MM_S2: f64 = 1e-3;
+const KG_TO_N_S2_PER_MM: f64 = 1e-3;
+
+fn loop_effort(enabled: bool, err: f64, kp: f64, v_cap: f64, vel: f64, kv: f64, e_max: f64) -> f64 {
+    if !enabled {
+        return 0.0;
+    }
+    let v_cmd = (kp * err).clamp(-v_cap, v_cap);
+    (kv * (v_cmd - vel)).clamp(-e_max, e_max)
+}
+
+impl Plant {
+    /// At rest: fingers on their rest stops, tendons just taut, gear at 0 (side fingers'
+    /// bending planes through the hand axis), stage at depth 0. The configuration must
+    /// have passed [`TwinConfig::validate`].
+    pub fn new(cfg: &TwinConfig) -> Self {
+        let j = &cfg.joints;
+        let f = &cfg.finger;
+        let s = &cfg.servo;
+        let g = &cfg.gear;
+        let st = &cfg.stage;
+        let rest = cfg.rest_theta23_deg().map(f64::to_radians);
+        let gear_lo_deg = f.theta1_deg.min_deg.max(-f.theta1_deg.max_deg);
+        let gear_hi_deg = f.theta1_deg.max_deg.min(-f.theta1_deg.min_deg);
+        let p = Params {
+            k_spring: [j.spring2_n_mm_per_rad, j.spring3_n_mm_per_rad],
+            preload_rad: j.spring_preload_deg.to_radians(),
+            rest_rad: rest,
+            inertia: [
+                j.inertia2_kg_mm2 * KG_MM2_TO_N_MM_S2,
+                j.inertia3_kg_mm2 * KG_MM2_TO_N_MM_S2,
+            ],
+            damping: [j.damping2_n_mm_s_per_rad, j.damping3_n_mm_s_per_rad],
+            lim_lo: [
+                f.theta2_deg.min_deg.to_radians(),
+                f.theta3_deg.min_deg.to_radians(),
+            ],
+            lim_hi: [
+                f.theta2_deg.max_deg.to_radians(),
+                f.theta3_deg.max_deg.to_radians(),
+            ],
+            restitution: j.stop_restitution,
+            k_t: cfg.tendon.stiffness_n_per_mm,
+            c_t: cfg.tendon.damping_n_s_per_mm,
+            min_arm: cfg.tendon.min_lever_arm_mm,
+            roller_r: s.roller_radius_mm,
+            servo_j: s.inertia_kg_mm2 * KG_MM2_TO_N_MM_S2,
+            servo_b: s.friction_n_mm_s_per_rad,
+            servo_tmax: s.max_torque_n_mm,
+            servo_wmax: s.max_speed_rad_s,
+            servo_kt: s.torque_per_amp_n_mm,
+            servo_kp: s.position_gain_per_s,
+            servo_kv: s.speed_gain_n_mm_s_per_rad,
+            reel_lo: s.reel_min_mm,
+            reel_hi: s.reel_max_mm,
+            gear_j: g.inertia_kg_mm2 * KG_MM2_TO_N_MM_S2,
+            gear_kt_out: g.motor_torque_per_amp_n_mm * g.gearbox_ratio * g.efficiency
+                / g.spur_ratio,
+            gear_wmax_deg_s: (g.motor_no_load_rad_s / (g.gearbox_ratio * g.spur_ratio))
+                .to_degrees(),
+            gear_kp: g.position_gain_per_s,
+            gear_kv: g.speed_gain_n_mm_s_per_rad,
+            gear_lo_deg,
+            gear_hi_deg,
+            stage_m: st.mass_kg * KG_TO_N_S2_PER_MM,
+            stage_kf: st.force_per_amp_n,
+            stage_vmax: st.max_speed_mm_s,
+            stage_kp: st.position_gain_per_s,
+            stage_kv: st.speed_gain_n_s_per_mm,
+            stage_max: st.depth_max_mm,
+            max_substep_ns: cfg.sim.max_substep_ns,
+        };
+        let joint = |k| Joint {
+            theta_rad: rest[k],
+            omega_rad_s: 0.0,
+        };
+        let geometry = HandGeometry::new(cfg);
+        let axis = Axis {
+            pos: 0.0,
+            vel: 0.0,
+            effort: 0.0,
+        };
+        let mut plant = Self {
+            p,
+            tendon: TendonModel::new(cfg),
+            geometry,
+            joints: [[joint(0), joint(1)]; 3],
+            tension_n: [0.0; 3],
+            servo: axis,
+            gear: axis,
+            stage: axis,
+            faults: PlantFaults::default(),
+            last_inputs: PlantInputs::default(),
+            state: PlantState {
+                time: TimeNs::ZERO,
+                fingers: [FingerState::default(); 3],
+                servo: DriveReading::default(),
+                gear: DriveReading::default(),
+                stage: DriveReading::default(),
+                clearances: HandGeometry::new(cfg).clearances(&[[0.0, 100.0, 0.0]; 3], 0.0),
+                energy: Energy::default(),
+            },
+        };
+        plant.refresh_state();
+        plant
+    }
+
+    /// The state after the last step.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// Replaces the injected faults (from the next step on).
+    pub fn set_faults(&mut self, faults: PlantFaults) {
+        self.faults = faults;
+    }
+
+    /// The faults in force.
+    pub fn faults(&self) -> &PlantFaults {
+        &self.faults
+    }
+
+    /// The hand geometry (for clearance queries on other poses).
+    pub fn geometry(&self) -> &HandGeometry {
+        &self.geometry
+    }
+
+    /// Advances by `dt` under `inputs`, in equal sub-steps no longer than the configured
+    /// maximum; clearances and readings are refreshed once, at the end.
+    pub fn step(&mut self, dt: DurationNs, inputs: &PlantInputs) {
+        if dt.0 == 0 {
+            return;
+        }
+        let n = dt.0.div_ceil(self.p.max_substep_ns);
+        let h = dt.as_secs_f64() / n as f64;
+        for _ in 0..n {
+            self.substep(h, inputs);
+        }
+        self.last_inputs = *inputs;
+        self.state.time += dt;
+        self.refresh_state();
+    }
+
+    fn substep(&mut self, h: f64, inp: &PlantInputs) {
+        let p = &self.p;
+        let reel = p.roller_r * self.servo.pos;
+        let reel_rate = p.roller_r * self.servo.vel;
+        let mut load_n_mm = 0.0;
+        for f in 0..3 {
+            let [j2, j3] = self.joints[f];
+            let u = core::f64::consts::FRAC_PI_2 - j2.theta_rad;
+            let v = -j3.theta_rad;
+            let (stroke, g) = self.tendon.stroke_and_gradient_rad(u, v);
+            let stretch = reel - stroke - self.faults.tendon_slack_mm[f];
+            let t = if self.faults.tendon_broken[f] || stretch <= 0.0 {
+                0.0
+            } else {
+                let rate = reel_rate - g[0] * j2.omega_rad_s - g[1] * j3.omega_rad_s;
+                (p.k_t * stretch + p.c_t * rate).max(0.0)
+            };
+            self.tension_n[f] = t;
+            load_n_mm += t * p.roller_r;
+            for (k, joint) in self.joints[f].iter_mut().enumerate() {
+                let arm = (-g[k]).max(p.min_arm);
+                let spring = p.k_spring[k] * (p.preload_rad + p.rest_rad[k] - joint.theta_rad);
+                let tau = -t * arm + spring - p.damping[k] * joint.omega_rad_s;
+                joint.omega_rad_s += h * tau / p.inertia[k];
+                joint.theta_rad += h * joint.omega_rad_s;
+                if joint.theta_rad > p.lim_hi[k] {
+                    joint.theta_rad = p.lim_hi[k];
+                    if joint.omega_rad_s > 0.0 {
+                        joint.omega_rad_s *= -p.restitution;
+                    }
+                } else if joint.theta_rad < p.lim_lo[k] {
+                    joint.theta_rad = p.lim_lo[k];
+                    if joint.omega_rad_s < 0.0 {
+                        joint.omega_rad_s *= -p.restitution;
+                    }
+                }
+            }
+        }
+
+        let si = &inp.servo;
+        let tmax = p.servo_tmax.min(p.servo_kt * si.current_limit_a.max(0.0));
+        let target = si.target.clamp(p.reel_lo, p.reel_hi);
+        let w_cap = (si.speed_limit.max(0.0) / p.roller_r).min(p.servo_wmax);
+        self.servo.effort = loop_effort(
+            si.enabled,
+            (target - reel) / p.roller_r,
+            p.servo_kp,
+            w_cap,
+            self.servo.vel,
+            p.servo_kv,
+            tmax,
+        );
+        if self.faults.servo_stall {
+            self.servo.vel = 0.0;
+        } else {
+            let acc = (self.servo.effort - load_n_mm - p.servo_b * self.servo.vel) / p.servo_j;
+            self.servo.vel += h * acc;
+            self.servo.pos += h * self.servo.vel;
+            let (lo, hi) = (p.reel_lo / p.roller_r, p.reel_hi / p.roller_r);
+            if self.servo.pos > hi {
+                self.servo.pos = hi;
+                self.servo.vel = self.servo.vel.min(0.0);
+            } else if self.servo.pos < lo {
+                self.servo.pos = lo;
+                self.servo.vel = self.servo.vel.max(0.0);
+            }
+        }
+
+        let gi = &inp.gear;
+        let tmax = p.gear_kt_out * gi.current_limit_a.max(0.0);
+        let target = gi.target.clamp(p.gear_lo_deg, p.gear_hi_deg);
+        let w_cap = gi.speed_limit.max(0.0).min(p.gear_wmax_deg_s).to_radians();
+        self.gear.effort = loop_effort(
+            gi.enabled,
+            (target - self.gear.pos).to_radians(),
+            p.gear_kp,
+            w_cap,
+            self.gear.vel.to_radians(),
+            p.gear_kv,
+            tmax,
+        );
+        if self.faults.gear_stall || !gi.enabled {
+            self.gear.vel = 0.0;
+        } else {
+            let acc_deg = (self.gear.effort / p.gear_j).to_degrees();
+            self.gear.vel += h * acc_deg;
+            self.gear.pos += h * self.gear.vel;
+            if self.gear.pos > p.gear_hi_deg {
+                self.gear.pos = p.gear_hi_deg;
+                self.gear.vel = self.gear.vel.min(0.0);
+            } else if self.gear.pos < p.gear_lo_deg {
+                self.gear.pos = p.gear_lo_deg;
+                self.gear.vel = self.gear.vel.max(0.0);
+            }
+        }
+
+        let sti = &inp.stage;
+        let fmax = p.stage_kf * sti.current_limit_a.max(0.0);
+        let target = sti.target.clamp(0.0, p.stage_max);
+        let v_cap = sti.speed_limit.max(0.0).min(p.stage_vmax);
+        self.stage.effort = loop_effort(
+            sti.enabled,
+            target - self.stage.pos,
+            p.stage_kp,
+            v_cap,
+            self.stage.vel,
+            p.stage_kv,
+            fmax,
+        );
+        if self.faults.stage_stall || !sti.enabled {
+            self.stage.vel = 0.0;
+        } else {
+            self.stage.vel += h * self.stage.effort / p.stage_m;
+            self.stage.pos += h * self.stage.vel;
+            if self.stage.pos > p.stage_max {
+                self.stage.pos = p.stage_max;
+                self.stage.vel = self.stage.vel.min(0.0);
+            } else if self.stage.pos < 0.0 {
+                self.stage.pos = 0.0;
+                self.stage.vel = self.stage.vel.max(0.0);
+            }
+        }
+    }
+
+    fn refresh_state(&mut self) {
+        let p = &self.p;
+        let theta1 = HandKinematics::theta1_deg_for_gear(self.gear.pos);
+        let mut spring = 0.0;
+        let mut tendon_e = 0.0;
+        let mut kinetic = 0.0;
+        let reel = p.roller_r * self.servo.pos;
+        let mut thetas = [[0.0; 3]; 3];
+        for f in 0..3 {
+            let [j2, j3] = self.joints[f];
+            let stroke = self
+                .tendon
+                .stroke_rad(core::f64::consts::FRAC_PI_2 - j2.theta_rad, -j3.theta_rad);
+            let stretch = reel - stroke - self.faults.tendon_slack_mm[f];
+            if stretch > 0.0 && !self.faults.tendon_broken[f] {
+                tendon_e += 0.5 * p.k_t * stretch * stretch;
+            }
+            for (k, j) in self.joints[f].iter().enumerate() {
+                let wind = p.preload_rad + p.rest_rad[k] - j.theta_rad;
+                spring += 0.5 * p.k_spring[k] * wind * wind;
+                kinetic += 0.5 * p.inertia[k] * j.omega_rad_s * j.omega_rad_s;
+            }
+            thetas[f] = [
+                theta1[f],
+                j2.theta_rad.to_degrees(),
+                j3.theta_rad.to_degrees(),
+            ];
+            self.state.fingers[f] = FingerState {
+                theta_deg: thetas[f],
+                omega_deg_s: [j2.omega_rad_s.to_degrees(), j3.omega_rad_s.to_degrees()],
+                stroke_mm: stroke,
+                tension_n: self.tension_n[f],
+                at_stop: [0, 1].map(|k| {
+                    let t = self.joints[f][k].theta_rad;
+                    t <= p.lim_lo[k] || t >= p.lim_hi[k]
+                }),
+            };
+        }
+        let gear_w = self.gear.vel.to_radians();
+        kinetic += 0.5 * p.servo_j * self.servo.vel * self.servo.vel
+            + 0.5 * p.gear_j * gear_w * gear_w
+            + 0.5 * p.stage_m * self.stage.vel * self.stage.vel;
+        self.state.energy = Energy {
+            spring_n_mm: spring,
+            tendon_n_mm: tendon_e,
+            kinetic_n_mm: kinetic,
+        };
+        let inp = &self.last_inputs;
+        let stalled = |fault: bool, en: bool, effort: f64, emax: f64, vel: f64| {
+            fault || (en && emax > 0.0 && effort.abs() >= 0.999 * emax && vel.abs() < 1e-3)
+        };
+        let s_tmax = p
+            .servo_tmax
+            .min(p.servo_kt * inp.servo.current_limit_a.max(0.0));
+        self.state.servo = DriveReading {
+            position: reel,
+            speed: p.roller_r * self.servo.vel,
+            current_a: self.servo.effort / p.servo_kt,
+            enabled: inp.servo.enabled,
+            stalled: stalled(
+                self.faults.servo_stall,
+                inp.servo.enabled,
+                self.servo.effort,
+                s_tmax,
+                self.servo.vel,
+            ),
+        };
+        let g_tmax = p.gear_kt_out * inp.gear.current_limit_a.max(0.0);
+        self.state.gear = DriveReading {
+            position: self.gear.pos,
+            speed: self.gear.vel,
+            current_a: self.gear.effort / p.gear_kt_out,
+            enabled: inp.gear.enabled,
+            stalled: stalled(
+                self.faults.gear_stall,
+                inp.gear.enabled,
+                self.gear.effort,
+                g_tmax,
+                self.gear.vel,
+            ),
+        };
+        let fmax = p.stage_kf * inp.stage.current_limit_a.max(0.0);
+        self.state.stage = DriveReading {
+            position: self.stage.pos,
+            speed: self.stage.vel,
+            current_a: self.stage.effort / p.stage_kf,
+            enabled: inp.stage.enabled,
+            stalled: stalled(
+                self.faults.stage_stall,
+                inp.stage.enabled,
+                self.stage.effort,
+                fmax,
+                self.stage.vel,
+            ),
+        };
+        self.state.clearances = self.geometry.clearances(&thetas, self.stage.pos);
+    }
+}

@@ -1,0 +1,308 @@
+//! Knuckle capsules and clearances, for simulated and for measured angles.
+//!
+//! Each finger is three capsules around its D-H segments: base (frame 0 → joint 2),
+//! middle (joint 2 → joint 3), distal (joint 3 → tip), radii from
+//! [`KnuckleConfig`](super::config::KnuckleConfig). Capsule–capsule clearance is the exact
+//! segment–segment distance minus both radii (no iterative solver on the hot path).
+//!
+//! # Intended tip contact vs interference
+//! Closing the hand is meant to bring the three tips together. A distal–distal contact
+//! whose closest points both lie within `tip_zone_mm` of the two tips is *tip contact*:
+//! it is reported in [`Clearances::tip_gap_mm`] and becomes interference only once the
+//! penetration exceeds `tip_penetration_max_mm` (the tips would have to pass through each
+//! other). Every other overlap between knuckles of different fingers is interference.
+//!
+//! # Carcass
+//! Carcass frame: z along the insertion axis, the vent plane at z = 0, the cavity at
+//! z > 0. A hand-frame point is at carcass z = z_hand + depth − `vent_z_at_zero_depth_mm`.
+//! The vent is a round opening of the configured width on the axis; the cavity a
+//! cylinder of the configured width. For the vent, the clearance is taken where each
+//! segment axis crosses the vent plane (the capsule's rounded end is not counted); for
+//! the cavity, the farthest point of the segment's inserted part (radial distance is
+//! convex along a segment, so an end of the clipped part is the farthest).
+
+use super::config::TwinConfig;
+use super::kinematics::HandKinematics;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// Closest points of segments `p1–q1` and `p2–q2`: (distance, s, t) with the points at
+/// `p1 + s·(q1−p1)` and `p2 + t·(q2−p2)`, s, t ∈ [0, 1]. Exact up to round-off;
+/// degenerate (zero-length) segments are handled.
+pub fn segment_distance(
+    p1: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    q2: &Vector3<f64>,
+) -> (f64, f64, f64) {
+    let a = |v: &Vector3<f64>| [v.x, v.y, v.z];
+    segment_distance_array(&a(p1), &a(q1), &a(p2), &a(q2))
+}
+
+#[inline(always)]
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn lerp(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
+    [
+        a[0] + (b[0] - a[0]) * t,
+        a[1] + (b[1] - a[1]) * t,
+        a[2] + (b[2] - a[2]) * t,
+    ]
+}
+
+/// [`segment_distance`] on plain arrays (Ericson, *Real-Time Collision Detection* §5.1.9).
+pub fn segment_distance_array(
+    p1: &[f64; 3],
+    q1: &[f64; 3],
+    p2: &[f64; 3],
+    q2: &[f64; 3],
+) -> (f64, f64, f64) {
+    const EPS: f64 = 1e-18;
+    let d1 = sub(q1, p1);
+    let d2 = sub(q2, p2);
+    let r = sub(p1, p2);
+    let a = dot(&d1, &d1);
+    let e = dot(&d2, &d2);
+    let f = dot(&d2, &r);
+    let (s, t);
+    if a <= EPS && e <= EPS {
+        s = 0.0;
+        t = 0.0;
+    } else if a <= EPS {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = dot(&d1, &r);
+        if e <= EPS {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = dot(&d1, &d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > EPS * a * e {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    let g = sub(&lerp(p1, q1, s), &lerp(p2, q2, t));
+    (dot(&g, &g).sqrt(), s, t)
+}
+
+/// A capsule: a segment with a radius, mm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Capsule {
+    /// One end of the axis.
+    pub a: Vector3<f64>,
+    /// The other end.
+    pub b: Vector3<f64>,
+    /// Radius.
+    pub radius_mm: f64,
+}
+
+impl Capsule {
+    /// Surface-to-surface clearance (negative = overlap depth).
+    pub fn clearance_mm(&self, other: &Capsule) -> f64 {
+        segment_distance(&self.a, &self.b, &other.a, &other.b).0 - self.radius_mm - other.radius_mm
+    }
+}
+
+/// Knuckle names, in chain order.
+pub const KNUCKLES: [&str; 3] = ["base", "middle", "distal"];
+
+/// What the hand clears, at one pose and depth. All in mm; negative = overlap.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Clearances {
+    /// Smallest clearance between knuckles of different fingers, intended tip contact
+    /// excluded.
+    pub finger_finger_mm: f64,
+    /// The finger indices of that pair.
+    pub finger_pair: [usize; 2],
+    /// The knuckle indices (0 base, 1 middle, 2 distal) of that pair.
+    pub knuckle_pair: [usize; 2],
+    /// Smallest tip-to-tip clearance (distance of the tip points minus two distal radii).
+    pub tip_gap_mm: f64,
+    /// Deepest tip-contact penetration found among distal pairs classified as tip contact
+    /// (0 when none overlap).
+    pub tip_penetration_mm: f64,
+    /// Clearance to the vent rim where the hand crosses the vent plane; `None` when no
+    /// part of the hand is in the vent plane.
+    pub vent_mm: Option<f64>,
+    /// Clearance to the cavity wall of the inserted part; `None` before insertion.
+    pub cavity_mm: Option<f64>,
+    /// True when knuckles of different fingers interfere (see module docs).
+    pub interference: bool,
+}
+
+/// Precomputed hand geometry for repeated clearance queries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandGeometry {
+    kin: HandKinematics,
+    radii_mm: [f64; 3],
+    l3_mm: f64,
+    tip_zone_mm: f64,
+    tip_penetration_max_mm: f64,
+    vent_radius_mm: f64,
+    cavity_radius_mm: f64,
+    vent_z0_mm: f64,
+    /// Base–base clearance per finger pair: the chassis never move.
+    base_base_mm: [f64; 3],
+}
+
+const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+
+impl HandGeometry {
+    /// From the configuration.
+    pub fn new(cfg: &TwinConfig) -> Self {
+        let k = &cfg.knuckles;
+        let kin = HandKinematics::new(cfg);
+        let pts = kin.chain_points_hand_array_mm(&[[0.0, 90.0, 0.0]; 3]);
+        let base_base_mm = PAIRS.map(|(i, j)| {
+            segment_distance_array(&pts[i][0], &pts[i][1], &pts[j][0], &pts[j][1]).0
+                - 2.0 * k.base_radius_mm
+        });
+        Self {
+            kin,
+            base_base_mm,
+            radii_mm: [k.base_radius_mm, k.middle_radius_mm, k.distal_radius_mm],
+            l3_mm: cfg.finger.l3_mm,
+            tip_zone_mm: k.tip_zone_mm,
+            tip_penetration_max_mm: k.tip_penetration_max_mm,
+            vent_radius_mm: cfg.carcass.vent_width_mm / 2.0,
+            cavity_radius_mm: cfg.carcass.cavity_width_mm / 2.0,
+            vent_z0_mm: cfg.carcass.vent_z_at_zero_depth_mm,
+        }
+    }
+
+    /// The hand kinematics this geometry uses.
+    pub fn kinematics(&self) -> &HandKinematics {
+        &self.kin
+    }
+
+    /// The nine capsules in the hand frame, `[finger][knuckle]`.
+    pub fn capsules(&self, fingers_theta_deg: &[[f64; 3]; 3]) -> [[Capsule; 3]; 3] {
+        let pts = self.kin.chain_points_hand_mm(fingers_theta_deg);
+        core::array::from_fn(|f| {
+            core::array::from_fn(|k| Capsule {
+                a: pts[f][k],
+                b: pts[f][k + 1],
+                radius_mm: self.radii_mm[k],
+            })
+        })
+    }
+
+    /// All clearances at a pose (per-finger θ1, θ2, θ3 in D-H degrees) and stage depth.
+    pub fn clearances(&self, fingers_theta_deg: &[[f64; 3]; 3], depth_mm: f64) -> Clearances {
+        let pts = self.kin.chain_points_hand_array_mm(fingers_theta_deg);
+        let r = self.radii_mm;
+        let mut out = Clearances {
+            finger_finger_mm: f64::INFINITY,
+            finger_pair: [0, 0],
+            knuckle_pair: [0, 0],
+            tip_gap_mm: f64::INFINITY,
+            tip_penetration_mm: 0.0,
+            vent_mm: None,
+            cavity_mm: None,
+            interference: false,
+        };
+        for (p, &(i, j)) in PAIRS.iter().enumerate() {
+            if self.base_base_mm[p] < out.finger_finger_mm {
+                out.finger_finger_mm = self.base_base_mm[p];
+                out.finger_pair = [i, j];
+                out.knuckle_pair = [0, 0];
+            }
+        }
+        for &(i, j) in &PAIRS {
+            let g = sub(&pts[i][3], &pts[j][3]);
+            let tip_gap = dot(&g, &g).sqrt() - 2.0 * r[2];
+            out.tip_gap_mm = out.tip_gap_mm.min(tip_gap);
+            for ki in 0..3 {
+                for kj in 0..3 {
+                    if ki == 0 && kj == 0 {
+                        continue;
+                    }
+                    let (d, s, t) = segment_distance_array(
+                        &pts[i][ki],
+                        &pts[i][ki + 1],
+                        &pts[j][kj],
+                        &pts[j][kj + 1],
+                    );
+                    let c = d - r[ki] - r[kj];
+                    let tip_contact = ki == 2
+                        && kj == 2
+                        && (1.0 - s) * self.l3_mm <= self.tip_zone_mm
+                        && (1.0 - t) * self.l3_mm <= self.tip_zone_mm;
+                    if tip_contact {
+                        if c < 0.0 {
+                            out.tip_penetration_mm = out.tip_penetration_mm.max(-c);
+                        }
+                    } else if c < out.finger_finger_mm {
+                        out.finger_finger_mm = c;
+                        out.finger_pair = [i, j];
+                        out.knuckle_pair = [ki, kj];
+                    }
+                }
+            }
+        }
+        out.interference =
+            out.finger_finger_mm < 0.0 || out.tip_penetration_mm > self.tip_penetration_max_mm;
+        let dz = depth_mm - self.vent_z0_mm;
+        for finger in &pts {
+            for k in 0..3 {
+                let (a, b) = (finger[k], finger[k + 1]);
+                let (za, zb) = (a[2] + dz, b[2] + dz);
+                let radial = |p: &[f64; 3]| p[0].hypot(p[1]);
+                if (za <= 0.0 && zb >= 0.0) || (za >= 0.0 && zb <= 0.0) {
+                    let rad = if za == zb {
+                        radial(&a).max(radial(&b))
+                    } else {
+                        radial(&lerp(&a, &b, -za / (zb - za)))
+                    };
+                    let c = self.vent_radius_mm - rad - r[k];
+                    out.vent_mm = Some(out.vent_mm.map_or(c, |v: f64| v.min(c)));
+                }
+                if za > 0.0 || zb > 0.0 {
+                    let pa = if za >= 0.0 {
+                        a
+                    } else {
+                        lerp(&a, &b, -za / (zb - za))
+                    };
+                    let pb = if zb >= 0.0 {
+                        b
+                    } else {
+                        lerp(&b, &a, -zb / (za - zb))
+                    };
+                    let c = self.cavity_radius_mm - radial(&pa).max(radial(&pb)) - r[k];
+                    out.cavity_mm = Some(out.cavity_mm.map_or(c, |v: f64| v.min(c)));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// All clearances for a configuration, per-finger angles (θ1, θ2, θ3 D-H degrees, e.g.
+/// decoded from CAN) and stage depth. Builds the geometry each call; for a loop, keep a
+/// [`HandGeometry`].
+pub fn clearances(cfg: &TwinConfig, fingers_theta_deg: [[f64; 3]; 3], depth_mm: f64) -> Clearances {
+    HandGeometry::new(cfg).clearances(&fingers_theta_deg, depth_mm)
+}
