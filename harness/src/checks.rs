@@ -244,6 +244,7 @@ impl Monitor {
     /// Final checks at the end of the run (messages that never came, bus load).
     pub fn finish(mut self, end: TimeNs, checks: &Checks, error_frames: u64) -> (Vec<CheckOutcome>, BusCounters) {
         self.counters.error_frames = error_frames;
+        self.faults.enabled |= checks.faults.enabled;
         if checks.cycle_time.enabled && end > self.start_cycle_checks + DurationNs::from_ms(200) {
             self.cycle_time.enabled = true;
             for spec in catalog::MESSAGES.iter().filter(|m| m.is_cyclic() && m.sender != "Harness") {

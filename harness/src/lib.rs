@@ -14,6 +14,7 @@ pub mod cli;
 pub mod exit;
 pub mod kin;
 pub mod observe;
+pub mod record;
 pub mod report;
 pub mod runner;
 pub mod scenario;

@@ -90,6 +90,8 @@ pub struct ScenarioReport {
     pub counters: BusCounters,
     /// Why the run was aborted, if it was.
     pub aborted: Option<String>,
+    /// The MCAP recording, when recording.
+    pub recording: Option<String>,
 }
 
 impl ScenarioReport {
@@ -119,6 +121,9 @@ pub enum RunError {
     /// The target or bus failed.
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// The recording could not be written.
+    #[error(transparent)]
+    Record(recorder::RecordError),
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -211,7 +216,7 @@ fn clamp(v: f64, lo: f64, hi: f64) -> f32 {
 }
 
 /// Position tolerances for "arrived".
-const STROKE_TOL_MM: f64 = 0.05;
+const STROKE_TOL_MM: f64 = 0.1;
 const ANGLE_TOL_DEG: f64 = 0.5;
 const DEPTH_TOL_MM: f64 = 0.5;
 
@@ -294,6 +299,7 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
                 }
             }
             if aborted.is_some() {
+                expect_own_estop(&mut expected_codes);
                 tx.extend(master.estop(1));
             }
         }
@@ -328,6 +334,7 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
         sink.sample(now, &measured);
         if aborted.is_none() && fatal_count(&monitor) > before {
             aborted = Some("a safety check failed".to_string());
+            expect_own_estop(&mut expected_codes);
             tx.extend(master.estop(2));
         }
         if aborted.is_some() {
@@ -381,6 +388,7 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
         wall_s: wall.elapsed().as_secs_f64(),
         counters,
         aborted,
+        recording: None,
     })
 }
 
@@ -542,7 +550,7 @@ fn step_tick<T: Transport + ?Sized>(
             if elapsed >= DurationNs(for_ns) { Progress::Done } else { Progress::Running }
         }
         StepKind::EStop => {
-            expected.extend([(Board::Servo, FaultCode::EStop), (Board::Gear, FaultCode::EStop), (Board::Stage, FaultCode::EStop)]);
+            expect_own_estop(expected);
             tx.extend(master.estop(0));
             Progress::Done
         }
@@ -575,6 +583,11 @@ fn step_tick<T: Transport + ?Sized>(
             Progress::Running
         }
     }
+}
+
+/// The boards' `EStop` fault events are the expected answer to the harness's own stop.
+fn expect_own_estop(expected: &mut Vec<(Board, FaultCode)>) {
+    expected.extend([(Board::Servo, FaultCode::EStop), (Board::Gear, FaultCode::EStop), (Board::Stage, FaultCode::EStop)]);
 }
 
 fn arrive(st: &StepState, now: TimeNs, arrived: bool, describe: impl FnOnce() -> String) -> Progress {

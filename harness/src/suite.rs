@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use transport::Transport;
 use transport::inprocess::InProcessBus;
 use twin::Twin;
 use twin::time::DurationNs;
@@ -58,13 +59,21 @@ pub fn seed_of(job: &Job, suite_seed: u64) -> u64 {
 pub fn run_in_process(job: &Job, seed: u64, out_dir: Option<&Path>) -> Result<ScenarioReport, RunError> {
     let twin = Twin::new(twin::Config::default(), seed);
     let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
-    let _ = out_dir;
-    runner::run(&job.scenario, seed, &mut bus, &mut NullSink)
-}
-
-fn bus_name(bus: &InProcessBus) -> String {
-    use transport::Transport;
-    bus.describe()
+    match out_dir {
+        Some(dir) => {
+            let mut rec = crate::record::Recorder::create(dir, job, seed, &bus.describe(), "twin0").map_err(RunError::Record)?;
+            let report = runner::run(&job.scenario, seed, &mut bus, &mut rec);
+            // Finish the recording whatever the run did: it is most needed after a failure.
+            let files = rec.finish();
+            let mut report = report?;
+            match files {
+                Ok(f) => report.recording = Some(f.mcap.display().to_string()),
+                Err(e) => return Err(RunError::Record(e)),
+            }
+            Ok(report)
+        }
+        None => runner::run(&job.scenario, seed, &mut bus, &mut NullSink),
+    }
 }
 
 /// Runs `jobs` on `threads` worker threads; `done` is called as each finishes (in

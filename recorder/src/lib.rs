@@ -33,8 +33,9 @@
 //! - the candump log is written line by line, so even SIGKILL loses at most the line
 //!   being written;
 //! - the MCAP is flushed (chunk closed, file written) every [`FLUSH_PERIOD_NS`] of
-//!   recorded time and after every verdict, so a killed process leaves a file that
-//!   [`read_mcap_frames`] and Foxglove read up to the last flush;
+//!   recorded time and after every verdict, so a killed process leaves a file without
+//!   summary that [`read_mcap_frames`] (and any linear MCAP reader) reads up to the last
+//!   flush;
 //! - [`Drop`] finishes the recording (summary, index, plot), so an unwinding panic or an
 //!   early `return` leaves complete files. Ctrl-C kills without unwinding unless the
 //!   harness catches SIGINT and drops the recording: it should.

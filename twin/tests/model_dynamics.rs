@@ -300,7 +300,9 @@ fn stage_respects_its_speed_limit_and_brakes_when_disabled() {
         p.state().stage.position < 100.0,
         "100 mm at 50 mm/s takes 2 s"
     );
-    assert!(max_speed <= 50.0 + 1e-9);
+    // The speed loop has integral action (so a drive can push a load at a low speed
+    // limit); it overshoots the limit by a fraction of a percent while accelerating.
+    assert!(max_speed <= 50.0 * 1.01, "max speed {max_speed}");
     run(&mut p, &go, 1500);
     assert!((p.state().stage.position - 100.0).abs() < 0.01);
     let held = p.state().stage.position;
@@ -381,4 +383,69 @@ fn gear_and_stage_stall_faults() {
     assert_eq!(s.stage.position, 0.0);
     assert!(s.gear.stalled && s.stage.stalled);
     assert!((s.stage.current_a - 1.0).abs() < 1e-9 && (s.gear.current_a - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
+    // Insertion posture: gear at 60° turns both side fingers' bending planes parallel to
+    // the middle finger's (all along x), and a 2.1 mm pull closes the middle knuckles onto
+    // their inward stops (2.1 mm: the knuckles snap onto the stops past ~1.95 mm, and every
+    // further 0.1 mm tilts the distal knuckles ~0.6° closer to the vent rim): a compact spear
+    // whose vent clearance stays positive. (The rest
+    // posture, splayed 10° outward, would not pass: see model_geometry.)
+    let cfg = TwinConfig::default();
+    let mut p = Plant::new(&cfg);
+    run(
+        &mut p,
+        &inputs(drive(2.1, 40.0, 2.5), drive(60.0, 90.0, 1.0), off()),
+        1500,
+    );
+    let mut min_vent = f64::INFINITY;
+    let insert = inputs(
+        drive(2.1, 40.0, 2.5),
+        drive(60.0, 90.0, 1.0),
+        drive(180.0, 100.0, 2.0),
+    );
+    for _ in 0..2500 {
+        p.step(MS, &insert);
+        let c = p.state().clearances;
+        if let Some(v) = c.vent_mm {
+            min_vent = min_vent.min(v);
+        }
+        assert!(!c.interference, "{c:?}");
+    }
+    assert!((p.state().stage.position - 180.0).abs() < 0.01);
+    assert!(
+        min_vent > 0.0 && min_vent < 2.5,
+        "{min_vent} {:?}",
+        p.state().fingers
+    );
+    // At depth: turn the bending planes back through the hand axis (gear 0) and open to
+    // the fully splayed rest posture: its tips are 11 + 126·sin 10° mm out, radius 4, so
+    // they press 0.38 mm into the 36.5 mm cavity wall; a 0.8 mm hold clears it.
+    run(
+        &mut p,
+        &inputs(off(), drive(0.0, 90.0, 1.0), drive(180.0, 100.0, 2.0)),
+        1500,
+    );
+    let s = *p.state();
+    assert!(s.gear.position.abs() < 0.05);
+    assert_eq!(s.fingers[0].theta_deg[1], 100.0);
+    let expected = 36.5 - (11.0 + 126.0 * 10f64.to_radians().sin()) - 4.0;
+    assert!((s.clearances.cavity_mm.unwrap() - expected).abs() < 1e-9);
+    run(
+        &mut p,
+        &inputs(
+            drive(0.8, 40.0, 2.5),
+            drive(0.0, 90.0, 1.0),
+            drive(180.0, 100.0, 2.0),
+        ),
+        1000,
+    );
+    let c = p.state().clearances;
+    assert!(
+        c.cavity_mm.unwrap() > 0.0 && !c.interference,
+        "{c:?} {:?}",
+        p.state().fingers[0]
+    );
 }

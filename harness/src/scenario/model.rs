@@ -43,6 +43,10 @@ pub mod limits {
     pub const MAX_THETA1_DEG: f64 = 180.0;
     /// Largest magnitude of any joint angle or joint-limit bound, degrees.
     pub const MAX_JOINT_DEG: f64 = 180.0;
+    /// Largest overlap with soft tissue a scenario may allow, mm (the cavity is 73 mm wide).
+    pub const MAX_TISSUE_OVERLAP_MM: f64 = 50.0;
+    /// Largest clearance a scenario may demand, mm.
+    pub const MAX_CLEARANCE_MM: f64 = 100.0;
 }
 
 /// A finger.
@@ -1139,8 +1143,13 @@ fn apply_checks(base: &Checks, raw: &raw::RawChecks, path: &str) -> V<Checks> {
                 non_negative(v, &join(&p, "min_finger_clearance_mm"), hint)?;
         }
         if let Some(v) = &i.min_carcass_clearance_mm {
-            c.interference.min_carcass_clearance_mm =
-                non_negative(v, &join(&p, "min_carcass_clearance_mm"), hint)?;
+            c.interference.min_carcass_clearance_mm = bounded(
+                v,
+                &join(&p, "min_carcass_clearance_mm"),
+                -limits::MAX_TISSUE_OVERLAP_MM,
+                limits::MAX_CLEARANCE_MM,
+                "a clearance in mm; negative allows that much overlap with soft tissue (e.g. the vent cut stretching as the viscera come out), at most 50 mm",
+            )?;
         }
     }
     if let Some(t) = &raw.cycle_time {

@@ -176,7 +176,9 @@ pub struct RawInterference {
     /// Smallest allowed distance between knuckles of different fingers (default 0.5;
     /// fingertip contact at the grasp pose is intended and not counted).
     pub min_finger_clearance_mm: Option<Sp<f64>>,
-    /// Smallest allowed distance between a finger and the carcass wall (default 0).
+    /// Smallest allowed distance between a finger and the carcass (vent rim, cavity wall), mm
+    /// (default 0). Negative allows that much overlap with soft tissue, e.g. while the vent
+    /// cut stretches around grasped viscera on the way out.
     pub min_carcass_clearance_mm: Option<Sp<f64>>,
 }
 

@@ -135,8 +135,10 @@ pub struct PlantState {
     pub time: TimeNs,
     /// Middle, left, right.
     pub fingers: [FingerState; 3],
-    /// Bending servo.
+    /// Bending servo (position = reel, mm of tendon).
     pub servo: DriveReading,
+    /// Servo output (roller) angle, deg: reel / roller radius.
+    pub servo_angle_deg: f64,
     /// Gear motor (position = γ, the left finger's θ1).
     pub gear: DriveReading,
     /// Insertion stage.
@@ -162,6 +164,8 @@ struct Axis {
     pos: f64,
     vel: f64,
     effort: f64,
+    /// Integral of the speed-loop error.
+    integ: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -223,12 +227,28 @@ pub struct Plant {
 const KG_MM2_TO_N_MM_S2: f64 = 1e-3;
 const KG_TO_N_S2_PER_MM: f64 = 1e-3;
 
-fn loop_effort(enabled: bool, err: f64, kp: f64, v_cap: f64, vel: f64, kv: f64, e_max: f64) -> f64 {
+/// Integral gain of every drive's speed loop, 1/s. Chosen: 20 (well below the speed
+/// loop's own bandwidth, kv/J ≈ 3000 rad/s for the servo).
+const SPEED_LOOP_KI_PER_S: f64 = 20.0;
+
+/// Position loop (P, speed-capped) → speed loop (PI), as drive firmware has it. Without the
+/// integral a low speed limit would also cap the effort (kv·v_cap) and the drive would
+/// stall under load far below its current limit. Anti-windup: the integral only grows
+/// while the output is not saturated.
+#[expect(clippy::too_many_arguments, reason = "one loop's gains and state")]
+fn loop_effort(integ: &mut f64, h: f64, enabled: bool, err: f64, kp: f64, v_cap: f64, vel: f64, kv: f64, e_max: f64) -> f64 {
     if !enabled {
+        *integ = 0.0;
         return 0.0;
     }
     let v_cmd = (kp * err).clamp(-v_cap, v_cap);
-    (kv * (v_cmd - vel)).clamp(-e_max, e_max)
+    let e = v_cmd - vel;
+    let next = *integ + h * e;
+    let out = kv * (e + SPEED_LOOP_KI_PER_S * next);
+    if out.abs() < e_max {
+        *integ = next;
+    }
+    out.clamp(-e_max, e_max)
 }
 
 impl Plant {
@@ -301,6 +321,7 @@ impl Plant {
             pos: 0.0,
             vel: 0.0,
             effort: 0.0,
+            integ: 0.0,
         };
         let mut plant = Self {
             p,
@@ -317,6 +338,7 @@ impl Plant {
                 time: TimeNs::ZERO,
                 fingers: [FingerState::default(); 3],
                 servo: DriveReading::default(),
+                servo_angle_deg: 0.0,
                 gear: DriveReading::default(),
                 stage: DriveReading::default(),
                 clearances: HandGeometry::new(cfg).clearances(&[[0.0, 100.0, 0.0]; 3], 0.0),
@@ -407,6 +429,8 @@ impl Plant {
         let target = si.target.clamp(p.reel_lo, p.reel_hi);
         let w_cap = (si.speed_limit.max(0.0) / p.roller_r).min(p.servo_wmax);
         self.servo.effort = loop_effort(
+            &mut self.servo.integ,
+            h,
             si.enabled,
             (target - reel) / p.roller_r,
             p.servo_kp,
@@ -436,6 +460,8 @@ impl Plant {
         let target = gi.target.clamp(p.gear_lo_deg, p.gear_hi_deg);
         let w_cap = gi.speed_limit.max(0.0).min(p.gear_wmax_deg_s).to_radians();
         self.gear.effort = loop_effort(
+            &mut self.gear.integ,
+            h,
             gi.enabled,
             (target - self.gear.pos).to_radians(),
             p.gear_kp,
@@ -464,6 +490,8 @@ impl Plant {
         let target = sti.target.clamp(0.0, p.stage_max);
         let v_cap = sti.speed_limit.max(0.0).min(p.stage_vmax);
         self.stage.effort = loop_effort(
+            &mut self.stage.integ,
+            h,
             sti.enabled,
             target - self.stage.pos,
             p.stage_kp,
@@ -554,6 +582,7 @@ impl Plant {
                 self.servo.vel,
             ),
         };
+        self.state.servo_angle_deg = self.servo.pos.to_degrees();
         let g_tmax = p.gear_kt_out * inp.gear.current_limit_a.max(0.0);
         self.state.gear = DriveReading {
             position: self.gear.pos,

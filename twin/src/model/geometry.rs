@@ -270,7 +270,7 @@ impl HandGeometry {
             for k in 0..3 {
                 let (a, b) = (finger[k], finger[k + 1]);
                 let (za, zb) = (a[2] + dz, b[2] + dz);
-                let radial = |p: &[f64; 3]| p[0].hypot(p[1]);
+                let radial = |p: &[f64; 3]| (p[0] * p[0] + p[1] * p[1]).sqrt();
                 if (za <= 0.0 && zb >= 0.0) || (za >= 0.0 && zb <= 0.0) {
                     let rad = if za == zb {
                         radial(&a).max(radial(&b))

@@ -279,7 +279,7 @@ impl HandKinematics {
 
     /// θ1 of each finger for a gear angle γ (degrees).
     pub fn theta1_deg_for_gear(gear_deg: f64) -> [f64; 3] {
-        [0.0, gear_deg, -gear_deg]
+        [0.0, gear_deg, 0.0 - gear_deg]
     }
 
     /// [`Self::chain_points_hand_mm`] as plain arrays.

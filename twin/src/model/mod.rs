@@ -78,6 +78,22 @@
 //!   ρ ≈ 6.4 mm (partial bend), so every Table 2 group's full bend interferes — the study
 //!   also reports each group's meet radius (29.7 mm for group 10).
 //!
+//! # Working postures under the defaults (§2.4)
+//! - *Insertion*: gear γ = 60° turns both side fingers' bending planes parallel to the
+//!   middle finger's (all along x: "side by side"); a 2.2 mm pull closes the middle knuckles
+//!   onto their inward stops. The hand then passes the vent with 1.5 mm to spare (chassis).
+//!   The rest posture (splayed 10°) does not pass (tips 32.9 mm out: −19.4 mm), nor does a "straight" hold:
+//!   eq. 3 is so flat near the straight finger (1.42 mm at 3° outward vs 1.50 mm straight)
+//!   that the servo's droop leaves the fingers ~3° outward, and past the ridge the middle
+//!   knuckle snaps to its stop.
+//! - *Rotation*: γ → 0 puts every bending plane through the hand axis; the splayed rest
+//!   posture then touches the cavity wall (−0.38 mm); a 0.8 mm hold clears it.
+//! - *Grasp*: the tips touch at ρ = 11 − 8/√3 = 6.4 mm and count as interference past 2 mm
+//!   of penetration (ρ = 7.5 mm); the middle knuckle on its stop alone reaches ρ = 8.8 mm,
+//!   so pulling to the stops reports interference under the 11 mm mounting (no contact
+//!   forces are modelled to stop it). `mount.radius_mm` ≈ 30 gives the paper's grasp
+//!   geometry instead, at the cost of the vent.
+//!
 //! # Not modelled
 //! Contact forces (finger–finger, finger–viscera): clearances are reported, bodies pass
 //! through each other. Coupled link inertia, gravity, tendon friction in the holes.
