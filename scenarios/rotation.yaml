@@ -1,22 +1,24 @@
 # yaml-language-server: $schema=scenario.schema.json
 name: rotation
 description: >
-  Rotation posture alone: at depth the spur gears turn the two side fingers in opposite
-  directions to theta1 = +60 / -60 deg, spreading the three fingers around the viscera, and back
-  to side by side before the stage retracts.
+  Rotation posture alone: at depth, with the fingers opened to nearly straight (1.5 mm of
+  tendon), the gear motor turns the side fingers from side by side (60°) to 0°, where the
+  three bending planes meet on the hand axis around the viscera, and back. The spur pair makes
+  the right finger the mirror of the left.
 carcass: cherry-valley-duck
 timeout_s: 12
 steps:
   - enable: {}
+  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }
+  - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }
+  - expect: { signal: middle.theta2_deg, within_s: 0.5, below: 86.5 }
   - insert: { depth_mm: 180, speed_mm_s: 120, within_s: 3 }
-  # 60 deg at 90 deg/s is 0.67 s.
-  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 1.5 }
-  - expect: { signal: left.theta1_deg, within_s: 0.5, value: 60, tolerance: 1 }
-  # External mesh: the right finger turns the other way.
-  - expect: { signal: right.theta1_deg, within_s: 0.5, value: -60, tolerance: 1 }
-  - hold: { for_s: 0.3, signal: left.theta1_deg, between: [59, 61] }
-  # The tendon is not touched while rotating.
-  - hold: { for_s: 0.1, signal: stroke_mm, between: [-0.3, 0.3] }
-  - rotate: { theta1_deg: 0, speed_deg_s: 90, within_s: 1.5 }
-  - expect: { signal: left.theta1_deg, within_s: 0.5, value: 0, tolerance: 1 }
-  - retract: { speed_mm_s: 120, within_s: 3 }
+  - grasp: { stroke_mm: 1.5, speed_mm_s: 10, within_s: 1 }
+  - rotate: { theta1_deg: 0, speed_deg_s: 90, within_s: 2 }
+  - expect: { signal: left.theta1_deg, within_s: 0.2, value: 0, tolerance: 1 }
+  - expect: { signal: right.theta1_deg, within_s: 0.2, value: 0, tolerance: 1 }
+  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }
+  - expect: { signal: right.theta1_deg, within_s: 0.2, value: -60, tolerance: 1 }
+  - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }
+  - expect: { signal: middle.theta2_deg, within_s: 0.5, below: 86.5 }
+  - retract: { depth_mm: 0, speed_mm_s: 120, within_s: 3 }

@@ -27,6 +27,10 @@ const HEARTBEAT_PERIOD: DurationNs = DurationNs::from_ms(20);
 /// Time recorded after an abort, so the recording shows the boards stopping.
 const AFTER_ABORT: DurationNs = DurationNs::from_ms(300);
 
+/// Set by the Ctrl-C handler: every running scenario aborts at its next tick, sends the
+/// emergency stop and finishes its recording.
+pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// What became of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -176,6 +180,12 @@ impl Master {
         }
         if now >= self.next_command {
             self.next_command = now + COMMAND_PERIOD;
+            if !self.running {
+                // After an emergency stop no motion command goes out: the stop is repeated
+                // instead, every command period, until the run ends.
+                out.extend(self.estop_frame(1));
+                return;
+            }
             let (s, g, d) = (self.servo, self.gear, self.stage);
             let servo = ServoCommand::new(clamp(s.target, 0.0, 20.0), clamp(s.speed, 0.0, 200.0), SERVO_CURRENT_A as f32, 0, 0);
             let gear = GearCommand::new(clamp(g.target, -90.0, 90.0), clamp(g.speed, 0.0, 360.0), GEAR_CURRENT_A as f32, 0, 0);
@@ -198,8 +208,13 @@ impl Master {
         self.frame(m)
     }
 
+    /// Stops everything: from now on only the E-stop (and the heartbeat) go out.
     fn estop(&mut self, source: u8) -> Option<CanFrame> {
         self.running = false;
+        self.estop_frame(source)
+    }
+
+    fn estop_frame(&mut self, source: u8) -> Option<CanFrame> {
         let m = by_name("EStop", &[("Active", 1.0), ("Source", f64::from(source))])?;
         self.frame(m)
     }
@@ -271,6 +286,12 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
         let now = transport.now();
         let checks = scenario.steps.get(index).map_or(&scenario.checks, |s| &s.checks);
         last_checks = checks;
+        if aborted.is_none() && INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
+            aborted = Some("interrupted (Ctrl-C)".to_string());
+            step_failed = true;
+            expect_own_estop(&mut expected_codes);
+            tx.extend(master.estop(1));
+        }
         if aborted.is_none() && now >= deadline {
             aborted = Some(format!("scenario timeout of {} reached", DurationNs(scenario.timeout_ns)));
             step_failed = true;

@@ -6,8 +6,8 @@ description: >
 carcass: cherry-valley-duck
 timeout_s: 10
 checks:
-  # The stopped heartbeat is itself a cyclic message going missing.
-  cycle_time: { enabled: false }
+  # The harness's own heartbeat is not a received message: cycle times stay checked.
+  cycle_time: { enabled: true }
 steps:
   - enable: {}
   - wait: { for_s: 0.5 }

@@ -1,20 +1,18 @@
 # yaml-language-server: $schema=../scenario.schema.json
 name: over-rotation
 description: >
-  Rotating the side fingers to 100 deg, past Table 1's theta1 limit of 90 deg, must fail the
-  joint-limit check on the left finger (which turns to +theta1).
+  This cell allows the side fingers at most ±65° (a tighter envelope than Table 1's ±90°,
+  set in the scenario); turning them to 80° must fail the joint-limit check on the left finger,
+  which turns to +theta1, and abort the run with an emergency stop.
 carcass: cherry-valley-duck
-timeout_s: 12
+timeout_s: 8
 checks:
-  # A gear board that flags the out-of-range target must not mask the joint-limit failure.
-  faults:
-    allowed:
-      - { board: gear, code: Limit }
-      - { board: gear, code: CommandInvalid }
+  joint_limits:
+    left: { theta1_deg: [-65, 65] }
+    right: { theta1_deg: [-65, 65] }
 steps:
   - enable: {}
-  - insert: { depth_mm: 180, speed_mm_s: 120, within_s: 3 }
-  - rotate: { theta1_deg: 100, speed_deg_s: 90, within_s: 2 }
+  - rotate: { theta1_deg: 80, speed_deg_s: 90, within_s: 2 }
   - wait: { for_s: 0.5 }
 expected_failure:
   check: joint_limits

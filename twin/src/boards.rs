@@ -128,6 +128,19 @@ pub enum FaultCode {
     SensorRange = 10,
 }
 
+const ALL_CODES: [FaultCode; 10] = [
+    FaultCode::Stall,
+    FaultCode::Overcurrent,
+    FaultCode::Watchdog,
+    FaultCode::CommandInvalid,
+    FaultCode::CommandStale,
+    FaultCode::EStop,
+    FaultCode::TendonSlack,
+    FaultCode::TendonBreak,
+    FaultCode::Limit,
+    FaultCode::SensorRange,
+];
+
 /// Fault bits of a status frame (`FaultStall` = bit 0 … `FaultEStop` = bit 5). Bit 4 is
 /// `FaultTendon` on the servo and `FaultLimit` on the other drives.
 pub mod fault_bit {
@@ -165,6 +178,9 @@ pub struct Drive {
     pub state: BoardState,
     /// Latched fault bits (see [`fault_bit`]).
     pub faults: u8,
+    /// Fault codes raised and not yet cleared, one bit per [`FaultCode`] value: a status
+    /// bit can stand for two codes (`FaultTendon`: slack, then break), each is reported.
+    active_codes: u16,
     /// Follows commands while enabled.
     pub output: DriveInput,
     last_command: Option<TimeNs>,
@@ -181,6 +197,7 @@ impl Drive {
             id,
             state: BoardState::Boot,
             faults: 0,
+            active_codes: 0,
             output: DriveInput::default(),
             last_command: None,
             command_freshness: Freshness::default(),
@@ -195,10 +212,16 @@ impl Drive {
         self.events.drain(..)
     }
 
-    fn raise(&mut self, code: FaultCode, bit: u8, to_fault: bool) {
-        if self.faults & bit == 0 {
+    fn report(&mut self, code: FaultCode) {
+        let mask = 1u16 << (code as u16);
+        if self.active_codes & mask == 0 {
+            self.active_codes |= mask;
             self.events.push((code, true));
         }
+    }
+
+    fn raise(&mut self, code: FaultCode, bit: u8, to_fault: bool) {
+        self.report(code);
         self.faults |= bit;
         if to_fault && !matches!(self.state, BoardState::EStop) {
             self.state = BoardState::Fault;
@@ -282,25 +305,12 @@ impl Drive {
     }
 
     fn clear_faults(&mut self) {
-        for (bit, code) in [
-            (fault_bit::STALL, FaultCode::Stall),
-            (fault_bit::OVERCURRENT, FaultCode::Overcurrent),
-            (fault_bit::WATCHDOG, FaultCode::Watchdog),
-            (fault_bit::COMMAND, FaultCode::CommandInvalid),
-            (
-                fault_bit::TENDON_OR_LIMIT,
-                if self.id == BoardId::Servo {
-                    FaultCode::TendonBreak
-                } else {
-                    FaultCode::Limit
-                },
-            ),
-            (fault_bit::ESTOP, FaultCode::EStop),
-        ] {
-            if self.faults & bit != 0 {
+        for code in ALL_CODES {
+            if self.active_codes & (1u16 << (code as u16)) != 0 {
                 self.events.push((code, false));
             }
         }
+        self.active_codes = 0;
         self.faults = 0;
         self.command_freshness.reset();
     }
