@@ -82,20 +82,17 @@ fn every_shipped_scenario_points_its_editor_at_the_schema() {
 #[test]
 fn negative_scenarios_expect_the_failure_they_are_named_for() {
     let lib = library();
-    let expect = |name: &str, check: CheckName, signal: &str| {
+    let expect = |name: &str, check: CheckName, signal: Option<&str>| {
         let f = get(&lib, name)
             .expected_failure
             .unwrap_or_else(|| panic!("{name}"));
         assert_eq!(f.check, check, "{name}");
-        assert_eq!(f.signal.map(Signal::name), Some(signal), "{name}");
+        assert_eq!(f.signal.map(Signal::name), signal, "{name}");
     };
-    expect("over-rotation", CheckName::JointLimits, "left.theta1_deg");
-    expect("over-stroke", CheckName::Stroke, "stroke_mm");
-    expect(
-        "spread-in-vent",
-        CheckName::Interference,
-        "clearance.carcass_mm",
-    );
+    expect("over-rotation", CheckName::JointLimits, Some("left.theta1_deg"));
+    expect("over-stroke", CheckName::Stroke, Some("stroke_mm"));
+    // Vent rim or a neighbouring finger, whichever the spreading hand touches first.
+    expect("spread-in-vent", CheckName::Interference, None);
     for name in ["heartbeat-loss", "tendon-break", "estop-mid-grasp"] {
         assert!(
             get(&lib, name).expected_failure.is_none(),
@@ -135,7 +132,10 @@ fn fault_scenarios_expect_the_right_codes() {
             .iter()
             .all(|c| *c == FaultCode::Watchdog)
     );
-    assert_eq!(codes("tendon-break"), vec![FaultCode::TendonBreak]);
+    assert_eq!(
+        codes("tendon-break"),
+        vec![FaultCode::TendonSlack, FaultCode::TendonBreak]
+    );
     assert!(
         codes("estop-mid-grasp")
             .iter()
@@ -166,12 +166,13 @@ fn the_full_cycle_takes_a_few_seconds_and_overrides_insertion_checks() {
         }
     ));
     assert_eq!(s.timeout_ns, 20_000_000_000);
-    let insert = s
+    let retract = s
         .steps
         .iter()
-        .find(|st| matches!(st.kind, StepKind::Insert { .. }))
-        .expect("an insert step");
-    assert_eq!(insert.checks.interference.min_carcass_clearance_mm, 1.0);
+        .find(|st| matches!(st.kind, StepKind::Retract { .. }))
+        .expect("a retract step");
+    // The vent stretches around the grasped viscera on the way out (full-cycle.yaml).
+    assert_eq!(retract.checks.interference.min_carcass_clearance_mm, -40.0);
     assert_eq!(s.checks.interference.min_carcass_clearance_mm, 0.0);
     let deadlines: u64 = s.steps.iter().filter_map(|st| st.kind.duration_ns()).sum();
     assert!(

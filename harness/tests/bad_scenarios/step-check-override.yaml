@@ -7,4 +7,4 @@ steps:
       depth_mm: 180
       within_s: 3
       checks:
-        interference: { min_carcass_clearance_mm: -1 }
+        interference: { min_finger_clearance_mm: -1 }

@@ -1,0 +1,76 @@
+//! The shipped suite, run in-process: every scenario gets the verdict it was written for,
+//! for the stated reason, and a run is reproducible bit for bit from its seed.
+
+use std::path::PathBuf;
+
+use harness::runner::Outcome;
+use harness::scenario;
+use harness::suite::{self, Job};
+
+fn jobs() -> Vec<Job> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    scenario::discover(&[root])
+        .unwrap()
+        .into_iter()
+        .map(|path| Job { scenario: scenario::load(&path).unwrap(), path })
+        .collect()
+}
+
+#[test]
+fn every_shipped_scenario_gets_its_intended_verdict() {
+    for job in jobs() {
+        let report = suite::run_in_process(&job, suite::seed_of(&job, 1), None).unwrap();
+        let name = &job.scenario.name;
+        match &job.scenario.expected_failure {
+            None => assert_eq!(report.outcome, Outcome::Passed, "{name}: {}", report.summary),
+            Some(ex) => {
+                assert_eq!(report.outcome, Outcome::ExpectedFailure, "{name}: {}", report.summary);
+                let failed = report.checks.iter().find(|c| c.failed()).expect("a failed check");
+                assert_eq!(failed.check, ex.check.name(), "{name}");
+                if let Some(sig) = ex.signal {
+                    assert_eq!(failed.first.as_ref().unwrap().signal, sig.name(), "{name}");
+                }
+                assert!(report.aborted.is_some(), "{name}: a safety violation aborts the run with an E-stop");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_negative_scenario_that_does_not_fail_is_reported() {
+    // over-rotation with a target inside its own envelope must not pass as "expected failure".
+    let mut job = jobs().into_iter().find(|j| j.scenario.name == "over-rotation").unwrap();
+    let text = job.scenario.source.replace("theta1_deg: 80", "theta1_deg: 50");
+    job.scenario = scenario::load_str("over-rotation-tame.yaml", &text).unwrap();
+    let report = suite::run_in_process(&job, 1, None).unwrap();
+    assert_eq!(report.outcome, Outcome::UnexpectedPass, "{}", report.summary);
+}
+
+#[test]
+fn a_failure_for_another_reason_is_not_an_expected_failure() {
+    // over-stroke expects the stroke check; tightening the joint limits makes it fail there first.
+    let mut job = jobs().into_iter().find(|j| j.scenario.name == "over-stroke").unwrap();
+    let text = job.scenario.source.replace("  stroke: { max_mm: 8.0 }", "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }");
+    job.scenario = scenario::load_str("over-stroke-wrong.yaml", &text).unwrap();
+    let report = suite::run_in_process(&job, 1, None).unwrap();
+    assert_eq!(report.outcome, Outcome::WrongFailure, "{}", report.summary);
+}
+
+#[test]
+fn the_same_seed_gives_byte_identical_recordings() {
+    let job = jobs().into_iter().find(|j| j.scenario.name == "full-cycle").unwrap();
+    let dir = |n: &str| std::env::temp_dir().join(format!("effector-hil-determinism-{}-{n}", std::process::id()));
+    for n in ["a", "b"] {
+        let _ = std::fs::remove_dir_all(dir(n));
+        suite::run_in_process(&job, 5, Some(&dir(n))).unwrap();
+    }
+    for ext in ["candump.log", "mcap"] {
+        let a = std::fs::read(dir("a").join(format!("full-cycle.{ext}"))).unwrap();
+        let b = std::fs::read(dir("b").join(format!("full-cycle.{ext}"))).unwrap();
+        assert!(!a.is_empty());
+        assert!(a == b, "{ext} differs between two runs with seed 5");
+    }
+    for n in ["a", "b"] {
+        let _ = std::fs::remove_dir_all(dir(n));
+    }
+}
