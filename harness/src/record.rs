@@ -26,7 +26,7 @@ impl Recorder {
         let meta = RecordingMeta {
             scenario_name: job.scenario.name.clone(),
             scenario_path: job.path.display().to_string(),
-            scenario_yaml: job.scenario.source.clone(),
+            scenario_yaml: job.scenario.text.clone(),
             seed,
             target: target.to_string(),
             harness_version: env!("CARGO_PKG_VERSION").to_string(),

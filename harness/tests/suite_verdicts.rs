@@ -40,7 +40,7 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
 fn a_negative_scenario_that_does_not_fail_is_reported() {
     // over-rotation with a target inside its own envelope must not pass as "expected failure".
     let mut job = jobs().into_iter().find(|j| j.scenario.name == "over-rotation").unwrap();
-    let text = job.scenario.source.replace("theta1_deg: 80", "theta1_deg: 50");
+    let text = job.scenario.text.replace("theta1_deg: 80", "theta1_deg: 50");
     job.scenario = scenario::load_str("over-rotation-tame.yaml", &text).unwrap();
     let report = suite::run_in_process(&job, 1, None).unwrap();
     assert_eq!(report.outcome, Outcome::UnexpectedPass, "{}", report.summary);
@@ -50,7 +50,7 @@ fn a_negative_scenario_that_does_not_fail_is_reported() {
 fn a_failure_for_another_reason_is_not_an_expected_failure() {
     // over-stroke expects the stroke check; tightening the joint limits makes it fail there first.
     let mut job = jobs().into_iter().find(|j| j.scenario.name == "over-stroke").unwrap();
-    let text = job.scenario.source.replace("  stroke: { max_mm: 8.0 }", "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }");
+    let text = job.scenario.text.replace("  stroke: { max_mm: 8.0 }", "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }");
     job.scenario = scenario::load_str("over-stroke-wrong.yaml", &text).unwrap();
     let report = suite::run_in_process(&job, 1, None).unwrap();
     assert_eq!(report.outcome, Outcome::WrongFailure, "{}", report.summary);

@@ -48,8 +48,10 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// Validate scenario `text`; `name` is the file name errors report.
 pub fn load_str(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
     let raw = parse_raw(name, text)?;
-    model::validate(&raw, name)
-        .map_err(|i| ScenarioError::new(i.kind, name, text, i.loc, i.path, i.message, i.help))
+    let mut scenario = model::validate(&raw, name)
+        .map_err(|i| ScenarioError::new(i.kind, name, text, i.loc, i.path, i.message, i.help))?;
+    scenario.text = text.to_owned();
+    Ok(scenario)
 }
 
 /// Parse `text` into the raw types only (shape checked, values not validated).

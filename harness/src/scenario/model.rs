@@ -840,6 +840,8 @@ pub struct Scenario {
     pub description: String,
     /// The file it was loaded from (or the name given to `load_str`).
     pub source: String,
+    /// The YAML text it was loaded from (recorded with every run).
+    pub text: String,
     /// Carcass preset.
     pub carcass: CarcassPreset,
     /// Twin seed, if the file fixes one.
@@ -1734,6 +1736,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         name,
         description,
         source: source.to_owned(),
+        text: String::new(),
         carcass: raw.carcass.value,
         seed: raw.seed,
         timeout_ns,
