@@ -281,6 +281,7 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
     let mut st: Option<StepState> = None;
     let mut last_checks: &Checks;
     let geometry = kin::default_geometry();
+    let mut last_pose = ([[f64::NAN; 3]; 3], f64::NAN);
 
     loop {
         let now = transport.now();
@@ -345,14 +346,21 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
                 }
             }
         }
-        kin::update_clearances(&geometry, &mut measured);
+        // The measured pose only changes when a joint-angle or stage frame arrives.
+        let pose = (measured.theta_deg, measured.stage.position);
+        if pose != last_pose {
+            kin::update_clearances(&geometry, &mut measured);
+            last_pose = pose;
+        }
         let truth = transport.twin().map(|t| kin::truth(t));
         let before = fatal_count(&monitor);
         monitor.on_sample(now, &measured, truth.as_ref(), checks);
         if let Some(t) = &truth {
             measured.tension_n = t.tension_n;
         }
-        sink.sample(now, &measured);
+        if measured.theta_seen.iter().all(|s| *s) {
+            sink.sample(now, &measured);
+        }
         if aborted.is_none() && fatal_count(&monitor) > before {
             aborted = Some("a safety check failed".to_string());
             expect_own_estop(&mut expected_codes);
@@ -387,7 +395,9 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
                 }
             }
         }
-        sink.sample(transport.now(), &measured);
+        if measured.theta_seen.iter().all(|s| *s) {
+            sink.sample(transport.now(), &measured);
+        }
     }
     let end = transport.now();
     let (checks, counters) = monitor.finish(end, last_checks, transport.stats().error_frames);

@@ -19,6 +19,9 @@ use crate::boards::{
 use crate::model::{self, Plant};
 use crate::time::{DurationNs, TimeNs};
 
+/// Period of the boards' firmware loop (and of the plant's outer step).
+pub const FIRMWARE_TICK: DurationNs = DurationNs::from_ms(1);
+
 /// A fault the twin can be told to show (from a scenario or the configuration).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
@@ -334,7 +337,8 @@ impl Twin {
     pub fn step(&mut self, dt: DurationNs) -> &[CanFrame] {
         self.out.clear();
         let end = self.now + dt;
-        let tick = DurationNs(self.cfg.model.sim.max_substep_ns.max(1));
+        // The boards' firmware loop runs at 1 kHz; the plant sub-steps inside each tick.
+        let tick = FIRMWARE_TICK;
         while self.now < end {
             let h = DurationNs(tick.0.min(end.0 - self.now.0));
             self.tick(h);

@@ -58,7 +58,14 @@ fn lerp(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
     ]
 }
 
-/// [`segment_distance`] on plain arrays (Ericson, *Real-Time Collision Detection* §5.1.9).
+/// Midpoint and half length of a segment.
+fn mid_half(a: &[f64; 3], b: &[f64; 3]) -> ([f64; 3], f64) {
+    let d = sub(b, a);
+    ([a[0] + 0.5 * d[0], a[1] + 0.5 * d[1], a[2] + 0.5 * d[2]], 0.5 * dot(&d, &d).sqrt())
+}
+
+/// [`segment_distance`] on plain arrays (Ericson, *Real-Time Collision Detection* §5.1.9):
+/// the hot path of [`HandGeometry::clearances`].
 pub fn segment_distance_array(
     p1: &[f64; 3],
     q1: &[f64; 3],
@@ -238,6 +245,15 @@ impl HandGeometry {
             for ki in 0..3 {
                 for kj in 0..3 {
                     if ki == 0 && kj == 0 {
+                        continue;
+                    }
+                    // A cheap lower bound first (midpoint distance minus half lengths): most
+                    // pairs are far from the closest one found so far and from touching.
+                    let (mi, hi) = mid_half(&pts[i][ki], &pts[i][ki + 1]);
+                    let (mj, hj) = mid_half(&pts[j][kj], &pts[j][kj + 1]);
+                    let gm = sub(&mi, &mj);
+                    let bound = dot(&gm, &gm).sqrt() - hi - hj - r[ki] - r[kj];
+                    if bound >= out.finger_finger_mm && bound >= 0.0 {
                         continue;
                     }
                     let (d, s, t) = segment_distance_array(
