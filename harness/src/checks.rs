@@ -30,7 +30,14 @@ pub struct Violation {
 
 impl std::fmt::Display for Violation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "at {} {} = {:.3} (limit {})", TimeNs(self.t_ns), self.signal, self.value, self.limit)
+        write!(
+            f,
+            "at {} {} = {:.3} (limit {})",
+            TimeNs(self.t_ns),
+            self.signal,
+            self.value,
+            self.limit
+        )
     }
 }
 
@@ -51,7 +58,13 @@ pub struct CheckOutcome {
 
 impl CheckOutcome {
     fn new(check: CheckName, truth: bool) -> Self {
-        Self { check: check.name(), truth, enabled: false, violations: 0, first: None }
+        Self {
+            check: check.name(),
+            truth,
+            enabled: false,
+            violations: 0,
+            first: None,
+        }
     }
 
     /// Whether the check failed.
@@ -128,7 +141,12 @@ impl Monitor {
     }
 
     /// One frame as seen on the bus, with its decoding.
-    pub fn on_frame(&mut self, tf: &TimedFrame, decoded: &Result<Decoded, DecodeError>, checks: &Checks) {
+    pub fn on_frame(
+        &mut self,
+        tf: &TimedFrame,
+        decoded: &Result<Decoded, DecodeError>,
+        checks: &Checks,
+    ) {
         match tf.dir {
             Direction::Tx => self.counters.tx_frames += 1,
             Direction::Rx => self.counters.rx_frames += 1,
@@ -164,13 +182,26 @@ impl Monitor {
             let over = [
                 ("unknown_ids", c.unknown_ids, bus.max_unknown_ids),
                 ("crc_failures", c.crc_failures, bus.max_crc_failures),
-                ("counter_gaps", c.counter_gaps + c.repeated, bus.max_counter_gaps),
-                ("error_frames", c.error_frames + c.malformed, bus.max_error_frames),
+                (
+                    "counter_gaps",
+                    c.counter_gaps + c.repeated,
+                    bus.max_counter_gaps,
+                ),
+                (
+                    "error_frames",
+                    c.error_frames + c.malformed,
+                    bus.max_error_frames,
+                ),
             ];
             for (name, count, max) in over {
                 if count > u64::from(max) {
                     let id = tf.frame.raw_id();
-                    self.bus_health.violate(|| Violation { t_ns: at, signal: format!("{name} (frame {id:#05x})"), value: count as f64, limit: format!("≤ {max}") });
+                    self.bus_health.violate(|| Violation {
+                        t_ns: at,
+                        signal: format!("{name} (frame {id:#05x})"),
+                        value: count as f64,
+                        limit: format!("≤ {max}"),
+                    });
                     break;
                 }
             }
@@ -180,7 +211,9 @@ impl Monitor {
     fn check_cycle(&mut self, at: TimeNs, id: u16, checks: &Checks) {
         let previous = self.last_seen.insert(id, at);
         let cfg = &checks.cycle_time;
-        let Some(spec) = catalog::message(id).filter(|s| s.is_cyclic()) else { return };
+        let Some(spec) = catalog::message(id).filter(|s| s.is_cyclic()) else {
+            return;
+        };
         if !cfg.enabled {
             return;
         }
@@ -189,13 +222,27 @@ impl Monitor {
             let period_ms = at.since(prev).0 as f64 / 1e6;
             let max_ms = f64::from(spec.cycle_time_ms) * (1.0 + cfg.tolerance_pct / 100.0);
             if period_ms > max_ms {
-                self.cycle_time.violate(|| Violation { t_ns: at.0, signal: format!("{} period", spec.name), value: period_ms, limit: format!("≤ {max_ms:.1} ms (GenMsgCycleTime {} ms + {}%)", spec.cycle_time_ms, cfg.tolerance_pct) });
+                self.cycle_time.violate(|| Violation {
+                    t_ns: at.0,
+                    signal: format!("{} period", spec.name),
+                    value: period_ms,
+                    limit: format!(
+                        "≤ {max_ms:.1} ms (GenMsgCycleTime {} ms + {}%)",
+                        spec.cycle_time_ms, cfg.tolerance_pct
+                    ),
+                });
             }
         }
     }
 
     /// One sample of the measured state (and of the twin's ground truth, when there is one).
-    pub fn on_sample(&mut self, t: TimeNs, measured: &Observed, truth: Option<&Observed>, checks: &Checks) {
+    pub fn on_sample(
+        &mut self,
+        t: TimeNs,
+        measured: &Observed,
+        truth: Option<&Observed>,
+        checks: &Checks,
+    ) {
         if checks.joint_limits.enabled {
             self.joint_limits.enabled = true;
             if measured.theta_seen.iter().all(|s| *s) {
@@ -211,10 +258,20 @@ impl Monitor {
             self.stroke.enabled = true;
             let stroke = measured.servo.position;
             if !s.range_mm.contains(stroke) {
-                self.stroke.violate(|| Violation { t_ns: t.0, signal: Signal::StrokeMm.name().into(), value: stroke, limit: format!("[{}, {}] mm", s.range_mm.lo, s.range_mm.hi) });
+                self.stroke.violate(|| Violation {
+                    t_ns: t.0,
+                    signal: Signal::StrokeMm.name().into(),
+                    value: stroke,
+                    limit: format!("[{}, {}] mm", s.range_mm.lo, s.range_mm.hi),
+                });
             } else if measured.servo.speed.abs() > s.max_rate_mm_s {
                 let v = measured.servo.speed;
-                self.stroke.violate(|| Violation { t_ns: t.0, signal: Signal::ServoSpeedMmS.name().into(), value: v, limit: format!("|rate| ≤ {} mm/s", s.max_rate_mm_s) });
+                self.stroke.violate(|| Violation {
+                    t_ns: t.0,
+                    signal: Signal::ServoSpeedMmS.name().into(),
+                    value: v,
+                    limit: format!("|rate| ≤ {} mm/s", s.max_rate_mm_s),
+                });
             }
         }
         if checks.interference.enabled {
@@ -235,38 +292,81 @@ impl Monitor {
             return;
         }
         self.faults.enabled = true;
-        let allowed = expected || checks.faults.allowed.iter().any(|m| m.matches(ev.board, ev.code));
+        let allowed = expected
+            || checks
+                .faults
+                .allowed
+                .iter()
+                .any(|m| m.matches(ev.board, ev.code));
         if ev.active && !allowed {
-            self.faults.violate(|| Violation { t_ns: t.0, signal: format!("{:?} fault {:?}", ev.board, ev.code).to_lowercase(), value: 1.0, limit: "not expected by the scenario".into() });
+            self.faults.violate(|| Violation {
+                t_ns: t.0,
+                signal: format!("{:?} fault {:?}", ev.board, ev.code).to_lowercase(),
+                value: 1.0,
+                limit: "not expected by the scenario".into(),
+            });
         }
     }
 
     /// Final checks at the end of the run (messages that never came, bus load).
-    pub fn finish(mut self, end: TimeNs, checks: &Checks, error_frames: u64) -> (Vec<CheckOutcome>, BusCounters) {
+    pub fn finish(
+        mut self,
+        end: TimeNs,
+        checks: &Checks,
+        error_frames: u64,
+    ) -> (Vec<CheckOutcome>, BusCounters) {
         self.counters.error_frames = error_frames;
         self.faults.enabled |= checks.faults.enabled;
         if checks.cycle_time.enabled && end > self.start_cycle_checks + DurationNs::from_ms(200) {
             self.cycle_time.enabled = true;
-            for spec in catalog::MESSAGES.iter().filter(|m| m.is_cyclic() && m.sender != "Harness") {
+            for spec in catalog::MESSAGES
+                .iter()
+                .filter(|m| m.is_cyclic() && m.sender != "Harness")
+            {
                 let last = self.last_seen.get(&spec.id).copied();
                 let silent_ms = last.map_or(end.0, |l| end.since(l).0) as f64 / 1e6;
-                let max_ms = f64::from(spec.cycle_time_ms) * (1.0 + checks.cycle_time.tolerance_pct / 100.0);
+                let max_ms =
+                    f64::from(spec.cycle_time_ms) * (1.0 + checks.cycle_time.tolerance_pct / 100.0);
                 if silent_ms > max_ms {
-                    self.cycle_time.violate(|| Violation { t_ns: end.0, signal: format!("{} silence", spec.name), value: silent_ms, limit: format!("≤ {max_ms:.1} ms") });
+                    self.cycle_time.violate(|| Violation {
+                        t_ns: end.0,
+                        signal: format!("{} silence", spec.name),
+                        value: silent_ms,
+                        limit: format!("≤ {max_ms:.1} ms"),
+                    });
                 }
             }
         }
         let bus = &checks.bus_health;
         if bus.enabled && end.0 > 0 {
-            let load_pct = self.counters.bits as f64 / end.as_secs_f64() / f64::from(catalog::BITRATE_BIT_S) * 100.0;
+            let load_pct =
+                self.counters.bits as f64 / end.as_secs_f64() / f64::from(catalog::BITRATE_BIT_S)
+                    * 100.0;
             if load_pct > bus.max_load_pct {
-                self.bus_health.violate(|| Violation { t_ns: end.0, signal: "bus load".into(), value: load_pct, limit: format!("≤ {}%", bus.max_load_pct) });
+                self.bus_health.violate(|| Violation {
+                    t_ns: end.0,
+                    signal: "bus load".into(),
+                    value: load_pct,
+                    limit: format!("≤ {}%", bus.max_load_pct),
+                });
             }
             if error_frames > u64::from(bus.max_error_frames) {
-                self.bus_health.violate(|| Violation { t_ns: end.0, signal: "error frames".into(), value: error_frames as f64, limit: format!("≤ {}", bus.max_error_frames) });
+                self.bus_health.violate(|| Violation {
+                    t_ns: end.0,
+                    signal: "error frames".into(),
+                    value: error_frames as f64,
+                    limit: format!("≤ {}", bus.max_error_frames),
+                });
             }
         }
-        let mut out = vec![self.joint_limits, self.stroke, self.interference, self.cycle_time, self.bus_health, self.faults];
+        let mut out = vec![
+            self.joint_limits,
+            self.stroke,
+            self.interference,
+            self.cycle_time,
+            self.bus_health,
+            self.faults,
+        ];
         for truth in [self.joint_limits_truth, self.interference_truth] {
             if truth.enabled {
                 out.push(truth);
@@ -287,7 +387,12 @@ fn joint_limits(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
             let v = obs.get(Signal::Theta { finger, joint });
             if v < r.lo - jl.tolerance_deg || v > r.hi + jl.tolerance_deg {
                 let signal = Signal::Theta { finger, joint }.name();
-                out.violate(|| Violation { t_ns: t.0, signal: signal.into(), value: v, limit: format!("[{}, {}]° ± {}°", r.lo, r.hi, jl.tolerance_deg) });
+                out.violate(|| Violation {
+                    t_ns: t.0,
+                    signal: signal.into(),
+                    value: v,
+                    limit: format!("[{}, {}]° ± {}°", r.lo, r.hi, jl.tolerance_deg),
+                });
                 return;
             }
         }
@@ -298,10 +403,20 @@ fn interference(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
     let i = &checks.interference;
     if obs.finger_clearance_mm < i.min_finger_clearance_mm {
         let v = obs.finger_clearance_mm;
-        out.violate(|| Violation { t_ns: t.0, signal: Signal::FingerClearanceMm.name().into(), value: v, limit: format!("≥ {} mm", i.min_finger_clearance_mm) });
+        out.violate(|| Violation {
+            t_ns: t.0,
+            signal: Signal::FingerClearanceMm.name().into(),
+            value: v,
+            limit: format!("≥ {} mm", i.min_finger_clearance_mm),
+        });
     } else if obs.carcass_clearance_mm < i.min_carcass_clearance_mm {
         let v = obs.carcass_clearance_mm;
-        out.violate(|| Violation { t_ns: t.0, signal: Signal::CarcassClearanceMm.name().into(), value: v, limit: format!("≥ {} mm", i.min_carcass_clearance_mm) });
+        out.violate(|| Violation {
+            t_ns: t.0,
+            signal: Signal::CarcassClearanceMm.name().into(),
+            value: v,
+            limit: format!("≥ {} mm", i.min_carcass_clearance_mm),
+        });
     }
 }
 
@@ -309,9 +424,15 @@ impl Monitor {
     /// Violations of the checks that abort a run (the machine is outside its safe
     /// envelope): joint limits, stroke and interference, measured or true.
     pub fn fatal_violations(&self) -> u64 {
-        [&self.joint_limits, &self.joint_limits_truth, &self.stroke, &self.interference, &self.interference_truth]
-            .iter()
-            .map(|c| c.violations)
-            .sum()
+        [
+            &self.joint_limits,
+            &self.joint_limits_truth,
+            &self.stroke,
+            &self.interference,
+            &self.interference_truth,
+        ]
+        .iter()
+        .map(|c| c.violations)
+        .sum()
     }
 }

@@ -10,7 +10,11 @@ use crate::scenario::model::{Fault, Finger, Joint};
 use crate::scenario::raw::Board;
 
 /// Clearances from a pose: finger–finger and the nearer of vent rim and cavity wall.
-pub fn clearances_mm(geometry: &HandGeometry, theta_deg: &[[f64; 3]; 3], depth_mm: f64) -> (f64, f64) {
+pub fn clearances_mm(
+    geometry: &HandGeometry,
+    theta_deg: &[[f64; 3]; 3],
+    depth_mm: f64,
+) -> (f64, f64) {
     let c = geometry.clearances(theta_deg, depth_mm);
     let carcass = match (c.vent_mm, c.cavity_mm) {
         (Some(a), Some(b)) => a.min(b),
@@ -76,7 +80,11 @@ pub fn injection(fault: Fault) -> Injection {
         Fault::GearStall => Injection::GearStall,
         Fault::StageStall => Injection::StageStall,
         Fault::SensorNoise { std_deg } => Injection::SensorNoise { std_deg },
-        Fault::SensorOffset { finger: f, joint, offset_deg } => Injection::SensorOffset {
+        Fault::SensorOffset {
+            finger: f,
+            joint,
+            offset_deg,
+        } => Injection::SensorOffset {
             finger: finger(f),
             joint: match joint {
                 Joint::Theta1 => 1,

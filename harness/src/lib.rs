@@ -7,13 +7,17 @@
 //! - [`runner`]: one scenario against one [`transport::Transport`]: master protocol, steps, abort.
 //! - [`observe`], [`checks`], [`kin`]: measured state, the whole-run checks, kinematics bridge.
 //! - [`suite`], [`report`], [`cli`], [`exit`]: many scenarios, terminal and JUnit output, CLI.
+//! - [`bus`], [`compare`]: scenarios on a real SocketCAN bus, and checking its candump log.
 #![deny(missing_docs)]
 
+pub mod bus;
 pub mod checks;
 pub mod cli;
+pub mod compare;
 pub mod exit;
 pub mod kin;
 pub mod observe;
+pub mod offline;
 pub mod record;
 pub mod report;
 pub mod runner;

@@ -77,26 +77,57 @@ impl Observed {
                 self.theta_seen[0] = true;
             }
             Messages::JointAnglesLeft(m) => {
-                self.theta_deg[1] = [f64::from(m.theta1_deg()), f64::from(m.theta2_deg()), f64::from(m.theta3_deg())];
+                self.theta_deg[1] = [
+                    f64::from(m.theta1_deg()),
+                    f64::from(m.theta2_deg()),
+                    f64::from(m.theta3_deg()),
+                ];
                 self.theta_seen[1] = true;
             }
             Messages::JointAnglesRight(m) => {
-                self.theta_deg[2] = [f64::from(m.theta1_deg()), f64::from(m.theta2_deg()), f64::from(m.theta3_deg())];
+                self.theta_deg[2] = [
+                    f64::from(m.theta1_deg()),
+                    f64::from(m.theta2_deg()),
+                    f64::from(m.theta3_deg()),
+                ];
                 self.theta_seen[2] = true;
             }
             Messages::ServoStatus(m) => {
-                self.servo = status(m.stroke_mm(), m.speed_mm_s(), m.current_a(), m.state_raw_val());
+                self.servo = status(
+                    m.stroke_mm(),
+                    m.speed_mm_s(),
+                    m.current_a(),
+                    m.state_raw_val(),
+                );
             }
             Messages::GearStatus(m) => {
-                self.gear = status(m.angle_deg(), m.speed_deg_s(), m.current_a(), m.state_raw_val());
+                self.gear = status(
+                    m.angle_deg(),
+                    m.speed_deg_s(),
+                    m.current_a(),
+                    m.state_raw_val(),
+                );
             }
             Messages::StageStatus(m) => {
-                self.stage = status(m.depth_mm(), m.speed_mm_s(), m.current_a(), m.state_raw_val());
+                self.stage = status(
+                    m.depth_mm(),
+                    m.speed_mm_s(),
+                    m.current_a(),
+                    m.state_raw_val(),
+                );
             }
-            Messages::ServoFault(m) => return Some(event(Board::Servo, m.code_raw_val(), m.active())),
-            Messages::GearFault(m) => return Some(event(Board::Gear, m.code_raw_val(), m.active())),
-            Messages::StageFault(m) => return Some(event(Board::Stage, m.code_raw_val(), m.active())),
-            Messages::SensorFault(m) => return Some(event(Board::Sensor, m.code_raw_val(), m.active())),
+            Messages::ServoFault(m) => {
+                return Some(event(Board::Servo, m.code_raw_val(), m.active()));
+            }
+            Messages::GearFault(m) => {
+                return Some(event(Board::Gear, m.code_raw_val(), m.active()));
+            }
+            Messages::StageFault(m) => {
+                return Some(event(Board::Stage, m.code_raw_val(), m.active()));
+            }
+            Messages::SensorFault(m) => {
+                return Some(event(Board::Sensor, m.code_raw_val(), m.active()));
+            }
             _ => {}
         }
         None
@@ -105,7 +136,9 @@ impl Observed {
     /// The current value of a scenario signal.
     pub fn get(&self, signal: Signal) -> f64 {
         match signal {
-            Signal::Theta { finger, joint } => self.theta_deg[finger_index(finger)][joint_index(joint)],
+            Signal::Theta { finger, joint } => {
+                self.theta_deg[finger_index(finger)][joint_index(joint)]
+            }
             Signal::StrokeMm => self.servo.position,
             Signal::TensionN => self.tension_n,
             Signal::ServoSpeedMmS => self.servo.speed,
@@ -133,11 +166,21 @@ impl Observed {
 }
 
 fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
-    DriveStatus { position: f64::from(position), speed: f64::from(speed), current_a: f64::from(current_a), state, seen: true }
+    DriveStatus {
+        position: f64::from(position),
+        speed: f64::from(speed),
+        current_a: f64::from(current_a),
+        state,
+        seen: true,
+    }
 }
 
 fn event(board: Board, code: u8, active: bool) -> FaultEvent {
-    FaultEvent { board, code: fault_code(code), active }
+    FaultEvent {
+        board,
+        code: fault_code(code),
+        active,
+    }
 }
 
 /// Index of a finger in `theta_deg`.

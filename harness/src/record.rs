@@ -22,7 +22,13 @@ pub struct Recorder {
 
 impl Recorder {
     /// Creates `<dir>/<scenario>.{mcap,candump.log,svg}`.
-    pub fn create(dir: &Path, job: &Job, seed: u64, target: &str, iface: &str) -> Result<Self, recorder::RecordError> {
+    pub fn create(
+        dir: &Path,
+        job: &Job,
+        seed: u64,
+        target: &str,
+        iface: &str,
+    ) -> Result<Self, recorder::RecordError> {
         let meta = RecordingMeta {
             scenario_name: job.scenario.name.clone(),
             scenario_path: job.path.display().to_string(),
@@ -32,7 +38,11 @@ impl Recorder {
             harness_version: env!("CARGO_PKG_VERSION").to_string(),
             iface: iface.to_string(),
         };
-        Ok(Self { rec: Recording::create(dir, &meta)?, geometry: crate::kin::default_geometry(), error: None })
+        Ok(Self {
+            rec: Recording::create(dir, &meta)?,
+            geometry: crate::kin::default_geometry(),
+            error: None,
+        })
     }
 
     fn keep(&mut self, r: Result<(), recorder::RecordError>) {
@@ -58,7 +68,10 @@ impl Sink for Recorder {
     }
 
     fn sample(&mut self, t: TimeNs, m: &Observed) {
-        let pts = self.geometry.kinematics().chain_points_hand_mm(&m.theta_deg);
+        let pts = self
+            .geometry
+            .kinematics()
+            .chain_points_hand_mm(&m.theta_deg);
         let pose = Pose {
             t_ns: t.0,
             theta_deg: m.theta_deg,
@@ -72,7 +85,12 @@ impl Sink for Recorder {
     }
 
     fn verdict(&mut self, t: TimeNs, check: &str, passed: bool, message: &str) {
-        let r = self.rec.verdict(&Verdict { t_ns: t.0, check: check.to_string(), passed, message: message.to_string() });
+        let r = self.rec.verdict(&Verdict {
+            t_ns: t.0,
+            check: check.to_string(),
+            passed,
+            message: message.to_string(),
+        });
         self.keep(r);
     }
 }

@@ -18,7 +18,11 @@ pub struct Progress {
 impl Progress {
     /// A bar for `n` scenarios.
     pub fn new(n: u64, terminal: bool) -> Self {
-        let bar = if terminal { ProgressBar::new(n) } else { ProgressBar::hidden() };
+        let bar = if terminal {
+            ProgressBar::new(n)
+        } else {
+            ProgressBar::hidden()
+        };
         if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}") {
             bar.set_style(style);
         }
@@ -72,7 +76,12 @@ fn label(o: Outcome) -> &'static str {
 }
 
 /// Prints a verdict per scenario and per check, then the summary; returns the totals.
-pub fn print(jobs: &[Job], results: &[Result<ScenarioReport, RunError>], wall_s: f64, out: &mut impl Write) -> Summary {
+pub fn print(
+    jobs: &[Job],
+    results: &[Result<ScenarioReport, RunError>],
+    wall_s: f64,
+    out: &mut impl Write,
+) -> Summary {
     let mut s = Summary::default();
     let mut sim_s = 0.0;
     for (job, r) in jobs.iter().zip(results) {
@@ -84,13 +93,26 @@ pub fn print(jobs: &[Job], results: &[Result<ScenarioReport, RunError>], wall_s:
                 } else {
                     s.failed += 1;
                 }
-                let _ = writeln!(out, "{} {:<28} {:>7.2} s sim  {}", label(rep.outcome), rep.name, rep.sim_ns as f64 * 1e-9, rep.summary);
-                for c in rep.checks.iter().filter(|c| c.enabled) {
+                let _ = writeln!(
+                    out,
+                    "{} {:<28} {:>7.2} s sim  {}",
+                    label(rep.outcome),
+                    rep.name,
+                    rep.sim_ns as f64 * 1e-9,
+                    rep.summary
+                );
+                // Like a test runner: details only where something failed (or had to).
+                let detail = rep.outcome != Outcome::Passed;
+                for c in rep.checks.iter().filter(|c| c.enabled && detail) {
                     let mark = if c.failed() { "✗" } else { "✓" };
                     let truth = if c.truth { " (ground truth)" } else { "" };
                     match &c.first {
                         Some(v) => {
-                            let _ = writeln!(out, "      {mark} {}{truth}: {} violation(s), first {v}", c.check, c.violations);
+                            let _ = writeln!(
+                                out,
+                                "      {mark} {}{truth}: {} violation(s), first {v}",
+                                c.check, c.violations
+                            );
                         }
                         None => {
                             let _ = writeln!(out, "      {mark} {}{truth}", c.check);
@@ -98,10 +120,22 @@ pub fn print(jobs: &[Job], results: &[Result<ScenarioReport, RunError>], wall_s:
                     }
                 }
                 if let Some(step) = rep.steps.iter().find(|s| s.failure.is_some()) {
-                    let _ = writeln!(out, "      ✗ step {} `{}` (line {}): {}", step.index, step.kind, step.line, step.failure.as_deref().unwrap_or(""));
+                    let _ = writeln!(
+                        out,
+                        "      ✗ step {} `{}` (line {}): {}",
+                        step.index,
+                        step.kind,
+                        step.line,
+                        step.failure.as_deref().unwrap_or("")
+                    );
                 }
                 if !rep.outcome.ok() {
-                    let _ = writeln!(out, "      replay: harness run {} --seed {}", job.path.display(), rep.seed);
+                    let _ = writeln!(
+                        out,
+                        "      replay: harness run {} --seed {}",
+                        job.path.display(),
+                        rep.seed
+                    );
                 }
             }
             Err(e) => {
@@ -116,14 +150,22 @@ pub fn print(jobs: &[Job], results: &[Result<ScenarioReport, RunError>], wall_s:
         "{} passed, {} failed{} in {wall_s:.2} s: {sim_s:.1} s simulated, {:.0}× real time",
         s.passed,
         s.failed,
-        if s.errors > 0 { format!(", {} errors", s.errors) } else { String::new() },
+        if s.errors > 0 {
+            format!(", {} errors", s.errors)
+        } else {
+            String::new()
+        },
         sim_s / wall_s.max(1e-9)
     );
     s
 }
 
 /// Writes one JUnit test case per scenario.
-pub fn write_junit(path: &Path, jobs: &[Job], results: &[Result<ScenarioReport, RunError>]) -> std::io::Result<()> {
+pub fn write_junit(
+    path: &Path,
+    jobs: &[Job],
+    results: &[Result<ScenarioReport, RunError>],
+) -> std::io::Result<()> {
     let mut report = Report::new("effector-hil");
     let mut suite = TestSuite::new("scenarios");
     for (job, r) in jobs.iter().zip(results) {
@@ -132,7 +174,11 @@ pub fn write_junit(path: &Path, jobs: &[Job], results: &[Result<ScenarioReport, 
             Ok(rep) => {
                 let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                 st.set_message(rep.summary.clone());
-                st.set_description(format!("replay: harness run {} --seed {}", job.path.display(), rep.seed));
+                st.set_description(format!(
+                    "replay: harness run {} --seed {}",
+                    job.path.display(),
+                    rep.seed
+                ));
                 st
             }
             Err(e) => {

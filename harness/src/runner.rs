@@ -174,7 +174,10 @@ impl Master {
             self.next_heartbeat = now + HEARTBEAT_PERIOD;
             let state = if self.running { 2 } else { 3 };
             let uptime_ms = (now.0 / 1_000_000 % (1 << 32)) as f64;
-            if let Some(m) = by_name("MasterHeartbeat", &[("State", state as f64), ("Uptime_ms", uptime_ms)]) {
+            if let Some(m) = by_name(
+                "MasterHeartbeat",
+                &[("State", state as f64), ("Uptime_ms", uptime_ms)],
+            ) {
                 out.extend(self.frame(m));
             }
         }
@@ -187,9 +190,26 @@ impl Master {
                 return;
             }
             let (s, g, d) = (self.servo, self.gear, self.stage);
-            let servo = ServoCommand::new(clamp(s.target, 0.0, 20.0), clamp(s.speed, 0.0, 200.0), SERVO_CURRENT_A as f32, 0, 0);
-            let gear = GearCommand::new(clamp(g.target, -90.0, 90.0), clamp(g.speed, 0.0, 360.0), GEAR_CURRENT_A as f32, 0, 0);
-            let stage = StageCommand::new(clamp(d.target, 0.0, 300.0), clamp(d.speed, 0.0, 500.0), 0, 0);
+            let servo = ServoCommand::new(
+                clamp(s.target, 0.0, 20.0),
+                clamp(s.speed, 0.0, 200.0),
+                SERVO_CURRENT_A as f32,
+                0,
+                0,
+            );
+            let gear = GearCommand::new(
+                clamp(g.target, -90.0, 90.0),
+                clamp(g.speed, 0.0, 360.0),
+                GEAR_CURRENT_A as f32,
+                0,
+                0,
+            );
+            let stage = StageCommand::new(
+                clamp(d.target, 0.0, 300.0),
+                clamp(d.speed, 0.0, 500.0),
+                0,
+                0,
+            );
             if let Ok(m) = servo {
                 out.extend(self.frame(Messages::ServoCommand(m)));
             }
@@ -202,10 +222,34 @@ impl Master {
         }
     }
 
-    fn drive_control(&mut self, request: u8, servo: bool, gear: bool, stage: bool) -> Option<CanFrame> {
+    fn drive_control(
+        &mut self,
+        request: u8,
+        servo: bool,
+        gear: bool,
+        stage: bool,
+    ) -> Option<CanFrame> {
         let bit = |b: bool| f64::from(u8::from(b));
-        let m = by_name("DriveControl", &[("Request", f64::from(request)), ("Servo", bit(servo)), ("Gear", bit(gear)), ("Stage", bit(stage))])?;
+        let m = by_name(
+            "DriveControl",
+            &[
+                ("Request", f64::from(request)),
+                ("Servo", bit(servo)),
+                ("Gear", bit(gear)),
+                ("Stage", bit(stage)),
+            ],
+        )?;
         self.frame(m)
+    }
+
+    /// Releases a latched E-stop and resets faults on the addressed drives (they stay
+    /// disabled until the next enable request).
+    fn release_and_reset(&mut self, servo: bool, gear: bool, stage: bool) -> Vec<CanFrame> {
+        self.running = true;
+        let release =
+            by_name("EStop", &[("Active", 0.0), ("Source", 0.0)]).and_then(|m| self.frame(m));
+        let reset = self.drive_control(3, servo, gear, stage);
+        release.into_iter().chain(reset).collect()
     }
 
     /// Stops everything: from now on only the E-stop (and the heartbeat) go out.
@@ -223,7 +267,10 @@ impl Master {
 /// A message from physical values by signal name (the DBC's names).
 fn by_name(name: &str, values: &[(&str, f64)]) -> Option<Messages> {
     let spec = catalog::message_by_name(name)?;
-    codec::build(spec, |s| values.iter().find(|(k, _)| *k == s.name).map(|(_, v)| *v)).ok()
+    codec::build(spec, |s| {
+        values.iter().find(|(k, _)| *k == s.name).map(|(_, v)| *v)
+    })
+    .ok()
 }
 
 fn clamp(v: f64, lo: f64, hi: f64) -> f32 {
@@ -251,29 +298,31 @@ struct StepState {
     start: TimeNs,
     deadline: Option<TimeNs>,
     frozen: bool,
+    next_resend: TimeNs,
 }
 
 /// Runs `scenario` on `transport` and reports. A transport failure aborts with
 /// [`RunError`] after telling the boards to stop (as far as the bus still works).
-pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mut T, sink: &mut dyn Sink) -> Result<ScenarioReport, RunError> {
+pub fn run<T: Transport + ?Sized>(
+    scenario: &Scenario,
+    seed: u64,
+    transport: &mut T,
+    sink: &mut dyn Sink,
+) -> Result<ScenarioReport, RunError> {
     let wall = Instant::now();
     let t0 = transport.now();
     let tick = DurationNs::from_ms(1);
     let mut master = Master::new();
-    let mut measured = Observed { tension_n: f64::NAN, ..Observed::default() };
+    let mut measured = Observed {
+        tension_n: f64::NAN,
+        ..Observed::default()
+    };
     let mut monitor = Monitor::new(DurationNs::from_ms(200));
     let mut rx: Vec<TimedFrame> = Vec::with_capacity(64);
     let mut tx: Vec<CanFrame> = Vec::with_capacity(8);
     let mut faults_seen: Vec<(TimeNs, FaultEvent)> = Vec::new();
     let mut steps: Vec<StepReport> = Vec::new();
-    let mut expected_codes: Vec<(Board, FaultCode)> = scenario
-        .steps
-        .iter()
-        .filter_map(|s| match s.kind {
-            StepKind::ExpectFault { board, code, .. } => Some((board, code)),
-            _ => None,
-        })
-        .collect();
+    let mut expected_codes = expected_fault_codes(scenario);
     let deadline = t0 + DurationNs(scenario.timeout_ns);
     let mut aborted: Option<String> = None;
     let mut step_failed = false;
@@ -285,7 +334,10 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
 
     loop {
         let now = transport.now();
-        let checks = scenario.steps.get(index).map_or(&scenario.checks, |s| &s.checks);
+        let checks = scenario
+            .steps
+            .get(index)
+            .map_or(&scenario.checks, |s| &s.checks);
         last_checks = checks;
         if aborted.is_none() && INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
             aborted = Some("interrupted (Ctrl-C)".to_string());
@@ -294,14 +346,34 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
             tx.extend(master.estop(1));
         }
         if aborted.is_none() && now >= deadline {
-            aborted = Some(format!("scenario timeout of {} reached", DurationNs(scenario.timeout_ns)));
+            aborted = Some(format!(
+                "scenario timeout of {} reached",
+                DurationNs(scenario.timeout_ns)
+            ));
             step_failed = true;
         }
         // Step logic.
         if aborted.is_none() {
-            let Some(step) = scenario.steps.get(index) else { break };
-            let state = st.get_or_insert_with(|| StepState { start: now, deadline: None, frozen: false });
-            let progress = step_tick(&step.kind, state, now, &mut master, &measured, &faults_seen, transport, &mut tx, &mut expected_codes);
+            let Some(step) = scenario.steps.get(index) else {
+                break;
+            };
+            let state = st.get_or_insert(StepState {
+                start: now,
+                deadline: None,
+                frozen: false,
+                next_resend: now,
+            });
+            let progress = step_tick(
+                &step.kind,
+                state,
+                now,
+                &mut master,
+                &measured,
+                &faults_seen,
+                transport,
+                &mut tx,
+                &mut expected_codes,
+            );
             match progress {
                 Progress::Running => {}
                 Progress::Done | Progress::Failed(_) => {
@@ -310,13 +382,29 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
                         _ => None,
                     };
                     let passed = failure.is_none();
-                    sink.verdict(now, &format!("step {} {}", step.index, step.kind.name()), passed, failure.as_deref().unwrap_or("ok"));
-                    steps.push(StepReport { index: step.index, line: step.line, kind: step.kind.name(), start_ns: state.start.0, end_ns: now.0, failure: failure.clone() });
+                    sink.verdict(
+                        now,
+                        &format!("step {} {}", step.index, step.kind.name()),
+                        passed,
+                        failure.as_deref().unwrap_or("ok"),
+                    );
+                    steps.push(StepReport {
+                        index: step.index,
+                        line: step.line,
+                        kind: step.kind.name(),
+                        start_ns: state.start.0,
+                        end_ns: now.0,
+                        failure: failure.clone(),
+                    });
                     st = None;
                     index += 1;
                     if let Some(why) = failure {
                         step_failed = true;
-                        aborted = Some(format!("step {} ({}) failed: {why}", step.index, step.kind.name()));
+                        aborted = Some(format!(
+                            "step {} ({}) failed: {why}",
+                            step.index,
+                            step.kind.name()
+                        ));
                     }
                 }
             }
@@ -328,7 +416,11 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
         master.due(now, &mut tx);
         for frame in tx.drain(..) {
             transport.send(&frame)?;
-            rx.push(TimedFrame { at: now, dir: Direction::Tx, frame });
+            rx.push(TimedFrame {
+                at: now,
+                dir: Direction::Tx,
+                frame,
+            });
         }
         transport.advance(now + tick, &mut rx)?;
         let now = transport.now();
@@ -336,19 +428,20 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
             sink.frame(&tf);
             let decoded = decode(&tf.frame);
             monitor.on_frame(&tf, &decoded, checks);
-            if tf.dir == Direction::Rx {
-                if let Ok(d) = &decoded {
-                    if let Some(ev) = measured.update(&d.message) {
-                        let expected = expected_codes.iter().any(|&(b, c)| b == ev.board && c == ev.code);
-                        monitor.on_fault(tf.at, ev, expected, checks);
-                        faults_seen.push((tf.at, ev));
-                    }
-                }
+            if let (Direction::Rx, Ok(d)) = (tf.dir, &decoded)
+                && let Some(ev) = measured.update(&d.message)
+            {
+                let expected = expected_codes
+                    .iter()
+                    .any(|&(b, c)| b == ev.board && c == ev.code);
+                monitor.on_fault(tf.at, ev, expected, checks);
+                faults_seen.push((tf.at, ev));
             }
         }
         // The measured pose only changes when a joint-angle or stage frame arrives.
         let pose = (measured.theta_deg, measured.stage.position);
-        if pose != last_pose {
+        let new_pose = pose != last_pose;
+        if new_pose {
             kin::update_clearances(&geometry, &mut measured);
             last_pose = pose;
         }
@@ -358,7 +451,8 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
         if let Some(t) = &truth {
             measured.tension_n = t.tension_n;
         }
-        if measured.theta_seen.iter().all(|s| *s) {
+        // Recorded when the bus brought a new pose (joint-angle frames come every 10 ms).
+        if new_pose && measured.theta_seen.iter().all(|s| *s) {
             sink.sample(now, &measured);
         }
         if aborted.is_none() && fatal_count(&monitor) > before {
@@ -373,7 +467,12 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
 
     // Wind down: on an abort keep the E-stop going and record the boards stopping; after a
     // normal end disable the drives.
-    let end_at = transport.now() + if aborted.is_some() { AFTER_ABORT } else { DurationNs::from_ms(50) };
+    let end_at = transport.now()
+        + if aborted.is_some() {
+            AFTER_ABORT
+        } else {
+            DurationNs::from_ms(50)
+        };
     if aborted.is_none() {
         tx.extend(master.drive_control(2, true, true, true));
     }
@@ -382,17 +481,21 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
         master.due(now, &mut tx);
         for frame in tx.drain(..) {
             transport.send(&frame)?;
-            rx.push(TimedFrame { at: now, dir: Direction::Tx, frame });
+            rx.push(TimedFrame {
+                at: now,
+                dir: Direction::Tx,
+                frame,
+            });
         }
         transport.advance(now + tick, &mut rx)?;
         for tf in rx.drain(..) {
             sink.frame(&tf);
             let decoded = decode(&tf.frame);
             monitor.on_frame(&tf, &decoded, last_checks);
-            if let (Direction::Rx, Ok(d)) = (tf.dir, &decoded) {
-                if let Some(ev) = measured.update(&d.message) {
-                    faults_seen.push((tf.at, ev));
-                }
+            if let (Direction::Rx, Ok(d)) = (tf.dir, &decoded)
+                && let Some(ev) = measured.update(&d.message)
+            {
+                faults_seen.push((tf.at, ev));
             }
         }
         if measured.theta_seen.iter().all(|s| *s) {
@@ -403,7 +506,10 @@ pub fn run<T: Transport + ?Sized>(scenario: &Scenario, seed: u64, transport: &mu
     let (checks, counters) = monitor.finish(end, last_checks, transport.stats().error_frames);
     for c in &checks {
         if c.enabled {
-            let msg = c.first.as_ref().map_or_else(|| "ok".to_string(), |v| v.to_string());
+            let msg = c
+                .first
+                .as_ref()
+                .map_or_else(|| "ok".to_string(), |v| v.to_string());
             sink.verdict(end, c.check, !c.failed(), &msg);
         }
     }
@@ -427,39 +533,102 @@ fn fatal_count(m: &Monitor) -> u64 {
     m.fatal_violations()
 }
 
-fn first_failure(checks: &[CheckOutcome], steps: &[StepReport], aborted: Option<&str>) -> Option<(String, Option<String>)> {
+fn first_failure(
+    checks: &[CheckOutcome],
+    steps: &[StepReport],
+    aborted: Option<&str>,
+) -> Option<(String, Option<String>)> {
     if let Some(c) = checks.iter().find(|c| c.failed()) {
         let v = c.first.as_ref();
-        let what = format!("{}{}: {}", c.check, if c.truth { " (ground truth)" } else { "" }, v.map_or(String::new(), Violation::to_string));
-        return Some((c.check.to_string(), Some(what).filter(|_| v.is_some()).or(Some(c.check.to_string()))));
+        let what = format!(
+            "{}{}: {}",
+            c.check,
+            if c.truth { " (ground truth)" } else { "" },
+            v.map_or(String::new(), Violation::to_string)
+        );
+        return Some((
+            c.check.to_string(),
+            Some(what)
+                .filter(|_| v.is_some())
+                .or(Some(c.check.to_string())),
+        ));
     }
     if let Some(s) = steps.iter().find(|s| s.failure.is_some()) {
-        return Some(("step".into(), Some(format!("step {} {} (line {}): {}", s.index, s.kind, s.line, s.failure.clone().unwrap_or_default()))));
+        return Some((
+            "step".into(),
+            Some(format!(
+                "step {} {} (line {}): {}",
+                s.index,
+                s.kind,
+                s.line,
+                s.failure.clone().unwrap_or_default()
+            )),
+        ));
     }
     aborted.map(|a| ("step".into(), Some(a.to_string())))
 }
 
-fn verdict(scenario: &Scenario, checks: &[CheckOutcome], steps: &[StepReport], step_failed: bool, aborted: Option<&str>) -> (Outcome, String) {
+fn verdict(
+    scenario: &Scenario,
+    checks: &[CheckOutcome],
+    steps: &[StepReport],
+    step_failed: bool,
+    aborted: Option<&str>,
+) -> (Outcome, String) {
     let failed = checks.iter().any(CheckOutcome::failed) || step_failed;
     let first = first_failure(checks, steps, aborted);
     match (&scenario.expected_failure, failed) {
         (None, false) => (Outcome::Passed, "all checks passed".into()),
         (None, true) => (Outcome::Failed, first.and_then(|f| f.1).unwrap_or_default()),
-        (Some(ex), false) => (Outcome::UnexpectedPass, format!("expected `{}` to fail, but every check passed", ex.check.name())),
+        (Some(ex), false) => (
+            Outcome::UnexpectedPass,
+            format!(
+                "expected `{}` to fail, but every check passed",
+                ex.check.name()
+            ),
+        ),
         (Some(ex), true) => {
-            let hit = checks.iter().find(|c| c.failed() && c.check == ex.check.name()).map(|c| c.first.clone());
+            let hit = checks
+                .iter()
+                .find(|c| c.failed() && c.check == ex.check.name())
+                .map(|c| c.first.clone());
             let step_hit = ex.check == CheckName::Step && step_failed;
-            let signal_ok = |v: &Option<Violation>| ex.signal.is_none_or(|s| v.as_ref().is_some_and(|v| v.signal == s.name()));
+            let signal_ok = |v: &Option<Violation>| {
+                ex.signal
+                    .is_none_or(|s| v.as_ref().is_some_and(|v| v.signal == s.name()))
+            };
             match hit {
-                Some(v) if signal_ok(&v) => (Outcome::ExpectedFailure, format!("failed as expected: {}", v.map_or(String::new(), |v| v.to_string()))),
-                _ if step_hit => (Outcome::ExpectedFailure, format!("failed as expected: {}", first.and_then(|f| f.1).unwrap_or_default())),
-                _ => (Outcome::WrongFailure, format!("expected `{}` to fail, but: {}", ex.check.name(), first.and_then(|f| f.1).unwrap_or_default())),
+                Some(v) if signal_ok(&v) => (
+                    Outcome::ExpectedFailure,
+                    format!(
+                        "failed as expected: {}",
+                        v.map_or(String::new(), |v| v.to_string())
+                    ),
+                ),
+                _ if step_hit => (
+                    Outcome::ExpectedFailure,
+                    format!(
+                        "failed as expected: {}",
+                        first.and_then(|f| f.1).unwrap_or_default()
+                    ),
+                ),
+                _ => (
+                    Outcome::WrongFailure,
+                    format!(
+                        "expected `{}` to fail, but: {}",
+                        ex.check.name(),
+                        first.and_then(|f| f.1).unwrap_or_default()
+                    ),
+                ),
             }
         }
     }
 }
 
-#[expect(clippy::too_many_arguments, reason = "the step's whole context, kept in one place")]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the step's whole context, kept in one place"
+)]
 fn step_tick<T: Transport + ?Sized>(
     kind: &StepKind,
     st: &mut StepState,
@@ -475,63 +644,155 @@ fn step_tick<T: Transport + ?Sized>(
     let elapsed = now.since(st.start);
     let late = |st: &StepState| st.deadline.is_some_and(|d| now > d);
     match *kind {
-        StepKind::Enable { servo, gear, stage, within_ns } => {
+        StepKind::Enable {
+            servo,
+            gear,
+            stage,
+            within_ns,
+        } => {
             if first {
                 st.deadline = Some(st.start + DurationNs(within_ns));
-                master.servo = Setpoint { target: obs.servo.position.max(0.0), speed: 0.0 };
-                master.gear = Setpoint { target: obs.gear.position, speed: 0.0 };
-                master.stage = Setpoint { target: obs.stage.position.max(0.0), speed: 0.0 };
+                master.servo = Setpoint {
+                    target: obs.servo.position.max(0.0),
+                    speed: 0.0,
+                };
+                master.gear = Setpoint {
+                    target: obs.gear.position,
+                    speed: 0.0,
+                };
+                master.stage = Setpoint {
+                    target: obs.stage.position.max(0.0),
+                    speed: 0.0,
+                };
             }
             let wanted = [(servo, &obs.servo), (gear, &obs.gear), (stage, &obs.stage)];
             if wanted.iter().all(|(w, s)| !*w || s.state == state::ENABLED) {
                 return Progress::Done;
             }
-            if elapsed.0 % HEARTBEAT_PERIOD.0 == 0 {
-                tx.extend(master.drive_control(1, servo, gear, stage));
+            // Requests are resent every 20 ms until the boards report enabled (one may be
+            // lost, or a board still booting). A board left in E-stop or fault by an earlier
+            // run is released and reset first: `enable` is the operator's reset.
+            if now >= st.next_resend {
+                st.next_resend = now + HEARTBEAT_PERIOD;
+                let stuck = wanted
+                    .iter()
+                    .any(|(w, s)| *w && matches!(s.state, state::FAULT | state::ESTOP));
+                if stuck {
+                    tx.extend(master.release_and_reset(servo, gear, stage));
+                } else {
+                    tx.extend(master.drive_control(1, servo, gear, stage));
+                }
             }
             if late(st) {
-                let states: Vec<String> = wanted.iter().zip(["servo", "gear", "stage"]).filter(|((w, _), _)| *w).map(|((_, s), n)| format!("{n}={}", state_name(s.state))).collect();
-                return Progress::Failed(format!("drives not enabled within {}: {}", DurationNs(within_ns), states.join(", ")));
+                let states: Vec<String> = wanted
+                    .iter()
+                    .zip(["servo", "gear", "stage"])
+                    .filter(|((w, _), _)| *w)
+                    .map(|((_, s), n)| format!("{n}={}", state_name(s.state)))
+                    .collect();
+                return Progress::Failed(format!(
+                    "drives not enabled within {}: {}",
+                    DurationNs(within_ns),
+                    states.join(", ")
+                ));
             }
             Progress::Running
         }
-        StepKind::Insert { depth_mm, speed_mm_s, within_ns } | StepKind::Retract { depth_mm, speed_mm_s, within_ns } => {
+        StepKind::Insert {
+            depth_mm,
+            speed_mm_s,
+            within_ns,
+        }
+        | StepKind::Retract {
+            depth_mm,
+            speed_mm_s,
+            within_ns,
+        } => {
             if first {
-                master.stage = Setpoint { target: depth_mm, speed: speed_mm_s };
+                master.stage = Setpoint {
+                    target: depth_mm,
+                    speed: speed_mm_s,
+                };
                 match within_ns {
                     Some(ns) => st.deadline = Some(st.start + DurationNs(ns)),
                     None => return Progress::Done,
                 }
             }
-            arrive(st, now, (obs.stage.position - depth_mm).abs() <= DEPTH_TOL_MM, || format!("stage at {:.2} mm, target {depth_mm} mm", obs.stage.position))
+            arrive(
+                st,
+                now,
+                (obs.stage.position - depth_mm).abs() <= DEPTH_TOL_MM,
+                || {
+                    format!(
+                        "stage at {:.2} mm, target {depth_mm} mm",
+                        obs.stage.position
+                    )
+                },
+            )
         }
-        StepKind::Rotate { theta1_deg, speed_deg_s, within_ns } => {
+        StepKind::Rotate {
+            theta1_deg,
+            speed_deg_s,
+            within_ns,
+        } => {
             if first {
-                master.gear = Setpoint { target: theta1_deg, speed: speed_deg_s };
+                master.gear = Setpoint {
+                    target: theta1_deg,
+                    speed: speed_deg_s,
+                };
                 match within_ns {
                     Some(ns) => st.deadline = Some(st.start + DurationNs(ns)),
                     None => return Progress::Done,
                 }
             }
-            arrive(st, now, (obs.gear.position - theta1_deg).abs() <= ANGLE_TOL_DEG, || format!("θ1 at {:.2}°, target {theta1_deg}°", obs.gear.position))
+            arrive(
+                st,
+                now,
+                (obs.gear.position - theta1_deg).abs() <= ANGLE_TOL_DEG,
+                || format!("θ1 at {:.2}°, target {theta1_deg}°", obs.gear.position),
+            )
         }
-        StepKind::Grasp { target, speed_mm_s, within_ns } => match target {
+        StepKind::Grasp {
+            target,
+            speed_mm_s,
+            within_ns,
+        } => match target {
             GraspTarget::Stroke { stroke_mm } => {
                 if first {
-                    master.servo = Setpoint { target: stroke_mm, speed: speed_mm_s };
+                    master.servo = Setpoint {
+                        target: stroke_mm,
+                        speed: speed_mm_s,
+                    };
                     match within_ns {
                         Some(ns) => st.deadline = Some(st.start + DurationNs(ns)),
                         None => return Progress::Done,
                     }
                 }
-                arrive(st, now, (obs.servo.position - stroke_mm).abs() <= STROKE_TOL_MM, || format!("stroke at {:.3} mm, target {stroke_mm} mm", obs.servo.position))
+                arrive(
+                    st,
+                    now,
+                    (obs.servo.position - stroke_mm).abs() <= STROKE_TOL_MM,
+                    || {
+                        format!(
+                            "stroke at {:.3} mm, target {stroke_mm} mm",
+                            obs.servo.position
+                        )
+                    },
+                )
             }
             GraspTarget::Until(SignalCondition { signal, condition }) => {
                 if first {
                     // Reel towards full travel; stop where the condition first holds.
-                    master.servo = Setpoint { target: 12.0, speed: speed_mm_s };
+                    master.servo = Setpoint {
+                        target: 12.0,
+                        speed: speed_mm_s,
+                    };
                     // `no_wait` makes no sense for "until": wait for the condition, bounded.
-                    st.deadline = Some(st.start + within_ns.map_or_else(|| motion_deadline(12.0, speed_mm_s), DurationNs));
+                    st.deadline = Some(
+                        st.start
+                            + within_ns
+                                .map_or_else(|| motion_deadline(12.0, speed_mm_s), DurationNs),
+                    );
                 }
                 let v = obs.get(signal);
                 if !st.frozen && condition.holds(v) {
@@ -540,22 +801,36 @@ fn step_tick<T: Transport + ?Sized>(
                     return Progress::Done;
                 }
                 if late(st) {
-                    return Progress::Failed(format!("{} = {v:.3} never reached {condition}", signal.name()));
+                    return Progress::Failed(format!(
+                        "{} = {v:.3} never reached {condition}",
+                        signal.name()
+                    ));
                 }
                 Progress::Running
             }
         },
-        StepKind::Release { speed_mm_s, within_ns } => {
+        StepKind::Release {
+            speed_mm_s,
+            within_ns,
+        } => {
             if first {
-                master.servo = Setpoint { target: 0.0, speed: speed_mm_s };
+                master.servo = Setpoint {
+                    target: 0.0,
+                    speed: speed_mm_s,
+                };
                 match within_ns {
                     Some(ns) => st.deadline = Some(st.start + DurationNs(ns)),
                     None => return Progress::Done,
                 }
             }
-            arrive(st, now, obs.servo.position <= STROKE_TOL_MM * 2.0, || format!("stroke at {:.3} mm, target 0 mm", obs.servo.position))
+            arrive(st, now, obs.servo.position <= STROKE_TOL_MM * 2.0, || {
+                format!("stroke at {:.3} mm, target 0 mm", obs.servo.position)
+            })
         }
-        StepKind::Expect { expect: SignalCondition { signal, condition }, within_ns } => {
+        StepKind::Expect {
+            expect: SignalCondition { signal, condition },
+            within_ns,
+        } => {
             if first {
                 st.deadline = Some(st.start + DurationNs(within_ns));
             }
@@ -564,21 +839,40 @@ fn step_tick<T: Transport + ?Sized>(
                 return Progress::Done;
             }
             if late(st) {
-                return Progress::Failed(format!("{} = {v:.3}, expected {condition} within {}", signal.name(), DurationNs(within_ns)));
+                return Progress::Failed(format!(
+                    "{} = {v:.3}, expected {condition} within {}",
+                    signal.name(),
+                    DurationNs(within_ns)
+                ));
             }
             Progress::Running
         }
-        StepKind::Hold { hold: SignalCondition { signal, condition }, for_ns } => {
+        StepKind::Hold {
+            hold: SignalCondition { signal, condition },
+            for_ns,
+        } => {
             st.deadline.get_or_insert(st.start + DurationNs(for_ns));
             let v = obs.get(signal);
             if !condition.holds(v) {
-                return Progress::Failed(format!("{} = {v:.3} left {condition} after {}", signal.name(), elapsed));
+                return Progress::Failed(format!(
+                    "{} = {v:.3} left {condition} after {}",
+                    signal.name(),
+                    elapsed
+                ));
             }
-            if elapsed >= DurationNs(for_ns) { Progress::Done } else { Progress::Running }
+            if elapsed >= DurationNs(for_ns) {
+                Progress::Done
+            } else {
+                Progress::Running
+            }
         }
         StepKind::Wait { for_ns } => {
             st.deadline.get_or_insert(st.start + DurationNs(for_ns));
-            if elapsed >= DurationNs(for_ns) { Progress::Done } else { Progress::Running }
+            if elapsed >= DurationNs(for_ns) {
+                Progress::Done
+            } else {
+                Progress::Running
+            }
         }
         StepKind::EStop => {
             expect_own_estop(expected);
@@ -595,37 +889,77 @@ fn step_tick<T: Transport + ?Sized>(
                     twin.inject(&kin::injection(fault));
                     Progress::Done
                 }
-                None => Progress::Failed("fault injection needs the in-process twin (run without --bus)".into()),
+                None => Progress::Failed(
+                    "fault injection needs the in-process twin (run without --bus)".into(),
+                ),
             }
         }
-        StepKind::ExpectFault { board, code, within_ns } => {
+        StepKind::ExpectFault {
+            board,
+            code,
+            within_ns,
+        } => {
             if first {
                 st.deadline = Some(st.start + DurationNs(within_ns));
             }
             // Faults raised since the previous step started count: injection and its
             // effect can land in the same tick.
             let window_start = TimeNs(st.start.0.saturating_sub(within_ns));
-            if faults.iter().any(|(t, e)| *t >= window_start && e.active && e.board == board && e.code == code) {
+            if faults
+                .iter()
+                .any(|(t, e)| *t >= window_start && e.active && e.board == board && e.code == code)
+            {
                 return Progress::Done;
             }
             if late(st) {
-                return Progress::Failed(format!("no {board:?} {code:?} fault within {}", DurationNs(within_ns)).to_lowercase());
+                return Progress::Failed(
+                    format!(
+                        "no {board:?} {code:?} fault within {}",
+                        DurationNs(within_ns)
+                    )
+                    .to_lowercase(),
+                );
             }
             Progress::Running
         }
     }
 }
 
-/// The boards' `EStop` fault events are the expected answer to the harness's own stop.
-fn expect_own_estop(expected: &mut Vec<(Board, FaultCode)>) {
-    expected.extend([(Board::Servo, FaultCode::EStop), (Board::Gear, FaultCode::EStop), (Board::Stage, FaultCode::EStop)]);
+/// The faults a scenario's `expect_fault` steps wait for: not unexpected when they come.
+pub fn expected_fault_codes(scenario: &Scenario) -> Vec<(Board, FaultCode)> {
+    scenario
+        .steps
+        .iter()
+        .filter_map(|s| match s.kind {
+            StepKind::ExpectFault { board, code, .. } => Some((board, code)),
+            _ => None,
+        })
+        .collect()
 }
 
-fn arrive(st: &StepState, now: TimeNs, arrived: bool, describe: impl FnOnce() -> String) -> Progress {
+/// The boards' `EStop` fault events are the expected answer to the harness's own stop.
+fn expect_own_estop(expected: &mut Vec<(Board, FaultCode)>) {
+    expected.extend([
+        (Board::Servo, FaultCode::EStop),
+        (Board::Gear, FaultCode::EStop),
+        (Board::Stage, FaultCode::EStop),
+    ]);
+}
+
+fn arrive(
+    st: &StepState,
+    now: TimeNs,
+    arrived: bool,
+    describe: impl FnOnce() -> String,
+) -> Progress {
     if arrived {
         Progress::Done
     } else if st.deadline.is_some_and(|d| now > d) {
-        Progress::Failed(format!("deadline of {} missed: {}", st.deadline.map_or(DurationNs::ZERO, |d| d.since(st.start)), describe()))
+        Progress::Failed(format!(
+            "deadline of {} missed: {}",
+            st.deadline.map_or(DurationNs::ZERO, |d| d.since(st.start)),
+            describe()
+        ))
     } else {
         Progress::Running
     }

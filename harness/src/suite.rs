@@ -25,7 +25,10 @@ impl std::str::FromStr for Partition {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let (m, n) = s.split_once('/').ok_or("expected M/N, e.g. 1/3")?;
-        let (index, of): (usize, usize) = (m.trim().parse().map_err(|_| "M is not a number")?, n.trim().parse().map_err(|_| "N is not a number")?);
+        let (index, of): (usize, usize) = (
+            m.trim().parse().map_err(|_| "M is not a number")?,
+            n.trim().parse().map_err(|_| "N is not a number")?,
+        );
         if of == 0 || index == 0 || index > of {
             return Err(format!("{index}/{of}: need 1 ≤ M ≤ N"));
         }
@@ -56,12 +59,17 @@ pub fn seed_of(job: &Job, suite_seed: u64) -> u64 {
 }
 
 /// Runs one scenario against a fresh in-process twin.
-pub fn run_in_process(job: &Job, seed: u64, out_dir: Option<&Path>) -> Result<ScenarioReport, RunError> {
+pub fn run_in_process(
+    job: &Job,
+    seed: u64,
+    out_dir: Option<&Path>,
+) -> Result<ScenarioReport, RunError> {
     let twin = Twin::new(twin::Config::default(), seed);
     let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
     match out_dir {
         Some(dir) => {
-            let mut rec = crate::record::Recorder::create(dir, job, seed, &bus.describe(), "twin0").map_err(RunError::Record)?;
+            let mut rec = crate::record::Recorder::create(dir, job, seed, &bus.describe(), "twin0")
+                .map_err(RunError::Record)?;
             let report = runner::run(&job.scenario, seed, &mut bus, &mut rec);
             // Finish the recording whatever the run did: it is most needed after a failure.
             let files = rec.finish();
@@ -85,7 +93,8 @@ pub fn run_all(
     done: impl Fn(&Job, &Result<ScenarioReport, RunError>) + Sync,
 ) -> Vec<Result<ScenarioReport, RunError>> {
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<ScenarioReport, RunError>>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let results: Mutex<Vec<Option<Result<ScenarioReport, RunError>>>> =
+        Mutex::new((0..jobs.len()).map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..threads.max(1).min(jobs.len().max(1)) {
             s.spawn(|| {
@@ -101,5 +110,10 @@ pub fn run_all(
             });
         }
     });
-    results.into_inner().unwrap_or_default().into_iter().flatten().collect()
+    results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .collect()
 }

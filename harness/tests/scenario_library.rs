@@ -89,7 +89,11 @@ fn negative_scenarios_expect_the_failure_they_are_named_for() {
         assert_eq!(f.check, check, "{name}");
         assert_eq!(f.signal.map(Signal::name), signal, "{name}");
     };
-    expect("over-rotation", CheckName::JointLimits, Some("left.theta1_deg"));
+    expect(
+        "over-rotation",
+        CheckName::JointLimits,
+        Some("left.theta1_deg"),
+    );
     expect("over-stroke", CheckName::Stroke, Some("stroke_mm"));
     // Vent rim or a neighbouring finger, whichever the spreading hand touches first.
     expect("spread-in-vent", CheckName::Interference, None);

@@ -12,7 +12,10 @@ fn jobs() -> Vec<Job> {
     scenario::discover(&[root])
         .unwrap()
         .into_iter()
-        .map(|path| Job { scenario: scenario::load(&path).unwrap(), path })
+        .map(|path| Job {
+            scenario: scenario::load(&path).unwrap(),
+            path,
+        })
         .collect()
 }
 
@@ -22,15 +25,32 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
         let report = suite::run_in_process(&job, suite::seed_of(&job, 1), None).unwrap();
         let name = &job.scenario.name;
         match &job.scenario.expected_failure {
-            None => assert_eq!(report.outcome, Outcome::Passed, "{name}: {}", report.summary),
+            None => assert_eq!(
+                report.outcome,
+                Outcome::Passed,
+                "{name}: {}",
+                report.summary
+            ),
             Some(ex) => {
-                assert_eq!(report.outcome, Outcome::ExpectedFailure, "{name}: {}", report.summary);
-                let failed = report.checks.iter().find(|c| c.failed()).expect("a failed check");
+                assert_eq!(
+                    report.outcome,
+                    Outcome::ExpectedFailure,
+                    "{name}: {}",
+                    report.summary
+                );
+                let failed = report
+                    .checks
+                    .iter()
+                    .find(|c| c.failed())
+                    .expect("a failed check");
                 assert_eq!(failed.check, ex.check.name(), "{name}");
                 if let Some(sig) = ex.signal {
                     assert_eq!(failed.first.as_ref().unwrap().signal, sig.name(), "{name}");
                 }
-                assert!(report.aborted.is_some(), "{name}: a safety violation aborts the run with an E-stop");
+                assert!(
+                    report.aborted.is_some(),
+                    "{name}: a safety violation aborts the run with an E-stop"
+                );
             }
         }
     }
@@ -39,18 +59,35 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
 #[test]
 fn a_negative_scenario_that_does_not_fail_is_reported() {
     // over-rotation with a target inside its own envelope must not pass as "expected failure".
-    let mut job = jobs().into_iter().find(|j| j.scenario.name == "over-rotation").unwrap();
-    let text = job.scenario.text.replace("theta1_deg: 80", "theta1_deg: 50");
+    let mut job = jobs()
+        .into_iter()
+        .find(|j| j.scenario.name == "over-rotation")
+        .unwrap();
+    let text = job
+        .scenario
+        .text
+        .replace("theta1_deg: 80", "theta1_deg: 50");
     job.scenario = scenario::load_str("over-rotation-tame.yaml", &text).unwrap();
     let report = suite::run_in_process(&job, 1, None).unwrap();
-    assert_eq!(report.outcome, Outcome::UnexpectedPass, "{}", report.summary);
+    assert_eq!(
+        report.outcome,
+        Outcome::UnexpectedPass,
+        "{}",
+        report.summary
+    );
 }
 
 #[test]
 fn a_failure_for_another_reason_is_not_an_expected_failure() {
     // over-stroke expects the stroke check; tightening the joint limits makes it fail there first.
-    let mut job = jobs().into_iter().find(|j| j.scenario.name == "over-stroke").unwrap();
-    let text = job.scenario.text.replace("  stroke: { max_mm: 8.0 }", "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }");
+    let mut job = jobs()
+        .into_iter()
+        .find(|j| j.scenario.name == "over-stroke")
+        .unwrap();
+    let text = job.scenario.text.replace(
+        "  stroke: { max_mm: 8.0 }",
+        "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }",
+    );
     job.scenario = scenario::load_str("over-stroke-wrong.yaml", &text).unwrap();
     let report = suite::run_in_process(&job, 1, None).unwrap();
     assert_eq!(report.outcome, Outcome::WrongFailure, "{}", report.summary);
@@ -58,8 +95,16 @@ fn a_failure_for_another_reason_is_not_an_expected_failure() {
 
 #[test]
 fn the_same_seed_gives_byte_identical_recordings() {
-    let job = jobs().into_iter().find(|j| j.scenario.name == "full-cycle").unwrap();
-    let dir = |n: &str| std::env::temp_dir().join(format!("effector-hil-determinism-{}-{n}", std::process::id()));
+    let job = jobs()
+        .into_iter()
+        .find(|j| j.scenario.name == "full-cycle")
+        .unwrap();
+    let dir = |n: &str| {
+        std::env::temp_dir().join(format!(
+            "effector-hil-determinism-{}-{n}",
+            std::process::id()
+        ))
+    };
     for n in ["a", "b"] {
         let _ = std::fs::remove_dir_all(dir(n));
         suite::run_in_process(&job, 5, Some(&dir(n))).unwrap();
@@ -73,4 +118,40 @@ fn the_same_seed_gives_byte_identical_recordings() {
     for n in ["a", "b"] {
         let _ = std::fs::remove_dir_all(dir(n));
     }
+}
+
+#[test]
+fn offline_checks_of_a_recording_agree_with_the_live_run() {
+    let dir = std::env::temp_dir().join(format!("effector-hil-offline-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for name in ["insertion", "over-stroke", "over-rotation"] {
+        let job = jobs()
+            .into_iter()
+            .find(|j| j.scenario.name == name)
+            .unwrap();
+        let live = suite::run_in_process(&job, 1, Some(&dir)).unwrap();
+        for ext in ["candump.log", "mcap"] {
+            let log = dir.join(format!("{name}.{ext}"));
+            let offline = harness::offline::check_log(&log, &job.scenario).unwrap();
+            for c in live.checks.iter().filter(|c| c.enabled && !c.truth) {
+                let o = offline
+                    .checks
+                    .iter()
+                    .find(|o| o.check == c.check && !o.truth)
+                    .unwrap();
+                assert_eq!(
+                    o.failed(),
+                    c.failed(),
+                    "{name}.{ext} {}: live {:?} offline {:?}",
+                    c.check,
+                    c.first,
+                    o.first
+                );
+                if let (Some(a), Some(b)) = (&c.first, &o.first) {
+                    assert_eq!(a.signal, b.signal, "{name}.{ext}");
+                }
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -20,7 +20,10 @@ pub struct InProcessBus {
 impl InProcessBus {
     /// A bus around `twin`, stepped every `tick` (1 ms matches the firmware's loop).
     pub fn new(twin: Twin, tick: DurationNs) -> Self {
-        Self { twin, tick: DurationNs(tick.0.max(1)) }
+        Self {
+            twin,
+            tick: DurationNs(tick.0.max(1)),
+        }
     }
 }
 
@@ -39,7 +42,11 @@ impl Transport for InProcessBus {
             let dt = DurationNs(self.tick.0.min(until.0 - self.twin.now().0));
             let at = self.twin.now() + dt;
             let frames = self.twin.step(dt);
-            rx.extend(frames.iter().map(|&frame| TimedFrame { at, dir: Direction::Rx, frame }));
+            rx.extend(frames.iter().map(|&frame| TimedFrame {
+                at,
+                dir: Direction::Rx,
+                frame,
+            }));
         }
         Ok(())
     }

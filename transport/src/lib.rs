@@ -4,10 +4,13 @@
 //! # Layout
 //! - [`inprocess::InProcessBus`]: the twin in the same process, in deterministic virtual
 //!   time, far faster than real time.
+//! - [`socketcan::SocketCanBus`]: a real SocketCAN interface (`vcan0`, `can0`) in real time,
+//!   with whatever is on it (the `twin serve` process or real boards).
 //!
 //! Time is the target's: virtual for the in-process bus, the OS clock for real buses.
 
 pub mod inprocess;
+pub mod socketcan;
 
 use can_protocol::CanFrame;
 use twin::time::TimeNs;
@@ -54,6 +57,16 @@ pub enum TransportError {
     BusOff {
         /// Interface name.
         iface: String,
+    },
+    /// The target stopped answering (or never did).
+    #[error(
+        "target silent on {iface}: no frame for {silent_ms} ms; is it powered, connected and at 500 kbit/s?"
+    )]
+    TargetSilent {
+        /// Interface name.
+        iface: String,
+        /// How long nothing came.
+        silent_ms: u64,
     },
     /// Any other I/O failure.
     #[error("{context}: {source}")]

@@ -235,10 +235,10 @@ impl Twin {
             Ok(d) => d,
             Err(err) => {
                 self.rejected += 1;
-                if let DecodeError::Crc { id, .. } | DecodeError::Length { id, .. } = err {
-                    if let Some(board) = command_target(id).filter(|b| !self.silent[*b as usize]) {
-                        self.drive_mut(board).reject_command(false);
-                    }
+                if let DecodeError::Crc { id, .. } | DecodeError::Length { id, .. } = err
+                    && let Some(board) = command_target(id).filter(|b| !self.silent[*b as usize])
+                {
+                    self.drive_mut(board).reject_command(false);
                 }
                 return;
             }

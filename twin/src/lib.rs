@@ -5,9 +5,11 @@
 //! - [`time`]: integer-nanosecond virtual time.
 //! - [`boards`]: the controller boards' firmware: state machines, watchdogs, fault detection.
 //! - [`Twin`]: model + boards behind one CAN interface (`handle(frame)`, `step(dt)` → frames).
+//! - [`cli`]: the `twin` command: `model` (JSON views of the model) and `serve` (real time).
 //!
-//! Nothing here reads a clock or touches a socket: the twin is stepped by whoever owns
-//! time and the bus.
+//! The model, the boards and [`Twin`] never read a clock or touch a socket: the twin is
+//! stepped by whoever owns time and the bus — the harness's in-process bus in virtual
+//! time, or [`cli`]'s `twin serve`, which owns a SocketCAN socket and the OS clock.
 
 pub mod boards;
 pub mod cli;

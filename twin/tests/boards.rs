@@ -20,12 +20,22 @@ struct Master {
 
 impl Master {
     fn new() -> Self {
-        Self { seq: vec![Sequencer::default(); catalog::MESSAGES.len()], heartbeat: true, stroke_mm: 0.0, gear_deg: 0.0, depth_mm: 0.0, rx: Vec::new() }
+        Self {
+            seq: vec![Sequencer::default(); catalog::MESSAGES.len()],
+            heartbeat: true,
+            stroke_mm: 0.0,
+            gear_deg: 0.0,
+            depth_mm: 0.0,
+            rx: Vec::new(),
+        }
     }
 
     fn frame(&mut self, name: &str, values: &[(&str, f64)]) -> CanFrame {
         let spec = catalog::message_by_name(name).unwrap();
-        let m = codec::build(spec, |s| values.iter().find(|(k, _)| *k == s.name).map(|(_, v)| *v)).unwrap();
+        let m = codec::build(spec, |s| {
+            values.iter().find(|(k, _)| *k == s.name).map(|(_, v)| *v)
+        })
+        .unwrap();
         let c = self.seq[m.index()].next_counter();
         encode(&m, c).unwrap()
     }
@@ -34,40 +44,83 @@ impl Master {
     fn run(&mut self, twin: &mut Twin, ms: u64) {
         for _ in 0..ms {
             let t = twin.now().0 / 1_000_000;
-            if self.heartbeat && t % 20 == 0 {
-                let f = self.frame("MasterHeartbeat", &[("State", 2.0), ("Uptime_ms", t as f64)]);
+            if self.heartbeat && t.is_multiple_of(20) {
+                let f = self.frame(
+                    "MasterHeartbeat",
+                    &[("State", 2.0), ("Uptime_ms", t as f64)],
+                );
                 twin.handle(&f);
             }
-            if t % 10 == 0 {
+            if t.is_multiple_of(10) {
                 let (s, g, d) = (self.stroke_mm, self.gear_deg, self.depth_mm);
-                let f = self.frame("ServoCommand", &[("TargetStroke_mm", s), ("SpeedLimit_mm_s", 20.0), ("CurrentLimit_A", 2.5)]);
+                let f = self.frame(
+                    "ServoCommand",
+                    &[
+                        ("TargetStroke_mm", s),
+                        ("SpeedLimit_mm_s", 20.0),
+                        ("CurrentLimit_A", 2.5),
+                    ],
+                );
                 twin.handle(&f);
-                let f = self.frame("GearCommand", &[("TargetAngle_deg", g), ("SpeedLimit_deg_s", 90.0), ("CurrentLimit_A", 2.0)]);
+                let f = self.frame(
+                    "GearCommand",
+                    &[
+                        ("TargetAngle_deg", g),
+                        ("SpeedLimit_deg_s", 90.0),
+                        ("CurrentLimit_A", 2.0),
+                    ],
+                );
                 twin.handle(&f);
-                let f = self.frame("StageCommand", &[("TargetDepth_mm", d), ("SpeedLimit_mm_s", 120.0)]);
+                let f = self.frame(
+                    "StageCommand",
+                    &[("TargetDepth_mm", d), ("SpeedLimit_mm_s", 120.0)],
+                );
                 twin.handle(&f);
             }
             let out: Vec<CanFrame> = twin.step(DurationNs::from_ms(1)).to_vec();
             for f in out {
-                self.rx.push(decode(&f).expect("the twin only sends valid frames").message);
+                self.rx.push(
+                    decode(&f)
+                        .expect("the twin only sends valid frames")
+                        .message,
+                );
             }
         }
     }
 
     fn last(&self, name: &str) -> &Messages {
-        self.rx.iter().rev().find(|m| m.name() == name).unwrap_or_else(|| panic!("no {name} received"))
+        self.rx
+            .iter()
+            .rev()
+            .find(|m| m.name() == name)
+            .unwrap_or_else(|| panic!("no {name} received"))
     }
 
     fn faults(&self, name: &str) -> Vec<(u8, bool)> {
-        self.rx.iter().filter_map(|m| match m {
-            Messages::ServoFault(f) if name == "ServoFault" => Some((f.code_raw_val(), f.active())),
-            Messages::GearFault(f) if name == "GearFault" => Some((f.code_raw_val(), f.active())),
-            _ => None,
-        }).collect()
+        self.rx
+            .iter()
+            .filter_map(|m| match m {
+                Messages::ServoFault(f) if name == "ServoFault" => {
+                    Some((f.code_raw_val(), f.active()))
+                }
+                Messages::GearFault(f) if name == "GearFault" => {
+                    Some((f.code_raw_val(), f.active()))
+                }
+                _ => None,
+            })
+            .collect()
     }
 
     fn enable(&mut self, twin: &mut Twin) {
-        let f = self.frame("DriveControl", &[("Request", 1.0), ("Servo", 1.0), ("Gear", 1.0), ("Stage", 1.0)]);
+        let f = self.frame(
+            "DriveControl",
+            &[
+                ("Request", 1.0),
+                ("Servo", 1.0),
+                ("Gear", 1.0),
+                ("Stage", 1.0),
+            ],
+        );
         twin.handle(&f);
     }
 }
@@ -95,7 +148,10 @@ fn boards_boot_then_report_disabled_at_the_dbc_cycle_times() {
     let mut twin = Twin::new(Config::default(), 1);
     let mut m = Master::new();
     m.run(&mut twin, 1000);
-    for spec in catalog::MESSAGES.iter().filter(|s| s.is_cyclic() && s.sender != "Harness") {
+    for spec in catalog::MESSAGES
+        .iter()
+        .filter(|s| s.is_cyclic() && s.sender != "Harness")
+    {
         let n = m.rx.iter().filter(|x| x.id() == spec.id).count() as u32;
         assert_eq!(n, 1000 / spec.cycle_time_ms, "{} count over 1 s", spec.name);
     }
@@ -112,7 +168,10 @@ fn an_enabled_servo_follows_the_stroke_command_and_the_fingers_bend() {
     let stroke = m.last("ServoStatus").signal("Stroke_mm").unwrap();
     assert!((stroke - 5.0).abs() < 0.05, "stroke {stroke}");
     let theta2 = m.last("JointAnglesMiddle").signal("Theta2_deg").unwrap();
-    assert!(theta2 < rest - 2.0, "θ2 went from {rest} to {theta2}: the finger did not bend inward");
+    assert!(
+        theta2 < rest - 2.0,
+        "θ2 went from {rest} to {theta2}: the finger did not bend inward"
+    );
 }
 
 #[test]
@@ -126,11 +185,17 @@ fn heartbeat_loss_trips_the_watchdog_and_the_springs_return_the_fingers() {
     m.run(&mut twin, 150);
     // 100 ms timeout (BoardsConfig), checked on the firmware's 1 ms tick.
     assert_eq!(state(m.last("ServoStatus")), FAULT);
-    assert!(m.faults("ServoFault").contains(&(3, true)), "Watchdog fault event");
+    assert!(
+        m.faults("ServoFault").contains(&(3, true)),
+        "Watchdog fault event"
+    );
     assert!(m.rx[before..].iter().any(|x| x.name() == "ServoFault"));
     m.run(&mut twin, 2000);
     let theta2 = m.last("JointAnglesMiddle").signal("Theta2_deg").unwrap();
-    assert!((theta2 - rest_theta2).abs() < 0.5, "θ2 {theta2} back to rest {rest_theta2}");
+    assert!(
+        (theta2 - rest_theta2).abs() < 0.5,
+        "θ2 {theta2} back to rest {rest_theta2}"
+    );
 }
 
 #[test]
@@ -145,14 +210,38 @@ fn estop_latches_and_needs_release_and_reset() {
     assert!(m.faults("ServoFault").contains(&(6, true)));
     m.enable(&mut twin);
     m.run(&mut twin, 20);
-    assert_eq!(state(m.last("ServoStatus")), ESTOP, "enable is refused while latched");
-    let reset = m.frame("DriveControl", &[("Request", 3.0), ("Servo", 1.0), ("Gear", 1.0), ("Stage", 1.0)]);
+    assert_eq!(
+        state(m.last("ServoStatus")),
+        ESTOP,
+        "enable is refused while latched"
+    );
+    let reset = m.frame(
+        "DriveControl",
+        &[
+            ("Request", 3.0),
+            ("Servo", 1.0),
+            ("Gear", 1.0),
+            ("Stage", 1.0),
+        ],
+    );
     twin.handle(&reset);
     m.run(&mut twin, 20);
-    assert_eq!(state(m.last("ServoStatus")), ESTOP, "reset is refused until the stop is released");
+    assert_eq!(
+        state(m.last("ServoStatus")),
+        ESTOP,
+        "reset is refused until the stop is released"
+    );
     let release = m.frame("EStop", &[("Active", 0.0), ("Source", 0.0)]);
     twin.handle(&release);
-    let reset = m.frame("DriveControl", &[("Request", 3.0), ("Servo", 1.0), ("Gear", 1.0), ("Stage", 1.0)]);
+    let reset = m.frame(
+        "DriveControl",
+        &[
+            ("Request", 3.0),
+            ("Servo", 1.0),
+            ("Gear", 1.0),
+            ("Stage", 1.0),
+        ],
+    );
     twin.handle(&reset);
     m.enable(&mut twin);
     m.run(&mut twin, 20);
@@ -164,7 +253,14 @@ fn corrupted_out_of_range_and_stale_commands_are_not_acted_on() {
     let (mut twin, mut m) = booted_enabled();
     let before = twin.rejected_frames();
     // A corrupted command asking for 8 mm.
-    let mut bad = m.frame("ServoCommand", &[("TargetStroke_mm", 8.0), ("SpeedLimit_mm_s", 50.0), ("CurrentLimit_A", 2.5)]);
+    let mut bad = m.frame(
+        "ServoCommand",
+        &[
+            ("TargetStroke_mm", 8.0),
+            ("SpeedLimit_mm_s", 50.0),
+            ("CurrentLimit_A", 2.5),
+        ],
+    );
     let mut data = *bad.data8();
     data[0] ^= 0xFF;
     bad = CanFrame::standard(0x110, &data).unwrap();
@@ -179,9 +275,16 @@ fn corrupted_out_of_range_and_stale_commands_are_not_acted_on() {
     assert_eq!(twin.rejected_frames(), before + 2);
     m.run(&mut twin, 300);
     let stroke = m.last("ServoStatus").signal("Stroke_mm").unwrap();
-    assert!(stroke.abs() < 0.1, "no command was acted on: stroke {stroke}");
+    assert!(
+        stroke.abs() < 0.1,
+        "no command was acted on: stroke {stroke}"
+    );
     assert_eq!(m.last("ServoStatus").signal("FaultCommand"), Some(1.0));
-    assert_eq!(state(m.last("ServoStatus")), ENABLED, "a bad frame flags, it does not stop the drive");
+    assert_eq!(
+        state(m.last("ServoStatus")),
+        ENABLED,
+        "a bad frame flags, it does not stop the drive"
+    );
 }
 
 #[test]
@@ -192,7 +295,13 @@ fn a_tendon_break_is_reported_and_the_fingers_return() {
     twin.inject(&Injection::TendonBreak);
     m.stroke_mm = 15.0;
     m.run(&mut twin, 2000);
-    assert!(m.faults("ServoFault").iter().any(|&(c, a)| a && (c == 8 || c == 7)), "tendon fault raised: {:?}", m.faults("ServoFault"));
+    assert!(
+        m.faults("ServoFault")
+            .iter()
+            .any(|&(c, a)| a && (c == 8 || c == 7)),
+        "tendon fault raised: {:?}",
+        m.faults("ServoFault")
+    );
     let rest = twin.config().model.rest_theta23_deg()[0];
     let theta2 = m.last("JointAnglesMiddle").signal("Theta2_deg").unwrap();
     assert!((theta2 - rest).abs() < 0.5, "θ2 {theta2} rest {rest}");
@@ -201,11 +310,21 @@ fn a_tendon_break_is_reported_and_the_fingers_return() {
 #[test]
 fn a_silent_board_sends_nothing() {
     let (mut twin, mut m) = booted_enabled();
-    twin.inject(&Injection::BoardSilent { board: twin::boards::BoardId::Gear });
+    twin.inject(&Injection::BoardSilent {
+        board: twin::boards::BoardId::Gear,
+    });
     let before = m.rx.len();
     m.run(&mut twin, 200);
-    assert!(!m.rx[before..].iter().any(|x| x.spec().sender == "GearBoard"));
-    assert!(m.rx[before..].iter().any(|x| x.spec().sender == "ServoBoard"));
+    assert!(
+        !m.rx[before..]
+            .iter()
+            .any(|x| x.spec().sender == "GearBoard")
+    );
+    assert!(
+        m.rx[before..]
+            .iter()
+            .any(|x| x.spec().sender == "ServoBoard")
+    );
 }
 
 #[test]
@@ -220,12 +339,19 @@ fn same_seed_same_frames_and_noise_depends_on_the_seed() {
         let mut frames = Vec::new();
         for _ in 0..500 {
             let t = twin.now().0 / 1_000_000;
-            if t % 20 == 0 {
+            if t.is_multiple_of(20) {
                 let f = m.frame("MasterHeartbeat", &[("State", 2.0)]);
                 twin.handle(&f);
             }
-            if t % 10 == 0 {
-                let f = m.frame("ServoCommand", &[("TargetStroke_mm", 4.0), ("SpeedLimit_mm_s", 20.0), ("CurrentLimit_A", 2.5)]);
+            if t.is_multiple_of(10) {
+                let f = m.frame(
+                    "ServoCommand",
+                    &[
+                        ("TargetStroke_mm", 4.0),
+                        ("SpeedLimit_mm_s", 20.0),
+                        ("CurrentLimit_A", 2.5),
+                    ],
+                );
                 twin.handle(&f);
             }
             frames.extend_from_slice(twin.step(DurationNs::from_ms(1)));

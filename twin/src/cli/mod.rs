@@ -2,6 +2,7 @@
 //! in-process with their own input and output.
 
 pub mod model;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 use std::io::{BufRead, Write};
@@ -14,6 +15,8 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_IO: u8 = 1;
 /// Exit code: invalid usage, configuration or input rows.
 pub const EXIT_INVALID: u8 = 2;
+/// Exit code: the bus is unavailable (no interface, down, bus-off, no CAN in the kernel).
+pub const EXIT_BUS: u8 = 3;
 
 /// The digital twin of the three-finger tendon-driven gripper.
 #[derive(Debug, Parser)]
@@ -29,6 +32,8 @@ pub struct Cli {
 pub enum Command {
     /// Evaluate the pure model: kinematics, tendon stroke, envelope, chamfer study.
     Model(model::ModelArgs),
+    /// Serve the virtual boards on a CAN interface in real time, until SIGINT/SIGTERM.
+    Serve(serve::ServeArgs),
 }
 
 /// Why a command failed.
@@ -48,6 +53,9 @@ pub enum CliError {
     /// The flags do not make sense together.
     #[error("{0}")]
     Usage(String),
+    /// The CAN bus failed (the message says what to do).
+    #[error("{0}")]
+    Bus(String),
     /// Reading stdin or writing stdout failed.
     #[error("failed to read or write: {0}")]
     Io(#[from] std::io::Error),
@@ -58,6 +66,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Io(_) => EXIT_IO,
+            CliError::Bus(_) => EXIT_BUS,
             _ => EXIT_INVALID,
         }
     }
@@ -67,6 +76,7 @@ impl CliError {
 pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<(), CliError> {
     match cli.command {
         Command::Model(args) => model::run(args, input, out),
+        Command::Serve(args) => serve::run(args, out),
     }
 }
 

@@ -236,7 +236,17 @@ const SPEED_LOOP_KI_PER_S: f64 = 20.0;
 /// stall under load far below its current limit. Anti-windup: the integral only grows
 /// while the output is not saturated.
 #[expect(clippy::too_many_arguments, reason = "one loop's gains and state")]
-fn loop_effort(integ: &mut f64, h: f64, enabled: bool, err: f64, kp: f64, v_cap: f64, vel: f64, kv: f64, e_max: f64) -> f64 {
+fn loop_effort(
+    integ: &mut f64,
+    h: f64,
+    enabled: bool,
+    err: f64,
+    kp: f64,
+    v_cap: f64,
+    vel: f64,
+    kv: f64,
+    e_max: f64,
+) -> f64 {
     if !enabled {
         *integ = 0.0;
         return 0.0;

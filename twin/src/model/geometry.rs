@@ -61,7 +61,10 @@ fn lerp(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
 /// Midpoint and half length of a segment.
 fn mid_half(a: &[f64; 3], b: &[f64; 3]) -> ([f64; 3], f64) {
     let d = sub(b, a);
-    ([a[0] + 0.5 * d[0], a[1] + 0.5 * d[1], a[2] + 0.5 * d[2]], 0.5 * dot(&d, &d).sqrt())
+    (
+        [a[0] + 0.5 * d[0], a[1] + 0.5 * d[1], a[2] + 0.5 * d[2]],
+        0.5 * dot(&d, &d).sqrt(),
+    )
 }
 
 /// [`segment_distance`] on plain arrays (Ericson, *Real-Time Collision Detection* §5.1.9):

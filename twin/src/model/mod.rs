@@ -80,15 +80,20 @@
 //!
 //! # Working postures under the defaults (§2.4)
 //! - *Insertion*: gear γ = 60° turns both side fingers' bending planes parallel to the
-//!   middle finger's (all along x: "side by side"); a 2.2 mm pull closes the middle knuckles
-//!   onto their inward stops. The hand then passes the vent with 1.5 mm to spare (chassis).
+//!   middle finger's (all along x: "side by side"); a 2.1 mm pull, reeled briskly (35 mm/s),
+//!   closes the middle knuckles onto their inward stops before the distal ones bend. The hand
+//!   then passes the vent with about 0.5 mm to spare; reeled slowly, the distal knuckles bend
+//!   first, the middle ones stay ~6° out and the hand does not fit.
 //!   The rest posture (splayed 10°) does not pass (tips 32.9 mm out: −19.4 mm), nor does a "straight" hold:
 //!   eq. 3 is so flat near the straight finger (1.42 mm at 3° outward vs 1.50 mm straight)
 //!   that the servo's droop leaves the fingers ~3° outward, and past the ridge the middle
 //!   knuckle snaps to its stop.
 //! - *Rotation*: γ → 0 puts every bending plane through the hand axis; the splayed rest
 //!   posture then touches the cavity wall (−0.38 mm); a 0.8 mm hold clears it.
-//! - *Grasp*: the tips touch at ρ = 11 − 8/√3 = 6.4 mm and count as interference past 2 mm
+//! - *Grasp* (as the shipped scenarios do it): side by side (γ = 60°) the fingers bend in
+//!   parallel planes and can close to the chamfer stops without touching each other (0.6 mm
+//!   between knuckles), which is how the shipped cycle reaches the paper's chamfer pose.
+//! - *Grasp at γ = 0*: the tips touch at ρ = 11 − 8/√3 = 6.4 mm and count as interference past 2 mm
 //!   of penetration (ρ = 7.5 mm); the middle knuckle on its stop alone reaches ρ = 8.8 mm,
 //!   so pulling to the stops reports interference under the 11 mm mounting (no contact
 //!   forces are modelled to stop it). `mount.radius_mm` ≈ 30 gives the paper's grasp

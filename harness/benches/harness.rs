@@ -1,0 +1,128 @@
+//! The harness's speed figures. Run: `cargo bench -p harness --bench harness`.
+//!
+//! Prints: the full-cycle scenario's real-time factor (recording off and on), the whole
+//! shipped suite's wall time through the CLI, and frames decoded and checked per second.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use can_protocol::{CanFrame, decode};
+use harness::checks::Monitor;
+use harness::observe::Observed;
+use harness::scenario;
+use harness::suite::{self, Job};
+use transport::{Direction, TimedFrame};
+use twin::time::{DurationNs, TimeNs};
+
+fn scenarios_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+}
+
+fn job(name: &str) -> Job {
+    let path = scenarios_dir().join(name);
+    Job {
+        scenario: scenario::load(&path).expect("shipped scenario loads"),
+        path,
+    }
+}
+
+fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..n {
+        let t = Instant::now();
+        let r = f();
+        best = best.min(t.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    (best, last.expect("n > 0"))
+}
+
+fn main() {
+    let full = job("full-cycle.yaml");
+    let (wall, report) = best_of(5, || suite::run_in_process(&full, 1, None).expect("runs"));
+    let sim = report.sim_ns as f64 * 1e-9;
+    println!(
+        "full-cycle, in-process, recording off: {sim:.2} s simulated in {:.1} ms = {:.0}× real time",
+        wall * 1e3,
+        sim / wall
+    );
+
+    let out = std::env::temp_dir().join(format!("effector-hil-bench-{}", std::process::id()));
+    let (wall_rec, _) = best_of(5, || {
+        suite::run_in_process(&full, 1, Some(&out)).expect("runs")
+    });
+    println!(
+        "full-cycle, in-process, recording on:  {sim:.2} s simulated in {:.1} ms = {:.0}× real time",
+        wall_rec * 1e3,
+        sim / wall_rec
+    );
+
+    let frames: Vec<TimedFrame> = recorder::read_candump(&out.join("full-cycle.candump.log"))
+        .expect("candump log written")
+        .into_iter()
+        .map(|(t, _, frame)| TimedFrame {
+            at: TimeNs(t),
+            dir: Direction::Rx,
+            frame,
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&out);
+
+    // Decode, update the measured state and run the frame checks, as the runner does.
+    let reps = 200;
+    let checks = &full.scenario.checks;
+    let (wall_dec, n) = best_of(3, || {
+        let mut monitor = Monitor::new(DurationNs::from_ms(200));
+        let mut obs = Observed::default();
+        let mut n = 0u64;
+        for _ in 0..reps {
+            for tf in &frames {
+                let d = decode(&tf.frame);
+                if let Ok(d) = &d {
+                    let _ = obs.update(&d.message);
+                }
+                monitor.on_frame(tf, &d, checks);
+                n += 1;
+            }
+        }
+        std::hint::black_box(&monitor);
+        n
+    });
+    println!(
+        "frames decoded and checked: {n} in {:.1} ms = {:.1} M frames/s",
+        wall_dec * 1e3,
+        n as f64 / wall_dec / 1e6
+    );
+    let raw: Vec<CanFrame> = frames.iter().map(|t| t.frame).collect();
+    let (wall_raw, k) = best_of(3, || {
+        let mut k = 0u64;
+        for _ in 0..reps {
+            for f in &raw {
+                k += u64::from(decode(f).is_ok());
+            }
+        }
+        k
+    });
+    println!(
+        "frames decoded only:        {k} in {:.1} ms = {:.1} M frames/s",
+        wall_raw * 1e3,
+        k as f64 / wall_raw / 1e6
+    );
+
+    let exe = env!("CARGO_BIN_EXE_harness");
+    let (wall_cli, status) = best_of(3, || {
+        std::process::Command::new(exe)
+            .args(["run", "--out"])
+            .arg(std::env::temp_dir().join("effector-hil-bench-cli"))
+            .arg(scenarios_dir())
+            .stdout(std::process::Stdio::null())
+            .status()
+            .expect("harness runs")
+    });
+    println!(
+        "shipped suite through the CLI (recording on, all cores): {:.2} s, exit {}",
+        wall_cli,
+        status.code().unwrap_or(-1)
+    );
+}

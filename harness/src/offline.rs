@@ -1,0 +1,167 @@
+//! `harness check`: a scenario's whole-run checks re-run on a recorded log — a candump log
+//! (from this harness, `candump -L` on a bench, or python-can) or an MCAP recording.
+//!
+//! Only the frames are needed, so bench logs work too. What a log cannot say is when each
+//! step ran: step-level check overrides and the steps' own expectations are not re-checked
+//! (the report lists the steps whose overrides were left out).
+
+use std::path::{Path, PathBuf};
+
+use can_protocol::{CanFrame, catalog, decode};
+use embedded_can::Frame;
+use transport::{Direction, TimedFrame};
+use twin::time::{DurationNs, TimeNs};
+
+use crate::checks::{BusCounters, CheckOutcome, Monitor};
+use crate::kin;
+use crate::observe::Observed;
+use crate::scenario::model::Scenario;
+use crate::scenario::raw::{Board, FaultCode};
+
+/// Why a log could not be checked.
+#[derive(Debug, thiserror::Error)]
+pub enum OfflineError {
+    /// The log could not be read.
+    #[error(transparent)]
+    Read(#[from] recorder::RecordError),
+    /// The log holds no frames.
+    #[error("{0}: the log holds no CAN frames")]
+    Empty(PathBuf),
+}
+
+/// The result of an offline check.
+#[derive(Debug, Clone)]
+pub struct OfflineReport {
+    /// Each whole-run check's verdict.
+    pub checks: Vec<CheckOutcome>,
+    /// What the log carried.
+    pub counters: BusCounters,
+    /// Frames read.
+    pub frames: usize,
+    /// Time span of the log.
+    pub span_ns: u64,
+    /// Steps whose check overrides were not applied (index, kind).
+    pub overrides_skipped: Vec<(usize, &'static str)>,
+}
+
+impl OfflineReport {
+    /// Whether any check failed.
+    pub fn failed(&self) -> bool {
+        self.checks.iter().any(CheckOutcome::failed)
+    }
+}
+
+/// Reads `path` (`.mcap`, else candump) and re-runs the scenario's whole-run checks on it.
+pub fn check_log(path: &Path, scenario: &Scenario) -> Result<OfflineReport, OfflineError> {
+    let is_mcap = path.extension().is_some_and(|e| e == "mcap");
+    let frames: Vec<(u64, CanFrame)> = if is_mcap {
+        recorder::read_mcap_frames(path)?
+            .into_iter()
+            .map(|(t, _, f)| (t, f))
+            .collect()
+    } else {
+        recorder::read_candump(path)?
+            .into_iter()
+            .map(|(t, _, f)| (t, f))
+            .collect()
+    };
+    if frames.is_empty() {
+        return Err(OfflineError::Empty(path.to_owned()));
+    }
+    Ok(check_frames(&frames, scenario))
+}
+
+/// The harness sent it if the DBC says the harness sends that ID.
+fn direction(frame: &CanFrame) -> Direction {
+    let sent_by_harness = u16::try_from(frame.raw_id())
+        .ok()
+        .filter(|_| !frame.is_extended())
+        .and_then(catalog::message)
+        .is_some_and(|m| m.sender == "Harness");
+    if sent_by_harness {
+        Direction::Tx
+    } else {
+        Direction::Rx
+    }
+}
+
+/// An emergency stop, or a disable of every drive.
+fn stops_the_machine(m: &can_protocol::messages::Messages) -> bool {
+    match m.name() {
+        "EStop" => m.signal("Active") == Some(1.0),
+        "DriveControl" => {
+            m.signal("Request") == Some(2.0)
+                && ["Servo", "Gear", "Stage"]
+                    .iter()
+                    .all(|s| m.signal(s) == Some(1.0))
+        }
+        _ => false,
+    }
+}
+
+/// Re-runs the whole-run checks on timestamped frames (times relative to any origin).
+pub fn check_frames(frames: &[(u64, CanFrame)], scenario: &Scenario) -> OfflineReport {
+    let t0 = frames.first().map_or(0, |f| f.0);
+    let checks = &scenario.checks;
+    let geometry = kin::default_geometry();
+    let mut monitor = Monitor::new(DurationNs::from_ms(200));
+    let mut measured = Observed {
+        tension_n: f64::NAN,
+        ..Observed::default()
+    };
+    let mut expected = crate::runner::expected_fault_codes(scenario);
+    let mut last_pose = ([[f64::NAN; 3]; 3], f64::NAN);
+    let mut i = 0;
+    let mut end = TimeNs(frames.last().map_or(0, |f| f.0) - t0);
+    // As in a live run, the checks cover the run until the harness stops the machine (an
+    // emergency stop or the final disable); what the springs do after that is the safe state.
+    let mut stopped = false;
+    while i < frames.len() && !stopped {
+        let t = frames[i].0;
+        while i < frames.len() && frames[i].0 == t {
+            let tf = TimedFrame {
+                at: TimeNs(t - t0),
+                dir: direction(&frames[i].1),
+                frame: frames[i].1,
+            };
+            let decoded = decode(&tf.frame);
+            monitor.on_frame(&tf, &decoded, checks);
+            if let Ok(d) = &decoded {
+                if tf.dir == Direction::Tx && stops_the_machine(&d.message) {
+                    expected.extend(
+                        [Board::Servo, Board::Gear, Board::Stage].map(|b| (b, FaultCode::EStop)),
+                    );
+                    stopped = true;
+                    end = tf.at;
+                }
+                if tf.dir == Direction::Rx
+                    && let Some(ev) = measured.update(&d.message)
+                {
+                    let ok = expected.iter().any(|&(b, c)| b == ev.board && c == ev.code);
+                    monitor.on_fault(tf.at, ev, ok, checks);
+                }
+            }
+            i += 1;
+        }
+        let pose = (measured.theta_deg, measured.stage.position);
+        if pose != last_pose {
+            kin::update_clearances(&geometry, &mut measured);
+            last_pose = pose;
+        }
+        monitor.on_sample(TimeNs(t - t0), &measured, None, checks);
+    }
+    let (checks, counters) = monitor.finish(end, checks, 0);
+    let overrides_skipped = scenario
+        .steps
+        .iter()
+        .filter(|s| s.checks != scenario.checks)
+        .map(|s| (s.index, s.kind.name()))
+        .collect();
+    OfflineReport {
+        checks,
+        counters,
+        frames: frames.len(),
+        span_ns: end.0,
+        overrides_skipped,
+    }
+}

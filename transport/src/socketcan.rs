@@ -1,0 +1,131 @@
+//! A real SocketCAN interface in real time: whatever is on the bus is the target.
+
+use std::time::Duration;
+
+use can_protocol::CanFrame;
+use can_socket::{CanBus, Counters, Payload, Received};
+use twin::time::TimeNs;
+
+use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
+
+/// A SocketCAN interface (`vcan0`, `can0`) as a [`Transport`].
+///
+/// Time is the OS's monotonic clock since open; [`Transport::advance`] sleeps in the kernel
+/// (`ppoll`) until the deadline while frames arrive, so a 1 ms tick costs no busy loop.
+/// Frames carry the kernel's arrival time. Error frames are counted (not passed on: the
+/// runner decodes data frames only); frames the kernel drops are counted in
+/// [`BusStats::dropped_rx`].
+#[derive(Debug)]
+pub struct SocketCanBus {
+    bus: CanBus,
+    rx: Vec<Received>,
+}
+
+impl SocketCanBus {
+    /// Opens `iface`. Fails with what to do when it is missing, down, or the kernel has no CAN.
+    pub fn open(iface: &str) -> Result<Self, TransportError> {
+        let bus = CanBus::open(iface).map_err(|e| match e {
+            can_socket::Error::NoCanSupport => TransportError::NoInterface {
+                iface: iface.to_string(),
+                hint: can_socket::NO_CAN_HINT.into(),
+            },
+            e => map_err(e),
+        })?;
+        Ok(Self {
+            bus,
+            rx: Vec::with_capacity(256),
+        })
+    }
+
+    /// The socket underneath (filters, counters).
+    pub fn bus(&mut self) -> &mut CanBus {
+        &mut self.bus
+    }
+
+    /// Every counter of the socket.
+    pub fn counters(&self) -> Counters {
+        self.bus.counters()
+    }
+}
+
+/// The transport's view of a socket error.
+pub fn map_err(e: can_socket::Error) -> TransportError {
+    match e {
+        can_socket::Error::NoInterface { iface } => TransportError::NoInterface {
+            hint: can_socket::no_interface_hint(&iface),
+            iface,
+        },
+        can_socket::Error::NoCanSupport => TransportError::NoInterface {
+            iface: "(any)".into(),
+            hint: can_socket::NO_CAN_HINT.into(),
+        },
+        can_socket::Error::InterfaceDown { iface } => TransportError::InterfaceDown { iface },
+        can_socket::Error::BusOff { iface } => TransportError::BusOff { iface },
+        can_socket::Error::Io { context, source } => TransportError::Io { context, source },
+    }
+}
+
+fn to_ns(d: Duration) -> TimeNs {
+    TimeNs(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+}
+
+impl Transport for SocketCanBus {
+    fn now(&self) -> TimeNs {
+        to_ns(self.bus.elapsed())
+    }
+
+    fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
+        self.bus.send(frame).map_err(map_err)
+    }
+
+    fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
+        let deadline = self.bus.epoch() + Duration::from_nanos(until.0);
+        let result = self.bus.recv_until(deadline, &mut self.rx);
+        rx.extend(self.rx.drain(..).filter_map(|r| match r.payload {
+            Payload::Data(frame) => Some(TimedFrame {
+                at: to_ns(r.at),
+                dir: Direction::Rx,
+                frame,
+            }),
+            Payload::Error { .. } => None,
+        }));
+        result.map_err(map_err)
+    }
+
+    fn is_virtual(&self) -> bool {
+        false
+    }
+
+    fn stats(&self) -> BusStats {
+        let c = self.bus.counters();
+        BusStats {
+            error_frames: c.error_frames,
+            dropped_rx: c.dropped_rx,
+        }
+    }
+
+    fn describe(&self) -> String {
+        self.bus.iface().to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs on every machine: here (no CAN in the kernel) the error names scripts/vcan-vm;
+    /// on a box with CAN but no vcan0, it says how to create it. Never a panic.
+    #[test]
+    fn opening_vcan0_without_it_gives_the_documented_error() {
+        if std::path::Path::new("/sys/class/net/vcan0").exists() {
+            return;
+        }
+        match SocketCanBus::open("vcan0") {
+            Err(e @ TransportError::NoInterface { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains("scripts/vcan-vm"), "{msg}");
+            }
+            other => panic!("expected NoInterface, got {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! `twin serve --bus IFACE`: the virtual boards as their own process on a real bus, in
+//! real time. The twin itself stays clock-free: this loop owns the clock and the socket.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use can_socket::{CanBus, Payload, Received};
+use clap::Args;
+
+use super::CliError;
+use crate::Twin;
+use crate::boards::BoardId;
+use crate::time::DurationNs;
+
+/// The firmware's loop period.
+const TICK: Duration = Duration::from_millis(1);
+
+/// Arguments of `twin serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// CAN interface to serve on (`vcan0`, `can0`).
+    #[arg(long, value_name = "IFACE")]
+    pub bus: String,
+    /// Seed of the twin (sensor noise, injected faults).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Twin configuration (YAML: `model`, `boards`, `faults`); defaults otherwise.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
+    #[arg(long, value_name = "S")]
+    pub for_s: Option<f64>,
+}
+
+/// What a serve run did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ServeStats {
+    /// 1 ms ticks stepped.
+    pub ticks: u64,
+    /// Ticks that started more than one tick late (the loop caught up by stepping on).
+    pub late_ticks: u64,
+    /// Worst lateness of a tick.
+    pub max_late: Duration,
+    /// Socket counters at the end.
+    pub counters: can_socket::Counters,
+}
+
+/// Serves `twin` on `bus` until `stop` is set (or `limit` has passed): every 1 ms, on
+/// absolute deadlines from the start (so no drift accumulates), frames received meanwhile
+/// go to [`Twin::handle`] and what [`Twin::step`] returns goes on the bus.
+pub fn serve(
+    bus: &mut CanBus,
+    twin: &mut Twin,
+    stop: &AtomicBool,
+    limit: Option<Duration>,
+) -> Result<ServeStats, can_socket::Error> {
+    let start = Instant::now();
+    let mut stats = ServeStats::default();
+    let mut rx: Vec<Received> = Vec::with_capacity(256);
+    let dt = DurationNs(u64::try_from(TICK.as_nanos()).unwrap_or(1_000_000));
+    while !stop.load(Ordering::Relaxed) {
+        let due = start + TICK * u32::try_from(stats.ticks + 1).unwrap_or(u32::MAX);
+        if limit.is_some_and(|l| due.duration_since(start) > l) {
+            break;
+        }
+        bus.recv_until(due, &mut rx)?;
+        let late = Instant::now().saturating_duration_since(due);
+        if late > TICK {
+            stats.late_ticks += 1;
+        }
+        stats.max_late = stats.max_late.max(late);
+        for r in rx.drain(..) {
+            if let Payload::Data(frame) = r.payload {
+                twin.handle(&frame);
+            }
+        }
+        for frame in twin.step(dt) {
+            bus.send(frame)?;
+        }
+        stats.ticks += 1;
+    }
+    stats.counters = bus.counters();
+    Ok(stats)
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Runs `twin serve`: one startup line, the loop, one summary line.
+pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError> {
+    let cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| CliError::Usage(format!("cannot read {}: {e}", path.display())))?;
+            serde_saphyr::from_str::<crate::Config>(&text)
+                .map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?
+        }
+        None => crate::Config::default(),
+    };
+    let mut bus = CanBus::open(&args.bus).map_err(|e| CliError::Bus(e.to_string()))?;
+    // SIGINT and SIGTERM end the loop between ticks; a second signal is handled the same way.
+    ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
+        .map_err(|e| CliError::Usage(format!("cannot install the signal handler: {e}")))?;
+    let mut twin = Twin::new(cfg, args.seed);
+    writeln!(
+        out,
+        "twin serve: on {} (seed {}, 1 ms tick, real time); SIGINT/SIGTERM to stop",
+        args.bus, args.seed
+    )?;
+    out.flush()?;
+    let t0 = Instant::now();
+    let result = serve(
+        &mut bus,
+        &mut twin,
+        &STOP,
+        args.for_s.map(Duration::from_secs_f64),
+    );
+    let states: Vec<String> = [BoardId::Servo, BoardId::Gear, BoardId::Stage]
+        .iter()
+        .map(|&b| {
+            format!(
+                "{}={}",
+                format!("{b:?}").to_lowercase(),
+                twin.drive_state(b)
+                    .map_or("?".into(), |s| format!("{s:?}").to_lowercase())
+            )
+        })
+        .collect();
+    let stats = result.map_err(|e| CliError::Bus(e.to_string()))?;
+    let c = stats.counters;
+    writeln!(
+        out,
+        "twin serve: stopped after {:.2} s: {} ticks ({} late, worst {:.2} ms), rx {} frames ({} rejected), tx {}, error frames {}, dropped {}; boards {}",
+        t0.elapsed().as_secs_f64(),
+        stats.ticks,
+        stats.late_ticks,
+        stats.max_late.as_secs_f64() * 1e3,
+        c.rx_frames,
+        twin.rejected_frames(),
+        c.tx_frames,
+        c.error_frames,
+        c.dropped_rx,
+        states.join(" ")
+    )?;
+    Ok(())
+}
