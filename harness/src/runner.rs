@@ -277,6 +277,35 @@ fn clamp(v: f64, lo: f64, hi: f64) -> f32 {
     v.clamp(lo, hi) as f32
 }
 
+/// How far a `grasp until` reels at most: past full bend (9.35 mm), inside the reel travel.
+const GRASP_UNTIL_REEL_MM: f64 = 12.0;
+
+/// Why a motion step's target lies outside the envelope of `checks`, if it does.
+fn envelope_violation(kind: &StepKind, checks: &Checks) -> Option<String> {
+    use crate::scenario::model::{Finger, Joint};
+    match *kind {
+        StepKind::Rotate { theta1_deg, .. } if checks.joint_limits.enabled => {
+            let left = checks.joint_limits.range(Finger::Left, Joint::Theta1);
+            let right = checks.joint_limits.range(Finger::Right, Joint::Theta1);
+            (!left.contains(theta1_deg) || !right.contains(-theta1_deg)).then(|| {
+                format!(
+                    "θ1 = ±{theta1_deg}° is outside the joint limits (left [{}, {}]°, right [{}, {}]°)",
+                    left.lo, left.hi, right.lo, right.hi
+                )
+            })
+        }
+        StepKind::Grasp {
+            target: GraspTarget::Stroke { stroke_mm },
+            ..
+        } if checks.stroke.enabled => {
+            let r = checks.stroke.range_mm;
+            (!r.contains(stroke_mm))
+                .then(|| format!("stroke {stroke_mm} mm is outside [{}, {}] mm", r.lo, r.hi))
+        }
+        _ => None,
+    }
+}
+
 /// Position tolerances for "arrived".
 const STROKE_TOL_MM: f64 = 0.1;
 const ANGLE_TOL_DEG: f64 = 0.5;
@@ -363,17 +392,27 @@ pub fn run<T: Transport + ?Sized>(
                 frozen: false,
                 next_resend: now,
             });
-            let progress = step_tick(
-                &step.kind,
-                state,
-                now,
-                &mut master,
-                &measured,
-                &faults_seen,
-                transport,
-                &mut tx,
-                &mut expected_codes,
-            );
+            // Bench safety: on a real bus a motion whose target lies outside the envelope the
+            // scenario's checks describe is refused before anything is sent (the twin takes
+            // it, so negative scenarios can show the checks catching it).
+            let refused = (state.deadline.is_none() && !transport.is_virtual())
+                .then(|| envelope_violation(&step.kind, &step.checks))
+                .flatten();
+            let progress = match refused {
+                Some(why) => Progress::Failed(format!("refused before sending: {why}")),
+                None => step_tick(
+                    &step.kind,
+                    &step.checks,
+                    state,
+                    now,
+                    &mut master,
+                    &measured,
+                    &faults_seen,
+                    transport,
+                    &mut tx,
+                    &mut expected_codes,
+                ),
+            };
             match progress {
                 Progress::Running => {}
                 Progress::Done | Progress::Failed(_) => {
@@ -631,6 +670,7 @@ fn verdict(
 )]
 fn step_tick<T: Transport + ?Sized>(
     kind: &StepKind,
+    checks: &Checks,
     st: &mut StepState,
     now: TimeNs,
     master: &mut Master,
@@ -782,16 +822,20 @@ fn step_tick<T: Transport + ?Sized>(
             }
             GraspTarget::Until(SignalCondition { signal, condition }) => {
                 if first {
-                    // Reel towards full travel; stop where the condition first holds.
+                    // Reel towards full travel, never past the stroke bound in force; stop
+                    // where the condition first holds.
+                    let reel_to = GRASP_UNTIL_REEL_MM.min(checks.stroke.range_mm.hi);
                     master.servo = Setpoint {
-                        target: 12.0,
+                        target: reel_to,
                         speed: speed_mm_s,
                     };
                     // `no_wait` makes no sense for "until": wait for the condition, bounded.
                     st.deadline = Some(
                         st.start
-                            + within_ns
-                                .map_or_else(|| motion_deadline(12.0, speed_mm_s), DurationNs),
+                            + within_ns.map_or_else(
+                                || motion_deadline(GRASP_UNTIL_REEL_MM, speed_mm_s),
+                                DurationNs,
+                            ),
                     );
                 }
                 let v = obs.get(signal);

@@ -155,3 +155,74 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The in-process twin seen as a real bus: same frames, but `is_virtual` is false, as for
+/// SocketCAN targets.
+struct AsBench(transport::inprocess::InProcessBus);
+
+impl transport::Transport for AsBench {
+    fn now(&self) -> twin::time::TimeNs {
+        self.0.now()
+    }
+    fn send(&mut self, f: &can_protocol::CanFrame) -> Result<(), transport::TransportError> {
+        self.0.send(f)
+    }
+    fn advance(
+        &mut self,
+        until: twin::time::TimeNs,
+        rx: &mut Vec<transport::TimedFrame>,
+    ) -> Result<(), transport::TransportError> {
+        self.0.advance(until, rx)
+    }
+    fn is_virtual(&self) -> bool {
+        false
+    }
+    fn stats(&self) -> transport::BusStats {
+        self.0.stats()
+    }
+    fn describe(&self) -> String {
+        "bench".into()
+    }
+}
+
+#[derive(Default)]
+struct SentGearTargets(Vec<f64>);
+
+impl harness::runner::Sink for SentGearTargets {
+    fn frame(&mut self, f: &transport::TimedFrame) {
+        if f.dir == transport::Direction::Tx
+            && let Ok(d) = can_protocol::decode(&f.frame)
+            && let Some(v) = d.message.signal("TargetAngle_deg")
+        {
+            self.0.push(v);
+        }
+    }
+}
+
+#[test]
+fn on_a_real_bus_a_target_outside_the_envelope_is_refused_before_it_is_sent() {
+    let job = jobs()
+        .into_iter()
+        .find(|j| j.scenario.name == "over-rotation")
+        .unwrap();
+    let twin = twin::Twin::new(twin::Config::default(), 1);
+    let mut bus = AsBench(transport::inprocess::InProcessBus::new(
+        twin,
+        twin::time::DurationNs::from_ms(1),
+    ));
+    let mut sent = SentGearTargets::default();
+    let report = harness::runner::run(&job.scenario, 1, &mut bus, &mut sent).unwrap();
+    let step = report.steps.iter().find(|s| s.kind == "rotate").unwrap();
+    let why = step.failure.as_deref().unwrap_or_default();
+    assert!(why.starts_with("refused before sending"), "{why}");
+    assert!(
+        !sent.0.is_empty(),
+        "gear commands were sent (holding position)"
+    );
+    assert!(
+        sent.0.iter().all(|v| v.abs() < 1.0),
+        "no command towards 80° went out: {:?}",
+        sent.0.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    );
+    assert!(report.aborted.is_some());
+}

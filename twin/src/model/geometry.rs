@@ -224,6 +224,9 @@ impl HandGeometry {
     pub fn clearances(&self, fingers_theta_deg: &[[f64; 3]; 3], depth_mm: f64) -> Clearances {
         let pts = self.kin.chain_points_hand_array_mm(fingers_theta_deg);
         let r = self.radii_mm;
+        let mids: [[([f64; 3], f64); 3]; 3] = core::array::from_fn(|f| {
+            core::array::from_fn(|k| mid_half(&pts[f][k], &pts[f][k + 1]))
+        });
         let mut out = Clearances {
             finger_finger_mm: f64::INFINITY,
             finger_pair: [0, 0],
@@ -252,8 +255,8 @@ impl HandGeometry {
                     }
                     // A cheap lower bound first (midpoint distance minus half lengths): most
                     // pairs are far from the closest one found so far and from touching.
-                    let (mi, hi) = mid_half(&pts[i][ki], &pts[i][ki + 1]);
-                    let (mj, hj) = mid_half(&pts[j][kj], &pts[j][kj + 1]);
+                    let (mi, hi) = mids[i][ki];
+                    let (mj, hj) = mids[j][kj];
                     let gm = sub(&mi, &mj);
                     let bound = dot(&gm, &gm).sqrt() - hi - hj - r[ki] - r[kj];
                     if bound >= out.finger_finger_mm && bound >= 0.0 {
