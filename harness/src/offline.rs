@@ -1,9 +1,10 @@
 //! `harness check`: a scenario's whole-run checks re-run on a recorded log — a candump log
 //! (from this harness, `candump -L` on a bench, or python-can) or an MCAP recording.
 //!
-//! Only the frames are needed, so bench logs work too. What a log cannot say is when each
-//! step ran: step-level check overrides and the steps' own expectations are not re-checked
-//! (the report lists the steps whose overrides were left out).
+//! Only the frames are needed, so bench logs work too. An MCAP recording of this harness
+//! also holds the step timeline (the step verdicts on `/verdicts`), so step-level check
+//! overrides apply where each step ran; a candump log has none, and the report lists the
+//! steps whose overrides were left out. The steps' own expectations are not re-checked.
 
 use std::path::{Path, PathBuf};
 
@@ -51,24 +52,45 @@ impl OfflineReport {
     }
 }
 
-/// Reads `path` (`.mcap`, else candump) and re-runs the scenario's whole-run checks on it.
+/// Reads `path` (`.mcap`, else candump) and re-runs the scenario's checks on it.
 pub fn check_log(path: &Path, scenario: &Scenario) -> Result<OfflineReport, OfflineError> {
     let is_mcap = path.extension().is_some_and(|e| e == "mcap");
-    let frames: Vec<(u64, CanFrame)> = if is_mcap {
-        recorder::read_mcap_frames(path)?
+    let (frames, timeline): (Vec<(u64, CanFrame)>, Option<Vec<(u64, usize)>>) = if is_mcap {
+        let frames = recorder::read_mcap_frames(path)?
             .into_iter()
             .map(|(t, _, f)| (t, f))
-            .collect()
+            .collect();
+        (
+            frames,
+            Some(step_timeline(&recorder::read_mcap_verdicts(path)?)),
+        )
     } else {
-        recorder::read_candump(path)?
-            .into_iter()
-            .map(|(t, _, f)| (t, f))
-            .collect()
+        (
+            recorder::read_candump(path)?
+                .into_iter()
+                .map(|(t, _, f)| (t, f))
+                .collect(),
+            None,
+        )
     };
     if frames.is_empty() {
         return Err(OfflineError::Empty(path.to_owned()));
     }
-    Ok(check_frames(&frames, scenario))
+    Ok(check_frames(&frames, scenario, timeline.as_deref()))
+}
+
+/// When each step ended, from the runner's step verdicts (`step N kind`), in time order.
+fn step_timeline(verdicts: &[recorder::Verdict]) -> Vec<(u64, usize)> {
+    let mut ends: Vec<(u64, usize)> = verdicts
+        .iter()
+        .filter_map(|v| {
+            let mut words = v.check.split_whitespace();
+            (words.next() == Some("step")).then_some(())?;
+            Some((v.t_ns, words.next()?.parse().ok()?))
+        })
+        .collect();
+    ends.sort_unstable();
+    ends
 }
 
 /// The harness sent it if the DBC says the harness sends that ID.
@@ -99,10 +121,21 @@ fn stops_the_machine(m: &can_protocol::messages::Messages) -> bool {
     }
 }
 
-/// Re-runs the whole-run checks on timestamped frames (times relative to any origin).
-pub fn check_frames(frames: &[(u64, CanFrame)], scenario: &Scenario) -> OfflineReport {
+/// Re-runs the checks on timestamped frames. With a `timeline` (step index and the time it
+/// ended, on the frames' clock) each frame is checked with the checks of the step it fell
+/// in; without one, with the whole-run checks.
+pub fn check_frames(
+    frames: &[(u64, CanFrame)],
+    scenario: &Scenario,
+    timeline: Option<&[(u64, usize)]>,
+) -> OfflineReport {
     let t0 = frames.first().map_or(0, |f| f.0);
-    let checks = &scenario.checks;
+    let checks_at = |t: u64| {
+        timeline
+            .and_then(|tl| tl.iter().find(|(end, _)| *end >= t))
+            .and_then(|(_, i)| scenario.steps.get(*i))
+            .map_or(&scenario.checks, |s| &s.checks)
+    };
     let geometry = kin::default_geometry();
     let mut monitor = Monitor::new(DurationNs::from_ms(200));
     let mut measured = Observed {
@@ -118,6 +151,7 @@ pub fn check_frames(frames: &[(u64, CanFrame)], scenario: &Scenario) -> OfflineR
     let mut stopped = false;
     while i < frames.len() && !stopped {
         let t = frames[i].0;
+        let checks = checks_at(t);
         while i < frames.len() && frames[i].0 == t {
             let tf = TimedFrame {
                 at: TimeNs(t - t0),
@@ -150,13 +184,16 @@ pub fn check_frames(frames: &[(u64, CanFrame)], scenario: &Scenario) -> OfflineR
         }
         monitor.on_sample(TimeNs(t - t0), &measured, None, checks);
     }
-    let (checks, counters) = monitor.finish(end, checks, 0);
-    let overrides_skipped = scenario
-        .steps
-        .iter()
-        .filter(|s| s.checks != scenario.checks)
-        .map(|s| (s.index, s.kind.name()))
-        .collect();
+    let (checks, counters) = monitor.finish(end, &scenario.checks, 0);
+    let overrides_skipped = match timeline {
+        Some(_) => Vec::new(),
+        None => scenario
+            .steps
+            .iter()
+            .filter(|s| s.checks != scenario.checks)
+            .map(|s| (s.index, s.kind.name()))
+            .collect(),
+    };
     OfflineReport {
         checks,
         counters,

@@ -124,15 +124,28 @@ fn the_same_seed_gives_byte_identical_recordings() {
 fn offline_checks_of_a_recording_agree_with_the_live_run() {
     let dir = std::env::temp_dir().join(format!("effector-hil-offline-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    for name in ["insertion", "over-stroke", "over-rotation"] {
-        let job = jobs()
-            .into_iter()
-            .find(|j| j.scenario.name == name)
-            .unwrap();
+    for job in jobs() {
+        let name = job.scenario.name.clone();
         let live = suite::run_in_process(&job, 1, Some(&dir)).unwrap();
-        for ext in ["candump.log", "mcap"] {
+        // An MCAP has the step timeline; a candump log only suits scenarios without
+        // step-level check overrides.
+        let overrides = job
+            .scenario
+            .steps
+            .iter()
+            .any(|s| s.checks != job.scenario.checks);
+        let logs: &[&str] = if overrides {
+            &["mcap"]
+        } else {
+            &["mcap", "candump.log"]
+        };
+        for ext in logs {
             let log = dir.join(format!("{name}.{ext}"));
             let offline = harness::offline::check_log(&log, &job.scenario).unwrap();
+            assert!(
+                offline.overrides_skipped.is_empty() || !overrides,
+                "{name}.{ext}"
+            );
             for c in live.checks.iter().filter(|c| c.enabled && !c.truth) {
                 let o = offline
                     .checks

@@ -61,7 +61,7 @@ use serde::Serialize;
 pub use candump::read_candump;
 pub use error::RecordError;
 pub use foxglove::{CARCASS_FRAME, FINGERS, HAND_FRAME, KNUCKLES};
-pub use read::read_mcap_frames;
+pub use read::{read_mcap_frames, read_mcap_verdicts};
 
 /// Topic of the raw CAN frames.
 pub const RAW_TOPIC: &str = "/can/raw";

@@ -43,17 +43,12 @@ fn to_frame(m: RawFrameIn) -> Result<(bool, CanFrame), String> {
     Ok((tx, frame))
 }
 
-/// Reads the `/can/raw` channel of a recording back: (log time in ns, sent by the
-/// harness, frame), in file order. For offline re-checking of a run.
-///
-/// A file cut short (the process was killed before [`Recording::finish`](crate::Recording)
-/// or [`Drop`] could write the summary) is read as far as its last complete chunk:
-/// the error that ends a truncated file is not reported.
-///
-/// # Errors
-/// [`RecordError::Read`] if the file cannot be read; [`RecordError::McapRead`] if it is
-/// not an MCAP file, or a `/can/raw` message is not a frame written by this crate.
-pub fn read_mcap_frames(path: &Path) -> Result<Vec<(u64, bool, CanFrame)>, RecordError> {
+/// Every message on `topic`, deserialized: (log time in ns, message), in file order. A file
+/// cut short is read as far as its last complete chunk.
+fn read_topic<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    topic: &str,
+) -> Result<Vec<(u64, T)>, RecordError> {
     let bytes = std::fs::read(path).map_err(|source| RecordError::Read {
         path: path.to_owned(),
         source,
@@ -66,18 +61,65 @@ pub fn read_mcap_frames(path: &Path) -> Result<Vec<(u64, bool, CanFrame)>, Recor
         return Err(bad("no MCAP magic at the start of the file".into()));
     }
     let stream = mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))?;
-    let mut frames = Vec::new();
+    let mut out = Vec::new();
     // An error here means the file ends early: everything before it is good.
     for message in stream.map_while(Result::ok) {
-        if message.channel.topic != RAW_TOPIC {
+        if message.channel.topic != topic {
             continue;
         }
-        let n = frames.len();
-        let raw: RawFrameIn = serde_json::from_slice(&message.data)
-            .map_err(|e| bad(format!("{RAW_TOPIC} message {n}: {e}")))?;
-        let (tx, frame) =
-            to_frame(raw).map_err(|e| bad(format!("{RAW_TOPIC} message {n}: {e}")))?;
-        frames.push((message.log_time, tx, frame));
+        let n = out.len();
+        let m: T = serde_json::from_slice(&message.data)
+            .map_err(|e| bad(format!("{topic} message {n}: {e}")))?;
+        out.push((message.log_time, m));
     }
-    Ok(frames)
+    Ok(out)
+}
+
+/// Reads the `/can/raw` channel of a recording back: (log time in ns, sent by the
+/// harness, frame), in file order. For offline re-checking of a run.
+///
+/// A file cut short (the process was killed before [`Recording::finish`](crate::Recording)
+/// or [`Drop`] could write the summary) is read as far as its last complete chunk:
+/// the error that ends a truncated file is not reported.
+///
+/// # Errors
+/// [`RecordError::Read`] if the file cannot be read; [`RecordError::McapRead`] if it is
+/// not an MCAP file, or a `/can/raw` message is not a frame written by this crate.
+pub fn read_mcap_frames(path: &Path) -> Result<Vec<(u64, bool, CanFrame)>, RecordError> {
+    let raw: Vec<(u64, RawFrameIn)> = read_topic(path, RAW_TOPIC)?;
+    raw.into_iter()
+        .enumerate()
+        .map(|(n, (t, m))| {
+            let (tx, frame) = to_frame(m).map_err(|e| RecordError::McapRead {
+                path: path.to_owned(),
+                reason: format!("{RAW_TOPIC} message {n}: {e}"),
+            })?;
+            Ok((t, tx, frame))
+        })
+        .collect()
+}
+
+#[derive(Deserialize)]
+struct VerdictIn {
+    check: String,
+    passed: bool,
+    message: String,
+}
+
+/// Reads the `/verdicts` channel back (the runner's step and check verdicts, with the
+/// times they were given): a recording's step timeline, for offline re-checking.
+///
+/// # Errors
+/// As [`read_mcap_frames`].
+pub fn read_mcap_verdicts(path: &Path) -> Result<Vec<crate::Verdict>, RecordError> {
+    let raw: Vec<(u64, VerdictIn)> = read_topic(path, "/verdicts")?;
+    Ok(raw
+        .into_iter()
+        .map(|(t_ns, v)| crate::Verdict {
+            t_ns,
+            check: v.check,
+            passed: v.passed,
+            message: v.message,
+        })
+        .collect())
 }
