@@ -55,7 +55,7 @@ impl OfflineReport {
 /// Reads `path` (`.mcap`, else candump) and re-runs the scenario's checks on it.
 pub fn check_log(path: &Path, scenario: &Scenario) -> Result<OfflineReport, OfflineError> {
     let is_mcap = path.extension().is_some_and(|e| e == "mcap");
-    let (frames, timeline): (Vec<(u64, CanFrame)>, Option<Vec<(u64, usize)>>) = if is_mcap {
+    let (frames, timeline): (Vec<(u64, CanFrame)>, Option<Timeline>) = if is_mcap {
         let frames = recorder::read_mcap_frames(path)?
             .into_iter()
             .map(|(t, _, f)| (t, f))
@@ -79,8 +79,11 @@ pub fn check_log(path: &Path, scenario: &Scenario) -> Result<OfflineReport, Offl
     Ok(check_frames(&frames, scenario, timeline.as_deref()))
 }
 
+/// When each step ended (time, step index), in time order.
+type Timeline = Vec<(u64, usize)>;
+
 /// When each step ended, from the runner's step verdicts (`step N kind`), in time order.
-fn step_timeline(verdicts: &[recorder::Verdict]) -> Vec<(u64, usize)> {
+fn step_timeline(verdicts: &[recorder::Verdict]) -> Timeline {
     let mut ends: Vec<(u64, usize)> = verdicts
         .iter()
         .filter_map(|v| {
