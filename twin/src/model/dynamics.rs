@@ -215,6 +215,8 @@ pub struct Plant {
     tendon: TendonModel,
     geometry: HandGeometry,
     joints: [[Joint; 2]; 3],
+    /// The joints as a sub-step found them (to tell identical fingers apart).
+    before: [[Joint; 2]; 3],
     tension_n: [f64; 3],
     servo: Axis,
     gear: Axis,
@@ -338,6 +340,7 @@ impl Plant {
             tendon: TendonModel::new(cfg),
             geometry,
             joints: [[joint(0), joint(1)]; 3],
+            before: [[joint(0), joint(1)]; 3],
             tension_n: [0.0; 3],
             servo: axis,
             gear: axis,
@@ -395,12 +398,29 @@ impl Plant {
         self.refresh_state();
     }
 
+    /// Whether fingers `a` and `b` enter this sub-step in exactly the same state.
+    fn same_finger_inputs(&self, a: usize, b: usize) -> bool {
+        let bits = |j: &[Joint; 2]| j.map(|j| (j.theta_rad.to_bits(), j.omega_rad_s.to_bits()));
+        bits(&self.before[a]) == bits(&self.before[b])
+            && self.faults.tendon_slack_mm[a].to_bits() == self.faults.tendon_slack_mm[b].to_bits()
+            && self.faults.tendon_broken[a] == self.faults.tendon_broken[b]
+    }
+
     fn substep(&mut self, h: f64, inp: &PlantInputs) {
+        self.before = self.joints;
         let p = &self.p;
         let reel = p.roller_r * self.servo.pos;
         let reel_rate = p.roller_r * self.servo.vel;
         let mut load_n_mm = 0.0;
         for f in 0..3 {
+            // The fingers are alike: a finger whose state and faults are bit-for-bit those of
+            // the previous one gets the same result without recomputing it (usually all three).
+            if f > 0 && self.same_finger_inputs(f - 1, f) {
+                self.joints[f] = self.joints[f - 1];
+                self.tension_n[f] = self.tension_n[f - 1];
+                load_n_mm += self.tension_n[f] * p.roller_r;
+                continue;
+            }
             let [j2, j3] = self.joints[f];
             let u = core::f64::consts::FRAC_PI_2 - j2.theta_rad;
             let v = -j3.theta_rad;
