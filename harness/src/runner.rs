@@ -332,7 +332,42 @@ struct StepState {
 
 /// Runs `scenario` on `transport` and reports. A transport failure aborts with
 /// [`RunError`] after telling the boards to stop (as far as the bus still works).
+///
+/// A panic inside the run (a bug) still tells the boards to stop: the E-stop goes out
+/// before the panic continues (and the recording, owned by the caller, finishes as it
+/// unwinds).
 pub fn run<T: Transport + ?Sized>(
+    scenario: &Scenario,
+    seed: u64,
+    transport: &mut T,
+    sink: &mut dyn Sink,
+) -> Result<ScenarioReport, RunError> {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_inner(scenario, seed, transport, sink)
+    }));
+    let stop_now = |transport: &mut T| {
+        let mut master = Master::new();
+        for _ in 0..3 {
+            if let Some(frame) = master.estop(1) {
+                let _ = transport.send(&frame);
+            }
+        }
+    };
+    match outcome {
+        Ok(Err(e)) => {
+            // Best effort: the bus may be what failed.
+            stop_now(transport);
+            Err(e)
+        }
+        Ok(report) => report,
+        Err(panic) => {
+            stop_now(transport);
+            std::panic::resume_unwind(panic)
+        }
+    }
+}
+
+fn run_inner<T: Transport + ?Sized>(
     scenario: &Scenario,
     seed: u64,
     transport: &mut T,

@@ -239,3 +239,40 @@ fn on_a_real_bus_a_target_outside_the_envelope_is_refused_before_it_is_sent() {
     );
     assert!(report.aborted.is_some());
 }
+
+/// A recorder that fails (panics) half a second into the run.
+struct PanicsLater(u32);
+
+impl harness::runner::Sink for PanicsLater {
+    fn frame(&mut self, _: &transport::TimedFrame) {
+        self.0 += 1;
+        assert!(self.0 < 600, "recorder bug (on purpose)");
+    }
+}
+
+#[test]
+fn a_panic_during_a_run_still_sends_the_emergency_stop() {
+    use transport::Transport;
+    let job = jobs()
+        .into_iter()
+        .find(|j| j.scenario.name == "full-cycle")
+        .unwrap();
+    let twin = twin::Twin::new(twin::Config::default(), 1);
+    let mut bus = transport::inprocess::InProcessBus::new(twin, twin::time::DurationNs::from_ms(1));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        harness::runner::run(&job.scenario, 1, &mut bus, &mut PanicsLater(0))
+    }));
+    assert!(result.is_err(), "the panic propagates");
+    let twin = bus.twin().unwrap();
+    for b in [
+        twin::boards::BoardId::Servo,
+        twin::boards::BoardId::Gear,
+        twin::boards::BoardId::Stage,
+    ] {
+        assert_eq!(
+            twin.drive_state(b),
+            Some(twin::boards::BoardState::EStop),
+            "{b:?}"
+        );
+    }
+}
