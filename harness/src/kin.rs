@@ -71,9 +71,10 @@ fn finger(f: Finger) -> TwinFinger {
     }
 }
 
-/// A scenario fault as the twin's injection (`HeartbeatStop` is the harness's own).
-pub fn injection(fault: Fault) -> Injection {
-    match fault {
+/// A scenario fault as the twin's injection; `None` for `HeartbeatStop`, which the harness
+/// does itself (it stops sending its heartbeat).
+pub fn injection(fault: Fault) -> Option<Injection> {
+    Some(match fault {
         Fault::ServoStall => Injection::ServoStall,
         Fault::TendonSlack { extra_mm } => Injection::TendonSlack { extra_mm },
         Fault::TendonBreak => Injection::TendonBreak,
@@ -101,7 +102,6 @@ pub fn injection(fault: Fault) -> Injection {
                 Board::Sensor => twin::boards::BoardId::Sensor,
             },
         },
-        // Handled by the runner before it gets here; a no-op for the twin.
-        Fault::HeartbeatStop => Injection::SensorNoise { std_deg: 0.0 },
-    }
+        Fault::HeartbeatStop => return None,
+    })
 }

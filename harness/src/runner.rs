@@ -14,7 +14,7 @@ use twin::time::{DurationNs, TimeNs};
 use crate::checks::{BusCounters, CheckOutcome, Monitor, Violation};
 use crate::kin;
 use crate::observe::{FaultEvent, Observed, state};
-use crate::scenario::model::{Checks, Fault, GraspTarget, Scenario, SignalCondition, StepKind};
+use crate::scenario::model::{Checks, GraspTarget, Scenario, SignalCondition, StepKind};
 use crate::scenario::raw::{Board, CheckName, FaultCode};
 
 /// Current limits the harness commands (the paper gives no motor data; these match the
@@ -958,21 +958,20 @@ fn step_tick<T: Transport + ?Sized>(
             tx.extend(master.estop(0));
             Progress::Done
         }
-        StepKind::Inject { fault } => {
-            if let Fault::HeartbeatStop = fault {
+        StepKind::Inject { fault } => match (kin::injection(fault), transport.twin()) {
+            // The harness's own fault: it stops sending its heartbeat.
+            (None, _) => {
                 master.heartbeat_on = false;
-                return Progress::Done;
+                Progress::Done
             }
-            match transport.twin() {
-                Some(twin) => {
-                    twin.inject(&kin::injection(fault));
-                    Progress::Done
-                }
-                None => Progress::Failed(
-                    "fault injection needs the in-process twin (run without --bus)".into(),
-                ),
+            (Some(injection), Some(twin)) => {
+                twin.inject(&injection);
+                Progress::Done
             }
-        }
+            (Some(_), None) => Progress::Failed(
+                "fault injection needs the in-process twin (run without --bus)".into(),
+            ),
+        },
         StepKind::ExpectFault {
             board,
             code,
