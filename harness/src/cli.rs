@@ -29,6 +29,9 @@ enum Command {
     /// Compare a whole-bus `candump -L` log with the harness's own candump logs, frame
     /// for frame (IDs, data, order per direction).
     CompareLog(crate::compare::CompareArgs),
+    /// Compare the joint-angle and stroke traces of recordings (e.g. a `--bus` run) with
+    /// reference recordings of the same scenarios (e.g. the in-process run), step by step.
+    CompareTraces(crate::traces::TraceArgs),
     /// Print a candump log decoded, one frame a line (or why a frame is rejected).
     DecodeLog(crate::compare::DecodeArgs),
     /// Print `ID#DATA` (for `cansend`) with a valid counter and CRC over any payload.
@@ -104,6 +107,7 @@ pub fn main() -> ExitCode {
         Command::Check { log, scenario } => check(&log, &scenario),
         Command::CompareLog(args) => crate::compare::main(&args),
         Command::DecodeLog(args) => crate::compare::decode_log(&args),
+        Command::CompareTraces(args) => crate::traces::main(&args),
         Command::Seal(args) => crate::compare::seal(&args),
         Command::Schema => {
             println!("{}", scenario::schema_json());

@@ -276,3 +276,38 @@ fn a_panic_during_a_run_still_sends_the_emergency_stop() {
         );
     }
 }
+
+#[test]
+fn trace_comparison_accepts_a_rerun_and_rejects_another_scenario() {
+    let dir = |n: &str| {
+        std::env::temp_dir().join(format!("effector-hil-traces-{}-{n}", std::process::id()))
+    };
+    let all = jobs();
+    let pick = |name: &str| all.iter().find(|j| j.scenario.name == name).unwrap();
+    for (n, name) in [("a", "full-cycle"), ("b", "full-cycle"), ("b", "grasp")] {
+        suite::run_in_process(pick(name), 1, Some(&dir(n))).unwrap();
+    }
+    let tol = harness::traces::TraceTolerance {
+        angle_deg: 2.0,
+        stroke_mm: 0.25,
+        time_ms: 40.0,
+    };
+    let same = harness::traces::compare_recordings(
+        &dir("a").join("full-cycle.mcap"),
+        &dir("b").join("full-cycle.mcap"),
+        tol,
+    );
+    assert!(same.as_ref().is_ok_and(|n| *n > 1000), "{same:?}");
+    let other = harness::traces::compare_recordings(
+        &dir("a").join("full-cycle.mcap"),
+        &dir("b").join("grasp.mcap"),
+        tol,
+    );
+    assert!(
+        other.is_err(),
+        "a different scenario's traces must not agree"
+    );
+    for n in ["a", "b"] {
+        let _ = std::fs::remove_dir_all(dir(n));
+    }
+}

@@ -1,0 +1,192 @@
+//! `harness compare-traces`: do the joint angles and the stroke of a run on a real bus
+//! follow those of the in-process run of the same scenario?
+//!
+//! Real time and virtual time drift apart step by step (each step ends when a measured
+//! condition holds), so the traces are aligned at every step start, taken from the step
+//! verdicts both MCAP recordings carry. Within a step, each reference sample must be
+//! matched by a sample of the other run within ±[`TraceTolerance::time_ms`] of the same
+//! time into the step, and within the value tolerance.
+
+use std::path::{Path, PathBuf};
+
+use can_protocol::decode;
+
+use crate::exit;
+
+/// Arguments of `harness compare-traces`.
+#[derive(Debug, clap::Args)]
+pub struct TraceArgs {
+    /// Folder with the reference recordings (`<scenario>.mcap`, e.g. an in-process run).
+    #[arg(long, value_name = "DIR")]
+    pub reference: PathBuf,
+    /// The recordings to compare (`<scenario>.mcap`, e.g. a run with `--bus`).
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// Allowed joint-angle difference.
+    #[arg(long, default_value_t = 2.0)]
+    pub angle_deg: f64,
+    /// Allowed stroke difference.
+    #[arg(long, default_value_t = 0.25)]
+    pub stroke_mm: f64,
+    /// Allowed time offset within a step.
+    #[arg(long, default_value_t = 40.0)]
+    pub time_ms: f64,
+}
+
+/// The tolerances of a trace comparison.
+#[derive(Debug, Clone, Copy)]
+pub struct TraceTolerance {
+    /// Joint angles, degrees.
+    pub angle_deg: f64,
+    /// Stroke, mm.
+    pub stroke_mm: f64,
+    /// Time offset within a step, ms.
+    pub time_ms: f64,
+}
+
+/// The traced signals: `(message, signal)`.
+const TRACED: [(&str, &str); 9] = [
+    ("JointAnglesMiddle", "Theta2_deg"),
+    ("JointAnglesMiddle", "Theta3_deg"),
+    ("JointAnglesLeft", "Theta1_deg"),
+    ("JointAnglesLeft", "Theta2_deg"),
+    ("JointAnglesLeft", "Theta3_deg"),
+    ("JointAnglesRight", "Theta1_deg"),
+    ("JointAnglesRight", "Theta2_deg"),
+    ("JointAnglesRight", "Theta3_deg"),
+    ("ServoStatus", "Stroke_mm"),
+];
+
+/// One recording's traces: per traced signal, `(t_ns, value)`; and the step start times.
+struct Traces {
+    signals: Vec<Vec<(u64, f64)>>,
+    step_starts: Vec<u64>,
+}
+
+fn read(path: &Path) -> Result<Traces, String> {
+    let frames = recorder::read_mcap_frames(path).map_err(|e| e.to_string())?;
+    let verdicts = recorder::read_mcap_verdicts(path).map_err(|e| e.to_string())?;
+    let mut signals = vec![Vec::new(); TRACED.len()];
+    for (t, tx, f) in &frames {
+        let Ok(d) = decode(f) else { continue };
+        if *tx {
+            continue;
+        }
+        for (i, (msg, sig)) in TRACED.iter().enumerate() {
+            if d.message.name() == *msg
+                && let Some(v) = d.message.signal(sig)
+            {
+                signals[i].push((*t, v));
+            }
+        }
+    }
+    // Step i starts when step i-1 ended; step 0 at the first frame.
+    let mut ends: Vec<(u64, usize)> = verdicts
+        .iter()
+        .filter_map(|v| {
+            let mut w = v.check.split_whitespace();
+            (w.next() == Some("step")).then_some(())?;
+            Some((v.t_ns, w.next()?.parse().ok()?))
+        })
+        .collect();
+    ends.sort_unstable_by_key(|e| e.1);
+    let first = frames.first().map_or(0, |f| f.0);
+    let step_starts = std::iter::once(first)
+        .chain(ends.iter().map(|e| e.0))
+        .collect();
+    Ok(Traces {
+        signals,
+        step_starts,
+    })
+}
+
+/// The first disagreement of `other` with `reference`, if any, as a message.
+fn compare(reference: &Traces, other: &Traces, tol: TraceTolerance) -> Result<usize, String> {
+    let steps = reference.step_starts.len().min(other.step_starts.len());
+    let window = (tol.time_ms * 1e6) as u64;
+    let mut checked = 0;
+    for (i, (name_msg, name_sig)) in TRACED.iter().enumerate() {
+        let value_tol = if name_sig.ends_with("_mm") {
+            tol.stroke_mm
+        } else {
+            tol.angle_deg
+        };
+        let cand = &other.signals[i];
+        for &(t, v) in &reference.signals[i] {
+            // Which step the reference sample falls in, and where that step began in each run.
+            let Some(step) = (0..steps).rev().find(|&s| reference.step_starts[s] <= t) else {
+                continue;
+            };
+            if step + 1 >= steps {
+                // After the last step both runs wind down on their own clocks.
+                continue;
+            }
+            let into = t - reference.step_starts[step];
+            let target = other.step_starts[step] + into;
+            let lo = target.saturating_sub(window);
+            let hi = target + window;
+            let best = cand
+                .iter()
+                .filter(|(tc, _)| (lo..=hi).contains(tc))
+                .map(|(_, vc)| (vc - v).abs())
+                .fold(f64::INFINITY, f64::min);
+            if best > value_tol {
+                return Err(format!(
+                    "{name_msg}.{name_sig}: {:.3} s into step {step} the reference reads {v:.3}, the run is off by {best:.3} (tolerance {value_tol} within ±{} ms)",
+                    into as f64 * 1e-9,
+                    tol.time_ms
+                ));
+            }
+            checked += 1;
+        }
+    }
+    Ok(checked)
+}
+
+/// Compares the recording at `path` with the reference recording at `reference`: the
+/// number of reference samples checked, or the first disagreement.
+pub fn compare_recordings(
+    reference: &Path,
+    path: &Path,
+    tol: TraceTolerance,
+) -> Result<usize, String> {
+    let r = read(reference).map_err(|e| format!("{}: {e}", reference.display()))?;
+    let o = read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    compare(&r, &o, tol)
+}
+
+/// Runs `harness compare-traces`.
+pub fn main(args: &TraceArgs) -> u8 {
+    let tol = TraceTolerance {
+        angle_deg: args.angle_deg,
+        stroke_mm: args.stroke_mm,
+        time_ms: args.time_ms,
+    };
+    let mut failed = 0;
+    for path in &args.recordings {
+        let Some(name) = path.file_name() else {
+            continue;
+        };
+        let ref_path = args.reference.join(name);
+        let result = compare_recordings(&ref_path, path, tol);
+        match result {
+            Ok(n) => println!(
+                "ok   {}: {n} samples agree with {} (±{}°, ±{} mm, ±{} ms into each step)",
+                path.display(),
+                ref_path.display(),
+                tol.angle_deg,
+                tol.stroke_mm,
+                tol.time_ms
+            ),
+            Err(e) => {
+                failed += 1;
+                println!("FAIL {}: {e}", path.display());
+            }
+        }
+    }
+    if failed > 0 {
+        exit::CHECK_FAILED
+    } else {
+        exit::OK
+    }
+}
