@@ -195,6 +195,10 @@ impl<T: Transport> Transport for Watched<T> {
         self.inner.is_virtual()
     }
 
+    fn is_bench(&self) -> bool {
+        self.inner.is_bench()
+    }
+
     fn stats(&self) -> BusStats {
         self.inner.stats()
     }

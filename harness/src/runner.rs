@@ -427,10 +427,11 @@ fn run_inner<T: Transport + ?Sized>(
                 frozen: false,
                 next_resend: now,
             });
-            // Bench safety: on a real bus a motion whose target lies outside the envelope the
-            // scenario's checks describe is refused before anything is sent (the twin takes
-            // it, so negative scenarios can show the checks catching it).
-            let refused = (state.deadline.is_none() && !transport.is_virtual())
+            // Bench safety: where physical boards may be listening, a motion whose target lies
+            // outside the envelope the scenario's checks describe is refused before anything
+            // is sent (the twin, in-process or on vcan, takes it, so negative scenarios can
+            // show the checks catching it).
+            let refused = (state.deadline.is_none() && transport.is_bench())
                 .then(|| envelope_violation(&step.kind, &step.checks))
                 .flatten();
             let progress = match refused {

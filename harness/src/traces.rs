@@ -22,14 +22,15 @@ pub struct TraceArgs {
     /// The recordings to compare (`<scenario>.mcap`, e.g. a run with `--bus`).
     #[arg(required = true)]
     pub recordings: Vec<PathBuf>,
-    /// Allowed joint-angle difference.
-    #[arg(long, default_value_t = 2.0)]
+    /// Allowed joint-angle difference (defaults: what a real-time run in a software-emulated
+    /// VM, with ticks up to ~30 ms late, holds against virtual time, with margin).
+    #[arg(long, default_value_t = 3.0)]
     pub angle_deg: f64,
     /// Allowed stroke difference.
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = 0.3)]
     pub stroke_mm: f64,
     /// Allowed time offset within a step.
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = 60.0)]
     pub time_ms: f64,
 }
 

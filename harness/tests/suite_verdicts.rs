@@ -169,8 +169,8 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The in-process twin seen as a real bus: same frames, but `is_virtual` is false, as for
-/// SocketCAN targets.
+/// The in-process twin seen as a bench: same frames, but real boards could be listening,
+/// as on a SocketCAN interface that is not vcan.
 struct AsBench(transport::inprocess::InProcessBus);
 
 impl transport::Transport for AsBench {
@@ -189,6 +189,9 @@ impl transport::Transport for AsBench {
     }
     fn is_virtual(&self) -> bool {
         false
+    }
+    fn is_bench(&self) -> bool {
+        true
     }
     fn stats(&self) -> transport::BusStats {
         self.0.stats()

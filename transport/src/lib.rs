@@ -101,6 +101,12 @@ pub trait Transport {
     /// Whether time is virtual (the in-process twin) rather than real.
     fn is_virtual(&self) -> bool;
 
+    /// Whether physical boards may be on the other end (a SocketCAN interface that is not
+    /// `vcan*`/`vxcan*`): the bench safety envelope and confirmation apply.
+    fn is_bench(&self) -> bool {
+        false
+    }
+
     /// Error and drop counters so far.
     fn stats(&self) -> BusStats;
 

@@ -96,6 +96,11 @@ impl Transport for SocketCanBus {
         false
     }
 
+    fn is_bench(&self) -> bool {
+        let iface = self.bus.iface();
+        !(iface.starts_with("vcan") || iface.starts_with("vxcan"))
+    }
+
     fn stats(&self) -> BusStats {
         let c = self.bus.counters();
         BusStats {
