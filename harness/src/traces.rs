@@ -5,7 +5,8 @@
 //! condition holds), so the traces are aligned at every step start, taken from the step
 //! verdicts both MCAP recordings carry. Within a step, each reference sample must be
 //! matched by a sample of the other run within ±[`TraceTolerance::time_ms`] of the same
-//! time into the step, and within the value tolerance.
+//! time into the step, and within the value tolerance — up to the first emergency stop,
+//! after which the springs move the fingers from wherever the stop caught them.
 
 use std::path::{Path, PathBuf};
 
@@ -58,19 +59,25 @@ const TRACED: [(&str, &str); 9] = [
     ("ServoStatus", "Stroke_mm"),
 ];
 
-/// One recording's traces: per traced signal, `(t_ns, value)`; and the step start times.
+/// One recording's traces: per traced signal, `(t_ns, value)`; the step start times; and
+/// when the harness first sent an emergency stop.
 struct Traces {
     signals: Vec<Vec<(u64, f64)>>,
     step_starts: Vec<u64>,
+    estop_at: Option<u64>,
 }
 
 fn read(path: &Path) -> Result<Traces, String> {
     let frames = recorder::read_mcap_frames(path).map_err(|e| e.to_string())?;
     let verdicts = recorder::read_mcap_verdicts(path).map_err(|e| e.to_string())?;
     let mut signals = vec![Vec::new(); TRACED.len()];
+    let mut estop_at = None;
     for (t, tx, f) in &frames {
         let Ok(d) = decode(f) else { continue };
         if *tx {
+            if d.message.name() == "EStop" && d.message.signal("Active") == Some(1.0) {
+                estop_at.get_or_insert(*t);
+            }
             continue;
         }
         for (i, (msg, sig)) in TRACED.iter().enumerate() {
@@ -98,6 +105,7 @@ fn read(path: &Path) -> Result<Traces, String> {
     Ok(Traces {
         signals,
         step_starts,
+        estop_at,
     })
 }
 
@@ -113,7 +121,10 @@ fn compare(reference: &Traces, other: &Traces, tol: TraceTolerance) -> Result<us
             tol.angle_deg
         };
         let cand = &other.signals[i];
-        for &(t, v) in &reference.signals[i] {
+        // After an emergency stop the springs move the fingers on their own, from wherever
+        // the stop caught them: that part depends on timing, not on the boards.
+        let until = reference.estop_at.unwrap_or(u64::MAX);
+        for &(t, v) in reference.signals[i].iter().filter(|(t, _)| *t < until) {
             // Which step the reference sample falls in, and where that step began in each run.
             let Some(step) = (0..steps).rev().find(|&s| reference.step_starts[s] <= t) else {
                 continue;
