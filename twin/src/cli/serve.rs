@@ -70,7 +70,12 @@ pub fn serve(
             stats.late_ticks += 1;
         }
         stats.max_late = stats.max_late.max(late);
-        for r in rx.drain(..) {
+        // A frame is handled in the tick it arrived in, by its kernel timestamp: after a
+        // stall (a late tick) the catch-up ticks then see the commands spread as they came,
+        // not all at the first one — else the command watchdog would trip on a late loop.
+        let tick_end = due.saturating_duration_since(bus.epoch());
+        let arrived = rx.iter().take_while(|r| r.at <= tick_end).count();
+        for r in rx.drain(..arrived) {
             if let Payload::Data(frame) = r.payload {
                 twin.handle(&frame);
             }
