@@ -26,6 +26,8 @@ pub struct BusOptions {
     pub iface: String,
     /// Start `twin serve` (found next to this binary) for each scenario, stop it after.
     pub spawn_twin: Option<PathBuf>,
+    /// The spawned twin's configuration file.
+    pub twin_config: Option<PathBuf>,
     /// The target counts as silent after this long without a frame.
     pub silence: Duration,
     /// How long to wait for the target's first frame before a scenario starts.
@@ -71,15 +73,24 @@ impl TwinProcess {
     /// Starts `twin serve --bus IFACE --seed SEED`, in its own process group so that a
     /// Ctrl-C on the terminal reaches only the harness (which then sends the E-stop the
     /// twin must still be there to see). Its output goes to the harness's stderr.
-    pub fn spawn(twin: &Path, iface: &str, seed: u64) -> Result<Self, String> {
+    pub fn spawn(
+        twin: &Path,
+        iface: &str,
+        seed: u64,
+        config: Option<&Path>,
+    ) -> Result<Self, String> {
         use std::os::fd::AsFd;
         use std::os::unix::process::CommandExt;
         let stdout = std::io::stderr()
             .as_fd()
             .try_clone_to_owned()
             .map_or_else(|_| Stdio::null(), Stdio::from);
-        let child = Command::new(twin)
-            .args(["serve", "--bus", iface, "--seed", &seed.to_string()])
+        let mut cmd = Command::new(twin);
+        cmd.args(["serve", "--bus", iface, "--seed", &seed.to_string()]);
+        if let Some(config) = config {
+            cmd.arg("--config").arg(config);
+        }
+        let child = cmd
             .stdin(Stdio::null())
             .stdout(stdout)
             .process_group(0)
@@ -233,12 +244,16 @@ pub fn run_on_bus(
     opts: &BusOptions,
 ) -> Result<ScenarioReport, RunError> {
     let mut twin = match &opts.spawn_twin {
-        Some(path) => Some(TwinProcess::spawn(path, &opts.iface, seed).map_err(|e| {
-            RunError::Transport(TransportError::Io {
-                context: e,
-                source: std::io::Error::other("spawn"),
-            })
-        })?),
+        Some(path) => Some(
+            TwinProcess::spawn(path, &opts.iface, seed, opts.twin_config.as_deref()).map_err(
+                |e| {
+                    RunError::Transport(TransportError::Io {
+                        context: e,
+                        source: std::io::Error::other("spawn"),
+                    })
+                },
+            )?,
+        ),
         None => None,
     };
     let mut bus = SocketCanBus::open(&opts.iface)?;

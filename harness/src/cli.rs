@@ -86,6 +86,9 @@ struct RunArgs {
     /// scenario, with the scenario's seed, and stop it afterwards.
     #[arg(long, requires = "bus")]
     spawn_twin: bool,
+    /// With --spawn-twin: the twin's configuration file (`twin serve --config FILE`).
+    #[arg(long, requires = "spawn_twin", value_name = "FILE")]
+    twin_config: Option<PathBuf>,
     /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
     #[arg(long, requires = "bus")]
     yes: bool,
@@ -288,6 +291,7 @@ fn run_bus(args: &RunArgs, iface: &str, jobs: Vec<Job>) -> u8 {
                 .max(0.0),
         ),
         spawn_twin,
+        twin_config: args.twin_config.clone(),
         silence: Duration::from_millis(args.silence_ms),
     };
     let (skipped, jobs): (Vec<Job>, Vec<Job>) = jobs
