@@ -256,19 +256,7 @@ fn run(args: RunArgs) -> u8 {
     progress.clear();
     let wall_s = start.elapsed().as_secs_f64();
     let summary = report::print(&jobs, &results, wall_s, &mut std::io::stdout());
-    if let Some(path) = &args.junit
-        && let Err(e) = report::write_junit(path, &jobs, &results)
-    {
-        eprintln!(
-            "error: failed to write JUnit report {}: {e}",
-            path.display()
-        );
-    }
-    if bus::USER_INTERRUPTED.load(Ordering::Relaxed) {
-        exit::INTERRUPTED
-    } else {
-        summary.exit_code()
-    }
+    finish(&args, &jobs, &results, summary)
 }
 
 fn run_bus(args: &RunArgs, iface: &str, jobs: Vec<Job>) -> u8 {
@@ -342,8 +330,18 @@ fn run_bus(args: &RunArgs, iface: &str, jobs: Vec<Job>) -> u8 {
             skipped.len()
         );
     }
+    finish(args, ran, &results, summary)
+}
+
+/// Writes the JUnit report (if asked for) and picks the exit code.
+fn finish(
+    args: &RunArgs,
+    jobs: &[Job],
+    results: &[Result<crate::runner::ScenarioReport, crate::runner::RunError>],
+    summary: report::Summary,
+) -> u8 {
     if let Some(path) = &args.junit
-        && let Err(e) = report::write_junit(path, ran, &results)
+        && let Err(e) = report::write_junit(path, jobs, results)
     {
         eprintln!(
             "error: failed to write JUnit report {}: {e}",
