@@ -2,7 +2,7 @@
 //! checked from what the bus says (the same code runs against real boards), and from the
 //! twin's ground truth when the target is the twin.
 
-use twin::model::{HandGeometry, TwinConfig};
+use twin::model::{ClearanceTracker, HandGeometry, TwinConfig};
 use twin::{Finger as TwinFinger, Injection, Twin};
 
 use crate::observe::Observed;
@@ -16,12 +16,7 @@ pub fn clearances_mm(
     depth_mm: f64,
 ) -> (f64, f64) {
     let c = geometry.clearances(theta_deg, depth_mm);
-    let carcass = match (c.vent_mm, c.cavity_mm) {
-        (Some(a), Some(b)) => a.min(b),
-        (Some(a), None) | (None, Some(a)) => a,
-        (None, None) => f64::INFINITY,
-    };
-    (c.finger_finger_mm, carcass)
+    (c.finger_finger_mm, carcass_mm(c.vent_mm, c.cavity_mm))
 }
 
 /// The hand geometry the checks use (the twin's default configuration: the real hand's
@@ -37,8 +32,11 @@ pub fn update_clearances(geometry: &HandGeometry, obs: &mut Observed) {
     obs.carcass_clearance_mm = c;
 }
 
-/// The twin's ground truth, as if every sensor were perfect.
-pub fn truth(twin: &Twin) -> Observed {
+/// The twin's ground truth, as if every sensor were perfect. The finger–finger clearance
+/// comes from `tracker`: exact wherever it could be below `floor_mm` (the interference
+/// check's limit), else a lower bound that is at least the floor, so the check's verdict
+/// is the one exact clearances would give.
+pub fn truth(twin: &Twin, tracker: &mut ClearanceTracker, floor_mm: f64) -> Observed {
     let s = twin.plant().state();
     let mut o = Observed::default();
     for (i, f) in s.fingers.iter().enumerate() {
@@ -54,13 +52,24 @@ pub fn truth(twin: &Twin) -> Observed {
         d.seen = true;
     }
     o.tension_n = s.fingers.iter().map(|f| f.tension_n).fold(0.0, f64::max);
-    o.finger_clearance_mm = s.clearances.finger_finger_mm;
-    o.carcass_clearance_mm = match (s.clearances.vent_mm, s.clearances.cavity_mm) {
+    let c = tracker.update(
+        twin.plant().geometry(),
+        &o.theta_deg,
+        o.stage.position,
+        floor_mm,
+    );
+    o.finger_clearance_mm = c.finger_finger_mm;
+    o.carcass_clearance_mm = carcass_mm(c.vent_mm, c.cavity_mm);
+    o
+}
+
+/// The nearer of vent rim and cavity wall; infinite when the hand is in neither.
+fn carcass_mm(vent_mm: Option<f64>, cavity_mm: Option<f64>) -> f64 {
+    match (vent_mm, cavity_mm) {
         (Some(a), Some(b)) => a.min(b),
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => f64::INFINITY,
-    };
-    o
+    }
 }
 
 fn finger(f: Finger) -> TwinFinger {

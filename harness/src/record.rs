@@ -1,9 +1,10 @@
 //! The runner's recorder: every frame, the measured pose and the verdicts into the
-//! scenario's MCAP, candump log and plot (the `recorder` crate).
+//! scenario's MCAP, candump log and plot (the `recorder` crate), written on a thread of
+//! its own beside the run.
 
 use std::path::Path;
 
-use recorder::{Pose, Recording, RecordingFiles, RecordingMeta, Verdict};
+use recorder::{BackgroundRecording, Pose, RecordingFiles, RecordingMeta, Verdict};
 use transport::{Direction, TimedFrame};
 use twin::model::HandGeometry;
 use twin::time::TimeNs;
@@ -13,11 +14,10 @@ use crate::runner::Sink;
 use crate::suite::Job;
 
 /// A [`Sink`] that records. Errors while recording are kept, not fatal to the run: the
-/// run's verdict must not depend on the disk, but the report says the recording failed.
+/// run's verdict must not depend on the disk, but [`Recorder::finish`] reports them.
 pub struct Recorder {
-    rec: Recording,
+    rec: BackgroundRecording,
     geometry: HandGeometry,
-    error: Option<recorder::RecordError>,
 }
 
 impl Recorder {
@@ -39,32 +39,20 @@ impl Recorder {
             iface: iface.to_string(),
         };
         Ok(Self {
-            rec: Recording::create(dir, &meta)?,
+            rec: BackgroundRecording::create(dir, &meta)?,
             geometry: crate::kin::default_geometry(),
-            error: None,
         })
     }
 
-    fn keep(&mut self, r: Result<(), recorder::RecordError>) {
-        if let Err(e) = r {
-            self.error.get_or_insert(e);
-        }
-    }
-
-    /// Writes the index, summary and plot.
+    /// Waits for the writer: index, summary and plot written; the first error met.
     pub fn finish(self) -> Result<RecordingFiles, recorder::RecordError> {
-        let files = self.rec.finish()?;
-        match self.error {
-            Some(e) => Err(e),
-            None => Ok(files),
-        }
+        self.rec.finish()
     }
 }
 
 impl Sink for Recorder {
     fn frame(&mut self, f: &TimedFrame) {
-        let r = self.rec.frame(f.at.0, f.dir == Direction::Tx, &f.frame);
-        self.keep(r);
+        self.rec.frame(f.at.0, f.dir == Direction::Tx, &f.frame);
     }
 
     fn sample(&mut self, t: TimeNs, m: &Observed) {
@@ -80,17 +68,15 @@ impl Sink for Recorder {
             gear_deg: m.gear.position,
             knuckles_mm: pts.map(|f| f.map(|p| [p.x, p.y, p.z])),
         };
-        let r = self.rec.pose(&pose);
-        self.keep(r);
+        self.rec.pose(&pose);
     }
 
     fn verdict(&mut self, t: TimeNs, check: &str, passed: bool, message: &str) {
-        let r = self.rec.verdict(&Verdict {
+        self.rec.verdict(Verdict {
             t_ns: t.0,
             check: check.to_string(),
             passed,
             message: message.to_string(),
         });
-        self.keep(r);
     }
 }

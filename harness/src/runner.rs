@@ -394,6 +394,7 @@ fn run_inner<T: Transport + ?Sized>(
     let mut st: Option<StepState> = None;
     let mut last_checks: &Checks;
     let geometry = kin::default_geometry();
+    let mut truth_clearances = twin::model::ClearanceTracker::new();
     let mut last_pose = ([[f64::NAN; 3]; 3], f64::NAN);
 
     loop {
@@ -520,7 +521,14 @@ fn run_inner<T: Transport + ?Sized>(
             kin::update_clearances(&geometry, &mut measured);
             last_pose = pose;
         }
-        let truth = transport.twin().map(|t| kin::truth(t));
+        let floor_mm = if checks.interference.enabled {
+            checks.interference.min_finger_clearance_mm
+        } else {
+            f64::NEG_INFINITY
+        };
+        let truth = transport
+            .twin()
+            .map(|t| kin::truth(t, &mut truth_clearances, floor_mm));
         let before = fatal_count(&monitor);
         monitor.on_sample(now, &measured, truth.as_ref(), checks);
         if let Some(t) = &truth {
@@ -959,19 +967,18 @@ fn step_tick<T: Transport + ?Sized>(
             tx.extend(master.estop(0));
             Progress::Done
         }
-        StepKind::Inject { fault } => match (kin::injection(fault), transport.twin()) {
+        StepKind::Inject { fault } => match kin::injection(fault) {
             // The harness's own fault: it stops sending its heartbeat.
-            (None, _) => {
+            None => {
                 master.heartbeat_on = false;
                 Progress::Done
             }
-            (Some(injection), Some(twin)) => {
-                twin.inject(&injection);
-                Progress::Done
-            }
-            (Some(_), None) => Progress::Failed(
-                "fault injection needs the in-process twin (run without --bus)".into(),
-            ),
+            // The twin's: in-process directly, a spawned twin through its control channel;
+            // real boards cannot be told to fail (the step fails with why).
+            Some(injection) => match transport.inject(&injection) {
+                Ok(()) => Progress::Done,
+                Err(e) => Progress::Failed(e.to_string()),
+            },
         },
         StepKind::ExpectFault {
             board,

@@ -30,8 +30,10 @@ pub(crate) fn format_line(out: &mut String, t_ns: u64, iface: &str, frame: &CanF
             let _ = write!(out, "{}", frame.dlc());
         }
     } else {
-        for byte in frame.data() {
-            let _ = write!(out, "{byte:02X}");
+        const HEX: &[u8; 16] = b"0123456789ABCDEF";
+        for &byte in frame.data() {
+            out.push(char::from(HEX[usize::from(byte >> 4)]));
+            out.push(char::from(HEX[usize::from(byte & 0xF)]));
         }
     }
     out.push('\n');

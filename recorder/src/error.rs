@@ -63,4 +63,13 @@ pub enum RecordError {
         /// The drawing backend's error.
         reason: String,
     },
+    /// The writer thread of a [`BackgroundRecording`](crate::BackgroundRecording) could
+    /// not start or panicked.
+    #[error("the recording writer for {path} failed: {reason}")]
+    Thread {
+        /// The MCAP file it was writing.
+        path: PathBuf,
+        /// What happened.
+        reason: String,
+    },
 }

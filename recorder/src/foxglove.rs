@@ -343,7 +343,7 @@ impl Xyz {
     }
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Clone)]
 struct Quat {
     x: f64,
     y: f64,
@@ -377,8 +377,48 @@ pub fn knuckle_frame(f: usize, k: usize) -> String {
     format!("{}/{}", FINGERS[f], KNUCKLES[k])
 }
 
-/// `/tf`: the hand in the carcass frame at the stage depth, and one frame per knuckle
-/// in the hand frame (translation only: the caller's kinematics gives positions).
+/// The rotation taking +z onto the direction `d` (any length; identity for a zero vector).
+fn z_onto(d: [f64; 3]) -> Quat {
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if n == 0.0 {
+        return IDENTITY;
+    }
+    let [x, y, z] = d.map(|c| c / n);
+    // Half-way quaternion between z and d: (w, v) = (1 + z·d, z × d), normalised.
+    let w = 1.0 + z;
+    if w < 1e-12 {
+        // d = −z: half a turn about x.
+        return Quat {
+            x: 1.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
+    }
+    let q = [-y, x, 0.0, w];
+    let m = (q[0] * q[0] + q[1] * q[1] + q[3] * q[3]).sqrt();
+    Quat {
+        x: q[0] / m,
+        y: q[1] / m,
+        z: 0.0,
+        w: q[3] / m,
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// Length of link `k` (knuckle `k` to knuckle `k + 1`) of finger `f`, mm.
+fn link_mm(p: &Pose, f: usize, k: usize) -> f64 {
+    let d = sub(p.knuckles_mm[f][k + 1], p.knuckles_mm[f][k]);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// `/tf`: the hand in the carcass frame at the stage depth, and one frame per knuckle in
+/// the hand frame: at the knuckle, its z axis along the link to the next knuckle (the tip
+/// frame keeps the distal link's direction). The fingers' shapes on `/scene` are fixed
+/// in these frames, so the motion is all here.
 pub fn frame_transforms(p: &Pose) -> impl Serialize {
     let timestamp = Time::from_ns(p.t_ns);
     let mut transforms = Vec::with_capacity(1 + 12);
@@ -391,19 +431,20 @@ pub fn frame_transforms(p: &Pose) -> impl Serialize {
     });
     for (f, finger) in p.knuckles_mm.iter().enumerate() {
         for (k, &pos) in finger.iter().enumerate() {
+            let link = k.min(2);
             transforms.push(FrameTransform {
                 timestamp,
                 parent_frame_id: HAND_FRAME,
                 child_frame_id: knuckle_frame(f, k),
                 translation: Xyz::mm(pos),
-                rotation: IDENTITY,
+                rotation: z_onto(sub(finger[link + 1], finger[link])),
             });
         }
     }
     FrameTransforms { transforms }
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Clone)]
 struct Rgba {
     r: f64,
     g: f64,
@@ -423,7 +464,7 @@ fn rgba((r, g, b): (u8, u8, u8), a: f64) -> Rgba {
     }
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Clone)]
 struct FoxPose {
     position: Xyz,
     orientation: Quat,
@@ -447,7 +488,7 @@ struct Line {
     color: Rgba,
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Clone)]
 struct Solid {
     pose: FoxPose,
     size: Xyz,
@@ -487,51 +528,67 @@ struct SceneUpdate {
     entities: Vec<Entity>,
 }
 
-const LINE_STRIP: u8 = 0;
+const LINE_LIST: u8 = 2;
 const LINE_LOOP: u8 = 1;
 const FOREVER: Duration = Duration { sec: 0, nsec: 0 };
 
-/// `/scene`: the fingers as line strips through their knuckles (plus a sphere on each
-/// joint), and, if `with_carcass`, the vent, the cavity and the viscera.
-pub fn scene_update(p: &Pose, with_carcass: bool) -> impl Serialize {
+/// `/scene`: each finger link as a line along its knuckle frame's z axis with a sphere on
+/// the knuckle (and one on the tip), locked to the `/tf` frames so that it needs no
+/// update while the fingers move; and the vent, the cavity and the viscera. Link lengths
+/// are taken from `p`.
+pub fn scene_update(p: &Pose) -> impl Serialize {
     let timestamp = Time::from_ns(p.t_ns);
-    let mut fingers = Entity {
-        timestamp,
-        frame_id: HAND_FRAME,
-        id: "fingers",
-        lifetime: FOREVER,
-        frame_locked: true,
-        lines: Vec::with_capacity(3),
-        spheres: Vec::with_capacity(12),
-        cylinders: Vec::new(),
+    let d = carcass::JOINT_DRAW_DIAMETER_MM;
+    let joint = Solid {
+        pose: at_mm([0.0; 3]),
+        size: Xyz::mm([d, d, d]),
+        color: rgba((60, 60, 60), 1.0),
     };
-    for (f, knuckles) in p.knuckles_mm.iter().enumerate() {
-        fingers.lines.push(Line {
-            kind: LINE_STRIP,
-            pose: at_mm([0.0; 3]),
-            thickness: carcass::FINGER_DRAW_WIDTH_MM * MM,
-            scale_invariant: false,
-            points: knuckles.iter().map(|&k| Xyz::mm(k)).collect(),
-            color: rgba(FINGER_RGB[f], 1.0),
-        });
-        for &k in knuckles {
-            let d = carcass::JOINT_DRAW_DIAMETER_MM;
-            fingers.spheres.push(Solid {
-                pose: at_mm(k),
-                size: Xyz::mm([d, d, d]),
-                color: rgba((60, 60, 60), 1.0),
+    let mut entities = Vec::with_capacity(14);
+    for (f, ids) in FRAME_IDS.iter().enumerate() {
+        for (k, &id) in ids.iter().enumerate() {
+            let lines = if k < 3 {
+                vec![Line {
+                    kind: LINE_LIST,
+                    pose: at_mm([0.0; 3]),
+                    thickness: carcass::FINGER_DRAW_WIDTH_MM * MM,
+                    scale_invariant: false,
+                    points: vec![Xyz::mm([0.0; 3]), Xyz::mm([0.0, 0.0, link_mm(p, f, k)])],
+                    color: rgba(FINGER_RGB[f], 1.0),
+                }]
+            } else {
+                Vec::new()
+            };
+            entities.push(Entity {
+                timestamp,
+                frame_id: id,
+                id,
+                lifetime: FOREVER,
+                frame_locked: true,
+                lines,
+                spheres: vec![joint.clone()],
+                cylinders: Vec::new(),
             });
         }
     }
-    let mut entities = vec![fingers];
-    if with_carcass {
-        entities.push(carcass_entity(timestamp));
-    }
+    entities.push(carcass_entity(timestamp));
     SceneUpdate {
         deletions: [],
         entities,
     }
 }
+
+/// [`knuckle_frame`] as static strings, for the scene's frame and entity ids.
+const FRAME_IDS: [[&str; 4]; 3] = [
+    [
+        "middle/base",
+        "middle/joint2",
+        "middle/joint3",
+        "middle/tip",
+    ],
+    ["left/base", "left/joint2", "left/joint3", "left/tip"],
+    ["right/base", "right/joint2", "right/joint3", "right/tip"],
+];
 
 fn carcass_entity(timestamp: Time) -> Entity {
     use carcass::*;
@@ -572,5 +629,54 @@ fn carcass_entity(timestamp: Time) -> Entity {
         lines: vec![vent],
         spheres: vec![viscera],
         cylinders: vec![cavity],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rotates `v` by the unit quaternion `q` (v' = q v q*), computed independently.
+    fn rotate(q: &Quat, v: [f64; 3]) -> [f64; 3] {
+        let (w, u) = (q.w, [q.x, q.y, q.z]);
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let t = cross(u, v).map(|c| 2.0 * c);
+        let ut = cross(u, t);
+        [0, 1, 2].map(|i| v[i] + w * t[i] + ut[i])
+    }
+
+    #[test]
+    fn link_frames_point_z_along_the_link() {
+        for d in [
+            [0.0, 0.0, 5.0],
+            [0.0, 0.0, -2.0],
+            [3.0, 0.0, 0.0],
+            [1.0, -2.0, 0.5],
+            [-0.2, 0.1, -7.0],
+        ] {
+            let q = z_onto(d);
+            let norm = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+            assert!((norm - 1.0).abs() < 1e-12, "{d:?}");
+            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let z = rotate(&q, [0.0, 0.0, 1.0]);
+            for i in 0..3 {
+                assert!((z[i] - d[i] / n).abs() < 1e-12, "{d:?} → {z:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn scene_ids_are_the_tf_frame_names() {
+        for (f, ids) in FRAME_IDS.iter().enumerate() {
+            for (k, id) in ids.iter().enumerate() {
+                assert_eq!(*id, knuckle_frame(f, k));
+            }
+        }
     }
 }

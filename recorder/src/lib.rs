@@ -17,8 +17,8 @@
 //! | `/can/raw` | `effector.CanFrame` | [`Recording::frame`] |
 //! | `/can/<Message>` (e.g. `/can/ServoStatus`) | `effector.<Message>`: physical values by DBC signal name | [`Recording::frame`], frames that decode |
 //! | `/joints` | `effector.Joints` | [`Recording::pose`] |
-//! | `/tf` | `foxglove.FrameTransforms` | [`Recording::pose`], at most every [`SCENE_PERIOD_NS`] |
-//! | `/scene` | `foxglove.SceneUpdate` | [`Recording::pose`], at most every [`SCENE_PERIOD_NS`] |
+//! | `/tf` | `foxglove.FrameTransforms`: hand and knuckle frames | [`Recording::pose`], at most every [`TF_PERIOD_NS`] |
+//! | `/scene` | `foxglove.SceneUpdate`: links locked to the knuckle frames, carcass | [`Recording::pose`], every [`SCENE_REPEAT_NS`] |
 //! | `/verdicts` | `effector.Verdict` | [`Recording::verdict`] |
 //! | `/log` | `foxglove.Log` | [`Recording::verdict`] (INFO passed, ERROR failed) |
 //!
@@ -30,17 +30,16 @@
 //!
 //! # Crash safety
 //! A run that fails a check, panics or is interrupted must still leave its evidence:
-//! - the candump log is written line by line, so even SIGKILL loses at most the line
-//!   being written;
-//! - the MCAP is flushed (chunk closed, file written) every [`FLUSH_PERIOD_NS`] of
-//!   recorded time and after every verdict, so a killed process leaves a file without
-//!   summary that [`read_mcap_frames`] (and any linear MCAP reader) reads up to the last
-//!   flush;
+//! - both files are flushed (MCAP chunk closed, everything written to the file) every
+//!   [`FLUSH_PERIOD_NS`] of recorded time and after every verdict, so a killed process
+//!   leaves a candump log complete up to the last flush and an MCAP without summary that
+//!   [`read_mcap_frames`] (and any linear MCAP reader) reads up to the last flush;
 //! - [`Drop`] finishes the recording (summary, index, plot), so an unwinding panic or an
 //!   early `return` leaves complete files. Ctrl-C kills without unwinding unless the
 //!   harness catches SIGINT and drops the recording: it should.
 #![deny(missing_docs)]
 
+mod background;
 mod candump;
 pub mod carcass;
 mod error;
@@ -50,7 +49,7 @@ mod read;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
-use std::io::{BufWriter, LineWriter, Write as _};
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
 use can_protocol::CanFrame;
@@ -58,6 +57,7 @@ use embedded_can::Frame as _;
 use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 
+pub use background::BackgroundRecording;
 pub use candump::read_candump;
 pub use error::RecordError;
 pub use foxglove::{CARCASS_FRAME, FINGERS, HAND_FRAME, KNUCKLES};
@@ -67,12 +67,12 @@ pub use read::{read_mcap_frames, read_mcap_verdicts};
 pub const RAW_TOPIC: &str = "/can/raw";
 /// The MCAP is flushed at least this often, in recorded time: what a SIGKILL can lose.
 pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
-/// `/tf` and `/scene` are written at most this often (50 Hz): enough for the 3D panel,
-/// and it keeps a 1 kHz pose stream from tripling the file. `/joints` gets every pose.
-pub const SCENE_PERIOD_NS: u64 = 20_000_000;
-/// The static carcass entity is repeated this often on `/scene`, so that it is there
-/// wherever Foxglove's playback starts.
-const CARCASS_PERIOD_NS: u64 = 1_000_000_000;
+/// `/tf` is written at most this often (50 Hz): smooth in the 3D panel, and it keeps a
+/// 1 kHz pose stream from tripling the file. `/joints` gets every pose.
+pub const TF_PERIOD_NS: u64 = 20_000_000;
+/// `/scene` (finger links fixed in their `/tf` frames, and the carcass) is repeated this
+/// often, so that it is there wherever Foxglove's playback starts; it does not move.
+pub const SCENE_REPEAT_NS: u64 = 1_000_000_000;
 /// Chunks are closed at this uncompressed size (or at a flush, whichever comes first).
 const CHUNK_SIZE: u64 = 256 * 1024;
 
@@ -155,13 +155,13 @@ struct Inner {
     title: String,
     iface: String,
     mcap: mcap::Writer<BufWriter<File>>,
-    candump: LineWriter<File>,
+    candump: BufWriter<File>,
     channels: Channels,
     sequence: u32,
     last_can_ns: u64,
     next_flush_ns: u64,
-    next_scene_ns: u64,
-    next_carcass_ns: u64,
+    next_tf_ns: u64,
+    next_shapes_ns: u64,
     samples: plot::Samples,
     failures_s: Vec<f64>,
     frames: u64,
@@ -236,14 +236,16 @@ impl Recording {
                 source,
             })
         };
-        let candump = LineWriter::new(create(&files.candump)?);
+        let candump = BufWriter::with_capacity(64 * 1024, create(&files.candump)?);
         let mcap_file = BufWriter::new(create(&files.mcap)?);
         let mcap_err = |source| RecordError::McapWrite {
             path: files.mcap.clone(),
             source,
         };
         let mut mcap = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Lz4))
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
             .chunk_size(Some(CHUNK_SIZE))
             .profile("")
             .library(concat!("effector-hil recorder ", env!("CARGO_PKG_VERSION")))
@@ -313,8 +315,8 @@ impl Recording {
                 sequence: 0,
                 last_can_ns: 0,
                 next_flush_ns: FLUSH_PERIOD_NS,
-                next_scene_ns: 0,
-                next_carcass_ns: 0,
+                next_tf_ns: 0,
+                next_shapes_ns: 0,
                 samples: plot::Samples::default(),
                 failures_s: Vec::new(),
                 frames: 0,
@@ -325,6 +327,15 @@ impl Recording {
                 json: Vec::with_capacity(1024),
             }),
         })
+    }
+
+    /// The files being written.
+    pub fn files(&self) -> &RecordingFiles {
+        &self
+            .inner
+            .as_ref()
+            .expect("a Recording is only emptied by finish(self) or drop")
+            .files
     }
 
     fn inner(&mut self) -> &mut Inner {
@@ -391,8 +402,9 @@ impl Recording {
         inner.maybe_flush(t_ns)
     }
 
-    /// Records the hand's pose: `/joints` every time, `/tf` and `/scene` at most every
-    /// [`SCENE_PERIOD_NS`]; the pose is also kept (decimated) for the plot.
+    /// Records the hand's pose: `/joints` every time, `/tf` at most every
+    /// [`TF_PERIOD_NS`], `/scene` every [`SCENE_REPEAT_NS`]; the pose is also kept
+    /// (decimated) for the plot.
     ///
     /// # Errors
     /// [`RecordError::McapWrite`] naming the file.
@@ -402,21 +414,22 @@ impl Recording {
         inner.samples.push(pose);
         let joints = foxglove::Joints::from(pose);
         inner.write(inner.channels.joints, pose.t_ns, &joints)?;
-        if pose.t_ns >= inner.next_scene_ns {
-            inner.next_scene_ns = pose.t_ns.saturating_add(SCENE_PERIOD_NS);
+        if pose.t_ns >= inner.next_tf_ns {
+            inner.next_tf_ns = pose.t_ns.saturating_add(TF_PERIOD_NS);
             inner.write(
                 inner.channels.tf,
                 pose.t_ns,
                 &foxglove::frame_transforms(pose),
             )?;
-            let with_carcass = pose.t_ns >= inner.next_carcass_ns;
-            if with_carcass {
-                inner.next_carcass_ns = pose.t_ns.saturating_add(CARCASS_PERIOD_NS);
-            }
+        }
+        // The shapes are locked to the /tf frames: repeated only so that they are there
+        // wherever playback starts.
+        if pose.t_ns >= inner.next_shapes_ns {
+            inner.next_shapes_ns = pose.t_ns.saturating_add(SCENE_REPEAT_NS);
             inner.write(
                 inner.channels.scene,
                 pose.t_ns,
-                &foxglove::scene_update(pose, with_carcass),
+                &foxglove::scene_update(pose),
             )?;
         }
         inner.maybe_flush(pose.t_ns)

@@ -9,8 +9,8 @@ use can_protocol::codec::build;
 use can_protocol::{CanFrame, encode};
 use embedded_can::{ExtendedId, Frame as _, StandardId};
 use recorder::{
-    FLUSH_PERIOD_NS, Pose, RecordError, Recording, RecordingMeta, Verdict, read_candump,
-    read_mcap_frames,
+    BackgroundRecording, FLUSH_PERIOD_NS, Pose, RecordError, Recording, RecordingMeta, Verdict,
+    read_candump, read_mcap_frames,
 };
 
 fn out_dir(test: &str) -> PathBuf {
@@ -91,6 +91,24 @@ fn record(rec: &mut Recording, frames: &[(u64, bool, CanFrame)]) {
                 message: "synthetic".into(),
             })
             .unwrap();
+        }
+    }
+}
+
+/// [`record`] through a [`BackgroundRecording`].
+fn record_in_background(rec: &mut BackgroundRecording, frames: &[(u64, bool, CanFrame)]) {
+    for (i, (t, tx, f)) in frames.iter().enumerate() {
+        rec.frame(*t, *tx, f);
+        if i % 5 == 0 {
+            rec.pose(&pose(*t));
+        }
+        if i % 1000 == 999 {
+            rec.verdict(Verdict {
+                t_ns: *t,
+                check: format!("check {i}"),
+                passed: i % 2000 == 999,
+                message: "synthetic".into(),
+            });
         }
     }
 }
@@ -240,7 +258,11 @@ fn a_killed_recording_keeps_the_log_and_the_mcap_up_to_the_last_flush() {
     record(&mut rec, &frames);
     // Neither finish nor Drop runs, as under SIGKILL.
     std::mem::forget(rec);
-    assert_candump(&dir.join("killed.candump.log"), &frames);
+    let logged = read_candump(&dir.join("killed.candump.log")).unwrap();
+    assert!(logged.len() < frames.len(), "buffered since the last flush");
+    assert_candump(&dir.join("killed.candump.log"), &frames[..logged.len()]);
+    let last = frames.last().unwrap().0;
+    assert!(last - logged.last().unwrap().0 <= FLUSH_PERIOD_NS);
     let back = read_mcap_frames(&dir.join("killed.mcap")).unwrap();
     assert_eq!(back[..], frames[..back.len()]);
     let last = frames.last().unwrap().0;
@@ -316,4 +338,48 @@ fn times_stay_monotonic_and_errors_name_the_file() {
 fn a_recording_can_move_to_another_thread() {
     fn assert_send<T: Send>() {}
     assert_send::<Recording>();
+    assert_send::<BackgroundRecording>();
+}
+
+#[test]
+fn a_background_recording_writes_the_same_files() {
+    let frames = frames(2500);
+    let direct = out_dir("direct");
+    let mut rec = Recording::create(&direct, &meta("same")).unwrap();
+    record(&mut rec, &frames);
+    let a = rec.finish().unwrap();
+    let background = out_dir("background");
+    let mut rec = BackgroundRecording::create(&background, &meta("same")).unwrap();
+    record_in_background(&mut rec, &frames);
+    let b = rec.finish().unwrap();
+    for (x, y) in [
+        (&a.mcap, &b.mcap),
+        (&a.candump, &b.candump),
+        (&a.plot, &b.plot),
+    ] {
+        assert!(
+            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+            "{} and {} differ",
+            x.display(),
+            y.display()
+        );
+    }
+}
+
+#[test]
+fn a_background_recording_dropped_by_a_panic_is_complete() {
+    let dir = out_dir("background-panic");
+    let frames = frames(1500);
+    let result = std::panic::catch_unwind(|| {
+        let mut rec = BackgroundRecording::create(&dir, &meta("panic")).unwrap();
+        record_in_background(&mut rec, &frames);
+        panic!("a check blew up mid-run");
+    });
+    assert!(result.is_err());
+    let mcap_path = dir.join("panic.mcap");
+    let bytes = std::fs::read(&mcap_path).unwrap();
+    assert!(mcap::Summary::read(&bytes).unwrap().is_some());
+    assert_eq!(read_mcap_frames(&mcap_path).unwrap(), frames);
+    assert_candump(&dir.join("panic.candump.log"), &frames);
+    assert!(dir.join("panic.svg").exists());
 }

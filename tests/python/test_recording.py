@@ -18,6 +18,19 @@ from mcap.reader import make_reader
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def rotate(q, v):
+    """v rotated by the unit quaternion q = {x, y, z, w}: q v q*."""
+    w, x, y, z = q["w"], q["x"], q["y"], q["z"]
+    vx, vy, vz = v
+    # t = 2 (u × v), v' = v + w t + u × t
+    tx, ty, tz = 2 * (y * vz - z * vy), 2 * (z * vx - x * vz), 2 * (x * vy - y * vx)
+    return (
+        vx + w * tx + (y * tz - z * ty),
+        vy + w * ty + (z * tx - x * tz),
+        vz + w * tz + (x * ty - y * tx),
+    )
+
+
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
     out = tmp_path_factory.mktemp("recording")
@@ -81,10 +94,23 @@ def test_foxglove_messages_have_the_expected_fields(mcap_messages):
             assert set(t["rotation"]) == {"x", "y", "z", "w"}
             assert set(t["timestamp"]) == {"sec", "nsec"}
 
+    # The links are drawn in their knuckle frames: from the frame's origin along its z axis,
+    # as long as the link. Composed with /tf, each link ends on the next knuckle.
     scenes = by_topic["/scene"]
-    fingers = scenes[-1]["entities"][0]
-    assert fingers["frame_id"] == "hand" and len(fingers["lines"]) == 3
-    assert all(len(line["points"]) == 4 for line in fingers["lines"])
+    entities = {e["id"]: e for e in scenes[-1]["entities"]}
+    for finger in ("middle", "left", "right"):
+        for k, (knuckle, following) in enumerate(zip(("base", "joint2", "joint3"), ("joint2", "joint3", "tip"))):
+            e = entities[f"{finger}/{knuckle}"]
+            assert e["frame_id"] == f"{finger}/{knuckle}" and e["frame_locked"] is True
+            (line,) = e["lines"]
+            start, end = line["points"]
+            assert start == {"x": 0, "y": 0, "z": 0} or start == {"x": 0.0, "y": 0.0, "z": 0.0}
+            frame, after = children[f"{finger}/{knuckle}"], children[f"{finger}/{following}"]
+            tip = rotate(frame["rotation"], (end["x"], end["y"], end["z"]))
+            origin = frame["translation"]
+            landed = [origin[a] + tip[i] for i, a in enumerate("xyz")]
+            assert landed == pytest.approx([after["translation"][a] for a in "xyz"], abs=1e-9)
+        assert entities[f"{finger}/tip"]["spheres"]
     carcass = next(e for s in scenes for e in s["entities"] if e["id"] == "carcass")
     viscera = carcass["spheres"][0]["size"]
     assert (viscera["x"], viscera["y"], viscera["z"]) == pytest.approx((0.073, 0.073, 0.180))

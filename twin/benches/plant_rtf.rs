@@ -1,10 +1,11 @@
-//! Real-time factor of the plant at 1 kHz, clearances every step, through scripted
-//! insertion → rotation → grasp → release cycles; ns per step and per clearance query.
+//! Real-time factor of the plant at 1 kHz through scripted insertion → rotation → grasp →
+//! release cycles: alone, with exact clearances every step, and with tracked clearances;
+//! ns per step and per clearance query.
 
 use std::hint::black_box;
 use std::time::Instant;
 use twin::model::geometry::segment_distance_array;
-use twin::model::{DriveInput, HandGeometry, Plant, PlantInputs, TwinConfig};
+use twin::model::{ClearanceTracker, DriveInput, HandGeometry, Plant, PlantInputs, TwinConfig};
 use twin::time::DurationNs;
 
 fn drive(target: f64, speed: f64, current: f64) -> DriveInput {
@@ -59,30 +60,55 @@ fn main() {
     ];
     let cycle_ms: u64 = phases.iter().map(|p| p.2).sum();
     let cycles = 40;
-    let mut plant = Plant::new(&cfg);
     let dt = DurationNs::from_ms(1);
-    let start = Instant::now();
-    let mut steps = 0u64;
-    for _ in 0..cycles {
-        for (_, inp, ms) in &phases {
-            for _ in 0..*ms {
-                plant.step(dt, inp);
-                black_box(plant.state().clearances.finger_finger_mm);
-                steps += 1;
-            }
-        }
-    }
-    let wall = start.elapsed().as_secs_f64();
     let simulated = (cycles * cycle_ms) as f64 * 1e-3;
     println!(
-        "plant @1 kHz, {} sub-steps/step, clearances every step:",
+        "plant @1 kHz, {} sub-steps/step, {cycles} insertion → rotation → grasp → release cycles:",
         1_000_000 / cfg.sim.max_substep_ns
     );
+    // The plant alone, then with the clearances exact every step, then with them tracked
+    // against a 0 mm floor as the harness's ground-truth interference check does.
+    let mut tracker = ClearanceTracker::new();
+    for (label, mode) in [
+        ("plant alone", 0),
+        ("clearances exact every step", 1),
+        ("clearances tracked (floor 0 mm)", 2),
+    ] {
+        let mut plant = Plant::new(&cfg);
+        let start = Instant::now();
+        let mut steps = 0u64;
+        for _ in 0..cycles {
+            for (_, inp, ms) in &phases {
+                for _ in 0..*ms {
+                    plant.step(dt, inp);
+                    match mode {
+                        1 => {
+                            black_box(plant.clearances().finger_finger_mm);
+                        }
+                        2 => {
+                            let s = plant.state();
+                            let th = s.fingers.map(|f| f.theta_deg);
+                            let c = tracker.update(plant.geometry(), &th, s.stage.position, 0.0);
+                            black_box(c.finger_finger_mm);
+                        }
+                        _ => {}
+                    }
+                    steps += 1;
+                }
+            }
+        }
+        let wall = start.elapsed().as_secs_f64();
+        println!(
+            "  {label:32} {simulated:.1} s simulated in {wall:.3} s: {:.0}× real time, {:.0} ns per 1 ms step",
+            simulated / wall,
+            wall * 1e9 / steps as f64
+        );
+    }
+    let (exact, bounded) = tracker.counts();
     println!(
-        "  simulated {simulated:.1} s in {wall:.3} s wall: real-time factor {:.0}x",
-        simulated / wall
+        "  tracked: finger pairs computed at {exact} of {} steps",
+        exact + bounded
     );
-    println!("  {:.0} ns per 1 ms step", wall * 1e9 / steps as f64);
 
     let geo = HandGeometry::new(&cfg);
     let n = 1_000_000u64;

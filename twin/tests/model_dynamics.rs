@@ -255,7 +255,6 @@ fn identical_inputs_give_bit_identical_states() {
                 s.servo.current_a,
                 s.gear.position,
                 s.stage.position,
-                s.clearances.finger_finger_mm,
             ]
             .map(f64::to_bits),
         );
@@ -408,7 +407,7 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
     );
     for _ in 0..2500 {
         p.step(MS, &insert);
-        let c = p.state().clearances;
+        let c = p.clearances();
         if let Some(v) = c.vent_mm {
             min_vent = min_vent.min(v);
         }
@@ -432,7 +431,7 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
     assert!(s.gear.position.abs() < 0.05);
     assert_eq!(s.fingers[0].theta_deg[1], 100.0);
     let expected = 36.5 - (11.0 + 126.0 * 10f64.to_radians().sin()) - 4.0;
-    assert!((s.clearances.cavity_mm.unwrap() - expected).abs() < 1e-9);
+    assert!((p.clearances().cavity_mm.unwrap() - expected).abs() < 1e-9);
     run(
         &mut p,
         &inputs(
@@ -442,7 +441,7 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
         ),
         1000,
     );
-    let c = p.state().clearances;
+    let c = p.clearances();
     assert!(
         c.cavity_mm.unwrap() > 0.0 && !c.interference,
         "{c:?} {:?}",

@@ -195,3 +195,66 @@ fn crossed_distal_knuckles_interfere() {
     assert!(c.finger_finger_mm < 0.0);
     assert_eq!(c.knuckle_pair, [2, 2]);
 }
+
+/// Random joint-space walks through tip contact, crossing and free space: the tracker's
+/// finger–finger clearance is never above the exact one, equals it whenever the exact one
+/// is below the floor (so a check with that limit sees the same violations), and its
+/// carcass clearances are always exact.
+mod tracker {
+    use proptest::prelude::*;
+    use twin::model::{ClearanceTracker, HandGeometry, TwinConfig};
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn bounds_never_hide_a_violation(
+            start in prop::array::uniform3(prop::array::uniform3(-1.0f64..1.0)),
+            steps in prop::collection::vec(
+                prop::array::uniform3(prop::array::uniform3(-1.0f64..1.0)), 1..300),
+            step_deg in 0.01f64..3.0,
+            floor_mm in -5.0f64..10.0,
+        ) {
+            let geo = HandGeometry::new(&TwinConfig::default());
+            let mut tracker = ClearanceTracker::new();
+            // θ1 in ±70°, θ2 in 0…120°, θ3 in −70…0°: the reachable ranges and beyond.
+            let map = |u: [[f64; 3]; 3]| u.map(|f| [70.0 * f[0], 60.0 + 60.0 * f[1], -35.0 + 35.0 * f[2]]);
+            let mut theta = map(start);
+            for (k, d) in steps.iter().enumerate() {
+                for f in 0..3 {
+                    for j in 0..3 {
+                        theta[f][j] += step_deg * d[f][j];
+                    }
+                }
+                let depth = 150.0 + (k as f64).sin() * 40.0;
+                let exact = geo.clearances(&theta, depth);
+                let t = tracker.update(&geo, &theta, depth, floor_mm);
+                prop_assert!(t.finger_finger_mm <= exact.finger_finger_mm + 1e-9,
+                    "bound {} above exact {}", t.finger_finger_mm, exact.finger_finger_mm);
+                if exact.finger_finger_mm < floor_mm {
+                    prop_assert!(t.exact);
+                    prop_assert_eq!(t.finger_finger_mm, exact.finger_finger_mm);
+                } else if !t.exact {
+                    prop_assert!(t.finger_finger_mm >= floor_mm);
+                }
+                prop_assert_eq!(t.vent_mm, exact.vent_mm);
+                prop_assert_eq!(t.cavity_mm, exact.cavity_mm);
+            }
+        }
+    }
+
+    #[test]
+    fn a_slow_motion_far_from_the_limit_is_mostly_bounded() {
+        let geo = HandGeometry::new(&TwinConfig::default());
+        let mut tracker = ClearanceTracker::new();
+        // Spread side fingers bending slowly (0.1° per step): tens of mm from each other.
+        for k in 0..1000 {
+            let t2 = 90.0 + 0.01 * f64::from(k);
+            let theta = [[0.0, t2, 0.0], [60.0, t2, 0.0], [-60.0, t2, 0.0]];
+            let t = tracker.update(&geo, &theta, 100.0, 0.0);
+            assert!(t.finger_finger_mm >= 0.0);
+        }
+        let (exact, bounded) = tracker.counts();
+        assert_eq!(exact + bounded, 1000);
+        assert!(exact < 20, "{exact} exact of 1000");
+    }
+}

@@ -143,8 +143,6 @@ pub struct PlantState {
     pub gear: DriveReading,
     /// Insertion stage.
     pub stage: DriveReading,
-    /// Clearances at the end of the step.
-    pub clearances: Clearances,
     /// Stored energy.
     pub energy: Energy,
 }
@@ -354,7 +352,6 @@ impl Plant {
                 servo_angle_deg: 0.0,
                 gear: DriveReading::default(),
                 stage: DriveReading::default(),
-                clearances: HandGeometry::new(cfg).clearances(&[[0.0, 100.0, 0.0]; 3], 0.0),
                 energy: Energy::default(),
             },
         };
@@ -380,6 +377,15 @@ impl Plant {
     /// The hand geometry (for clearance queries on other poses).
     pub fn geometry(&self) -> &HandGeometry {
         &self.geometry
+    }
+
+    /// The clearances at the current pose and stage depth, computed on each call (they are
+    /// not part of the step: most callers need them far less often than the plant steps;
+    /// along a run, [`ClearanceTracker`](super::ClearanceTracker) computes them only where
+    /// they can matter).
+    pub fn clearances(&self) -> Clearances {
+        let thetas = self.state.fingers.map(|f| f.theta_deg);
+        self.geometry.clearances(&thetas, self.stage.pos)
     }
 
     /// Advances by `dt` under `inputs`, in equal sub-steps no longer than the configured
@@ -641,6 +647,5 @@ impl Plant {
                 self.stage.vel,
             ),
         };
-        self.state.clearances = self.geometry.clearances(&thetas, self.stage.pos);
     }
 }

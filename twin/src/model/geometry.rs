@@ -223,6 +223,15 @@ impl HandGeometry {
     /// All clearances at a pose (per-finger θ1, θ2, θ3 in D-H degrees) and stage depth.
     pub fn clearances(&self, fingers_theta_deg: &[[f64; 3]; 3], depth_mm: f64) -> Clearances {
         let pts = self.kin.chain_points_hand_array_mm(fingers_theta_deg);
+        let (mut out, _) = self.finger_pairs(&pts);
+        (out.vent_mm, out.cavity_mm) = self.carcass(&pts, depth_mm);
+        out
+    }
+
+    /// The finger–finger part of [`Self::clearances`] from the knuckle points, and the
+    /// smallest clearance of any pair of knuckles of different fingers, tip contacts
+    /// included (what [`ClearanceTracker`] bounds).
+    fn finger_pairs(&self, pts: &[[[f64; 3]; 4]; 3]) -> (Clearances, f64) {
         let r = self.radii_mm;
         let mids: [[([f64; 3], f64); 3]; 3] = core::array::from_fn(|f| {
             core::array::from_fn(|k| mid_half(&pts[f][k], &pts[f][k + 1]))
@@ -237,6 +246,9 @@ impl HandGeometry {
             cavity_mm: None,
             interference: false,
         };
+        // Pairs skipped by the bound below are no closer than the final finger–finger
+        // clearance, so only computed tip contacts can be closer than it.
+        let mut tip_contact_min = f64::INFINITY;
         for (p, &(i, j)) in PAIRS.iter().enumerate() {
             if self.base_base_mm[p] < out.finger_finger_mm {
                 out.finger_finger_mm = self.base_base_mm[p];
@@ -274,6 +286,7 @@ impl HandGeometry {
                         && (1.0 - s) * self.l3_mm <= self.tip_zone_mm
                         && (1.0 - t) * self.l3_mm <= self.tip_zone_mm;
                     if tip_contact {
+                        tip_contact_min = tip_contact_min.min(c);
                         if c < 0.0 {
                             out.tip_penetration_mm = out.tip_penetration_mm.max(-c);
                         }
@@ -287,8 +300,16 @@ impl HandGeometry {
         }
         out.interference =
             out.finger_finger_mm < 0.0 || out.tip_penetration_mm > self.tip_penetration_max_mm;
+        let any_pair_min = out.finger_finger_mm.min(tip_contact_min);
+        (out, any_pair_min)
+    }
+
+    /// Vent and cavity clearances from the knuckle points at a stage depth.
+    fn carcass(&self, pts: &[[[f64; 3]; 4]; 3], depth_mm: f64) -> (Option<f64>, Option<f64>) {
+        let r = self.radii_mm;
+        let (mut vent_mm, mut cavity_mm) = (None, None);
         let dz = depth_mm - self.vent_z0_mm;
-        for finger in &pts {
+        for finger in pts {
             for k in 0..3 {
                 let (a, b) = (finger[k], finger[k + 1]);
                 let (za, zb) = (a[2] + dz, b[2] + dz);
@@ -300,7 +321,7 @@ impl HandGeometry {
                         radial(&lerp(&a, &b, -za / (zb - za)))
                     };
                     let c = self.vent_radius_mm - rad - r[k];
-                    out.vent_mm = Some(out.vent_mm.map_or(c, |v: f64| v.min(c)));
+                    vent_mm = Some(vent_mm.map_or(c, |v: f64| v.min(c)));
                 }
                 if za > 0.0 || zb > 0.0 {
                     let pa = if za >= 0.0 {
@@ -314,11 +335,99 @@ impl HandGeometry {
                         lerp(&b, &a, -zb / (za - zb))
                     };
                     let c = self.cavity_radius_mm - radial(&pa).max(radial(&pb)) - r[k];
-                    out.cavity_mm = Some(out.cavity_mm.map_or(c, |v: f64| v.min(c)));
+                    cavity_mm = Some(cavity_mm.map_or(c, |v: f64| v.min(c)));
                 }
             }
         }
-        out
+        (vent_mm, cavity_mm)
+    }
+}
+
+/// Clearances along a trajectory with the finger–finger part computed only where it can
+/// matter: when it could be below a floor (a check's limit).
+///
+/// Why it is safe: a capsule's axis is the segment between two knuckle points, and every
+/// point of that segment moves at most as far as the farther of its two ends, so the
+/// distance between knuckles of fingers *a* and *b* changes by at most Dₐ + D_b, where D
+/// is the largest displacement of a finger's four knuckle points since the last exact
+/// computation (the anchor). With C₀ the smallest clearance of any inter-finger pair at
+/// the anchor (tip contacts included, so that a pair leaving the tip zone cannot hide a
+/// smaller value), C₀ − Dₐ − D_b is a lower bound on the finger–finger clearance now. The
+/// knuckle points and the carcass clearances are computed exactly every time (cheap); the
+/// 27 knuckle pairs only when the bound reaches the floor.
+#[derive(Debug, Clone, Default)]
+pub struct ClearanceTracker {
+    anchor: Option<([[[f64; 3]; 4]; 3], f64)>,
+    exact: u64,
+    bounded: u64,
+}
+
+/// What [`ClearanceTracker::update`] gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackedClearances {
+    /// Finger–finger clearance, mm: exact if `exact`, else a lower bound that is at least
+    /// the floor asked for.
+    pub finger_finger_mm: f64,
+    /// Whether `finger_finger_mm` was computed at this pose.
+    pub exact: bool,
+    /// As [`Clearances::vent_mm`], always exact.
+    pub vent_mm: Option<f64>,
+    /// As [`Clearances::cavity_mm`], always exact.
+    pub cavity_mm: Option<f64>,
+}
+
+impl ClearanceTracker {
+    /// A tracker with no anchor: the first update computes exactly.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The clearances at this pose; the finger–finger clearance exactly whenever it could
+    /// be below `floor_mm`.
+    pub fn update(
+        &mut self,
+        geometry: &HandGeometry,
+        fingers_theta_deg: &[[f64; 3]; 3],
+        depth_mm: f64,
+        floor_mm: f64,
+    ) -> TrackedClearances {
+        let pts = geometry.kin.chain_points_hand_array_mm(fingers_theta_deg);
+        let (vent_mm, cavity_mm) = geometry.carcass(&pts, depth_mm);
+        if let Some((at, any_pair_min)) = &self.anchor {
+            let moved: [f64; 3] = core::array::from_fn(|f| {
+                (0..4).fold(0.0, |m: f64, k| {
+                    let d = sub(&pts[f][k], &at[f][k]);
+                    m.max(dot(&d, &d).sqrt())
+                })
+            });
+            let mut sorted = moved;
+            sorted.sort_by(f64::total_cmp);
+            // A hair of slack for rounding in the point computations.
+            let bound = any_pair_min - sorted[2] - sorted[1] - 1e-9;
+            if bound >= floor_mm {
+                self.bounded += 1;
+                return TrackedClearances {
+                    finger_finger_mm: bound,
+                    exact: false,
+                    vent_mm,
+                    cavity_mm,
+                };
+            }
+        }
+        let (c, any_pair_min) = geometry.finger_pairs(&pts);
+        self.anchor = Some((pts, any_pair_min));
+        self.exact += 1;
+        TrackedClearances {
+            finger_finger_mm: c.finger_finger_mm,
+            exact: true,
+            vent_mm,
+            cavity_mm,
+        }
+    }
+
+    /// Updates so far that computed the finger pairs, and that were settled by the bound.
+    pub fn counts(&self) -> (u64, u64) {
+        (self.exact, self.bounded)
     }
 }
 

@@ -114,6 +114,6 @@ pub use config::{ConfigError, TwinConfig};
 pub use dynamics::{
     DriveInput, DriveReading, Energy, FingerState, Plant, PlantFaults, PlantInputs, PlantState,
 };
-pub use geometry::{Clearances, HandGeometry, clearances};
+pub use geometry::{ClearanceTracker, Clearances, HandGeometry, TrackedClearances, clearances};
 pub use kinematics::{FingerFrames, FingerKinematics, HandKinematics, IkSolution, IkSolutions};
 pub use tendon::TendonModel;

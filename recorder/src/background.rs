@@ -1,0 +1,186 @@
+//! [`BackgroundRecording`]: a [`Recording`] written on its own thread, so that encoding
+//! and compressing the files runs beside the scenario instead of inside its loop.
+
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+
+use can_protocol::CanFrame;
+
+use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict};
+
+/// Items are handed over in batches of at most this many…
+const BATCH_ITEMS: usize = 1024;
+/// …or spanning at most this much recorded time, whichever comes first: in a real-time
+/// run a batch never holds more than this of the recording back from the files.
+const BATCH_SPAN_NS: u64 = 20_000_000;
+/// Batches in flight before the run waits for the writer: memory stays bounded, and a
+/// slow disk slows the run instead of losing records.
+const BATCHES_IN_FLIGHT: usize = 64;
+
+enum Item {
+    Frame {
+        t_ns: u64,
+        tx: bool,
+        frame: CanFrame,
+    },
+    Pose(Box<Pose>),
+    Verdict(Verdict),
+}
+
+/// A [`Recording`] on a writer thread. The methods only queue (in order, never dropping:
+/// when the writer falls behind they wait); errors of the writer come back from
+/// [`BackgroundRecording::finish`]. Dropping it (an unwinding panic included) hands over
+/// what is queued and waits for the files to be finished.
+pub struct BackgroundRecording {
+    files: RecordingFiles,
+    batch: Vec<Item>,
+    batch_from_ns: u64,
+    tx: Option<SyncSender<Vec<Item>>>,
+    writer: Option<JoinHandle<Result<RecordingFiles, RecordError>>>,
+}
+
+impl std::fmt::Debug for BackgroundRecording {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BackgroundRecording")
+            .field("files", &self.files)
+            .finish_non_exhaustive()
+    }
+}
+
+impl BackgroundRecording {
+    /// Creates the files (errors here, on the caller's thread) and starts the writer.
+    ///
+    /// # Errors
+    /// As [`Recording::create`]; [`RecordError::Thread`] if no thread can be started.
+    pub fn create(dir: &std::path::Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
+        let rec = Recording::create(dir, meta)?;
+        let files = rec.files().clone();
+        let (tx, rx) = sync_channel(BATCHES_IN_FLIGHT);
+        let writer = std::thread::Builder::new()
+            .name(format!("record {}", meta.scenario_name))
+            .spawn(move || write_all(rec, &rx))
+            .map_err(|e| RecordError::Thread {
+                path: files.mcap.clone(),
+                reason: e.to_string(),
+            })?;
+        Ok(Self {
+            files,
+            batch: Vec::with_capacity(BATCH_ITEMS),
+            batch_from_ns: 0,
+            tx: Some(tx),
+            writer: Some(writer),
+        })
+    }
+
+    /// The files being written.
+    pub fn files(&self) -> &RecordingFiles {
+        &self.files
+    }
+
+    /// Queues [`Recording::frame`].
+    pub fn frame(&mut self, t_ns: u64, tx: bool, frame: &CanFrame) {
+        self.push(
+            t_ns,
+            Item::Frame {
+                t_ns,
+                tx,
+                frame: *frame,
+            },
+        );
+    }
+
+    /// Queues [`Recording::pose`].
+    pub fn pose(&mut self, pose: &Pose) {
+        self.push(pose.t_ns, Item::Pose(Box::new(*pose)));
+    }
+
+    /// Queues [`Recording::verdict`] and hands the batch over at once: a verdict is what
+    /// the run is for.
+    pub fn verdict(&mut self, v: Verdict) {
+        let t_ns = v.t_ns;
+        self.push(t_ns, Item::Verdict(v));
+        self.send();
+    }
+
+    fn push(&mut self, t_ns: u64, item: Item) {
+        if self.batch.is_empty() {
+            self.batch_from_ns = t_ns;
+        }
+        self.batch.push(item);
+        if self.batch.len() >= BATCH_ITEMS
+            || t_ns.saturating_sub(self.batch_from_ns) >= BATCH_SPAN_NS
+        {
+            self.send();
+        }
+    }
+
+    fn send(&mut self) {
+        if self.batch.is_empty() {
+            return;
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ITEMS));
+        if let Some(tx) = &self.tx
+            && tx.send(batch).is_err()
+        {
+            // The writer has stopped (it panicked): finish() reports it.
+            self.tx = None;
+        }
+    }
+
+    fn stop(&mut self) -> Result<RecordingFiles, RecordError> {
+        self.send();
+        self.tx = None;
+        let Some(writer) = self.writer.take() else {
+            return Ok(self.files.clone());
+        };
+        writer.join().unwrap_or_else(|panic| {
+            let reason = panic
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "the writer thread panicked".into());
+            Err(RecordError::Thread {
+                path: self.files.mcap.clone(),
+                reason,
+            })
+        })
+    }
+
+    /// Hands over what is queued, waits for the writer and finishes the files.
+    ///
+    /// # Errors
+    /// The first error the writer met (it goes on writing after one, so the other
+    /// records still land), or [`RecordError::Thread`] if it panicked.
+    pub fn finish(mut self) -> Result<RecordingFiles, RecordError> {
+        self.stop()
+    }
+}
+
+impl Drop for BackgroundRecording {
+    fn drop(&mut self) {
+        let _ = self.stop();
+    }
+}
+
+/// The writer: records every item in order, keeps the first error, finishes the files
+/// when the sender is gone (finish, drop or a panic of the run).
+fn write_all(mut rec: Recording, rx: &Receiver<Vec<Item>>) -> Result<RecordingFiles, RecordError> {
+    let mut first = None;
+    for batch in rx {
+        for item in batch {
+            let r = match item {
+                Item::Frame { t_ns, tx, frame } => rec.frame(t_ns, tx, &frame),
+                Item::Pose(p) => rec.pose(&p),
+                Item::Verdict(v) => rec.verdict(&v),
+            };
+            if let Err(e) = r {
+                first.get_or_insert(e);
+            }
+        }
+    }
+    let files = rec.finish();
+    match first {
+        Some(e) => Err(e),
+        None => files,
+    }
+}
