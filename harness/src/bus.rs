@@ -34,15 +34,21 @@ pub struct BusOptions {
     pub first_frame: Duration,
 }
 
-/// Why a scenario is not run on a real bus, if it is not.
-pub fn skip_reason(job: &Job) -> Option<String> {
+/// Why a scenario is not run on a real bus, if it is not. With a spawned twin
+/// (`--spawn-twin`) every scenario runs: its injections go to the twin's control channel.
+/// Without one (real boards, or a twin started by someone else) scenarios that inject a
+/// twin fault are skipped.
+pub fn skip_reason(job: &Job, twin_spawned: bool) -> Option<String> {
+    if twin_spawned {
+        return None;
+    }
     job.scenario.steps.iter().find_map(|s| match s.kind {
         // The harness stops its own heartbeat: that works on any bus.
         StepKind::Inject {
             fault: Fault::HeartbeatStop,
         } => None,
         StepKind::Inject { .. } => Some(format!(
-            "skipped: needs the in-process twin (fault injection, `inject` at line {})",
+            "skipped: needs a twin (fault injection, `inject` at line {}): run with --spawn-twin or in-process",
             s.line
         )),
         _ => None,
@@ -70,9 +76,10 @@ pub struct TwinProcess {
 }
 
 impl TwinProcess {
-    /// Starts `twin serve --bus IFACE --seed SEED`, in its own process group so that a
-    /// Ctrl-C on the terminal reaches only the harness (which then sends the E-stop the
-    /// twin must still be there to see). Its output goes to the harness's stderr.
+    /// Starts `twin serve --bus IFACE --seed SEED --control-stdin`, in its own process group
+    /// so that a Ctrl-C on the terminal reaches only the harness (which then sends the
+    /// E-stop the twin must still be there to see). Its output goes to the harness's stderr;
+    /// its stdin is a pipe for fault injections ([`TwinProcess::take_control`]).
     pub fn spawn(
         twin: &Path,
         iface: &str,
@@ -86,17 +93,29 @@ impl TwinProcess {
             .try_clone_to_owned()
             .map_or_else(|_| Stdio::null(), Stdio::from);
         let mut cmd = Command::new(twin);
-        cmd.args(["serve", "--bus", iface, "--seed", &seed.to_string()]);
+        cmd.args([
+            "serve",
+            "--bus",
+            iface,
+            "--seed",
+            &seed.to_string(),
+            "--control-stdin",
+        ]);
         if let Some(config) = config {
             cmd.arg("--config").arg(config);
         }
         let child = cmd
-            .stdin(Stdio::null())
+            .stdin(Stdio::piped())
             .stdout(stdout)
             .process_group(0)
             .spawn()
             .map_err(|e| format!("cannot start {}: {e}", twin.display()))?;
         Ok(Self { child })
+    }
+
+    /// The twin's control channel (its stdin), for [`SocketCanBus::with_control`]; once.
+    pub fn take_control(&mut self) -> Option<std::process::ChildStdin> {
+        self.child.stdin.take()
     }
 
     /// Whether it has exited already.
@@ -217,6 +236,10 @@ impl<T: Transport> Transport for Watched<T> {
     fn describe(&self) -> String {
         self.inner.describe()
     }
+
+    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
+        self.inner.inject(injection)
+    }
 }
 
 /// Waits up to `limit` for any frame from the target.
@@ -257,6 +280,9 @@ pub fn run_on_bus(
         None => None,
     };
     let mut bus = SocketCanBus::open(&opts.iface)?;
+    if let Some(control) = twin.as_mut().and_then(TwinProcess::take_control) {
+        bus = bus.with_control(Box::new(control));
+    }
     wait_for_target(&mut bus, opts.first_frame)?;
     let mut watched = Watched::new(bus, opts.silence);
     let result = match out_dir {
@@ -321,5 +347,46 @@ pub fn confirm_bench(iface: &str, yes: bool) -> Result<(), String> {
         Ok(())
     } else {
         Err("not confirmed: nothing was sent".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use transport::inprocess::InProcessBus;
+
+    fn job(rel: &str) -> Job {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios")
+            .join(rel);
+        Job {
+            scenario: crate::scenario::load(&path).unwrap(),
+            path,
+        }
+    }
+
+    #[test]
+    fn injection_scenarios_are_skipped_only_without_a_spawned_twin() {
+        let tendon = job("negative/tendon-break.yaml");
+        let why = skip_reason(&tendon, false).expect("skipped on real boards");
+        assert!(why.contains("`inject` at line 20"), "{why}");
+        assert!(why.contains("--spawn-twin"), "{why}");
+        assert_eq!(skip_reason(&tendon, true), None);
+        // The harness's own fault (its heartbeat) runs on any bus.
+        let heartbeat = job("negative/heartbeat-loss.yaml");
+        assert_eq!(skip_reason(&heartbeat, false), None);
+        assert_eq!(skip_reason(&job("full-cycle.yaml"), false), None);
+    }
+
+    #[test]
+    fn the_watch_passes_injections_on() {
+        let twin = twin::Twin::new(twin::Config::default(), 1);
+        let mut watched = Watched::new(
+            InProcessBus::new(twin, DurationNs::from_ms(1)),
+            Duration::from_millis(200),
+        );
+        watched.inject(&twin::Injection::TendonBreak).unwrap();
+        let truth = watched.inner.twin().unwrap().plant().faults().tendon_broken;
+        assert_eq!(truth, [true; 3]);
     }
 }

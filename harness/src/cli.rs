@@ -282,14 +282,15 @@ fn run_bus(args: &RunArgs, iface: &str, jobs: Vec<Job>) -> u8 {
         twin_config: args.twin_config.clone(),
         silence: Duration::from_millis(args.silence_ms),
     };
+    let spawned = opts.spawn_twin.is_some();
     let (skipped, jobs): (Vec<Job>, Vec<Job>) = jobs
         .into_iter()
-        .partition(|j| bus::skip_reason(j).is_some());
+        .partition(|j| bus::skip_reason(j, spawned).is_some());
     for j in &skipped {
         println!(
             "SKIP  {:<28} {}",
             j.scenario.name,
-            bus::skip_reason(j).unwrap_or_default()
+            bus::skip_reason(j, spawned).unwrap_or_default()
         );
     }
     let out_dir = (!args.no_record).then_some(args.out.as_path());
@@ -326,7 +327,7 @@ fn run_bus(args: &RunArgs, iface: &str, jobs: Vec<Job>) -> u8 {
     );
     if !skipped.is_empty() {
         println!(
-            "{} skipped on {iface} (fault injection needs the in-process twin: run them without --bus)",
+            "{} skipped on {iface} (fault injection needs a twin: run them with --spawn-twin or without --bus)",
             skipped.len()
         );
     }

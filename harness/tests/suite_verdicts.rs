@@ -199,6 +199,9 @@ impl transport::Transport for AsBench {
     fn describe(&self) -> String {
         "bench".into()
     }
+    fn inject(&mut self, i: &twin::Injection) -> Result<(), transport::TransportError> {
+        self.0.inject(i)
+    }
 }
 
 #[derive(Default)]

@@ -63,7 +63,44 @@ impl Transport for InProcessBus {
         "in-process twin".to_string()
     }
 
+    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
+        self.twin.inject(injection);
+        Ok(())
+    }
+
     fn twin(&mut self) -> Option<&mut Twin> {
         Some(&mut self.twin)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inject_reaches_the_twin() {
+        let mut bus = InProcessBus::new(
+            Twin::new(twin::Config::default(), 1),
+            DurationNs::from_ms(1),
+        );
+        assert_eq!(bus.twin.plant().faults().tendon_broken, [false; 3]);
+        bus.inject(&twin::Injection::TendonBreak).unwrap();
+        assert_eq!(bus.twin.plant().faults().tendon_broken, [true; 3]);
+
+        // And the boards act on it: a silent servo board sends nothing more.
+        let servo_ids = [0x210, 0x701];
+        let mut rx = Vec::new();
+        bus.advance(TimeNs(DurationNs::from_ms(200).0), &mut rx)
+            .unwrap();
+        assert!(rx.iter().any(|f| servo_ids.contains(&f.frame.raw_id())));
+        bus.inject(&twin::Injection::BoardSilent {
+            board: twin::boards::BoardId::Servo,
+        })
+        .unwrap();
+        rx.clear();
+        bus.advance(TimeNs(DurationNs::from_ms(400).0), &mut rx)
+            .unwrap();
+        assert!(!rx.is_empty());
+        assert!(!rx.iter().any(|f| servo_ids.contains(&f.frame.raw_id())));
     }
 }

@@ -5,10 +5,12 @@
 //! - [`inprocess::InProcessBus`]: the twin in the same process, in deterministic virtual
 //!   time, far faster than real time.
 //! - [`socketcan::SocketCanBus`]: a real SocketCAN interface (`vcan0`, `can0`) in real time,
-//!   with whatever is on it (the `twin serve` process or real boards).
+//!   with whatever is on it (the `twin serve` process or real boards); fault injections go
+//!   to a spawned twin's control channel ([`control::ControlSink`]).
 //!
 //! Time is the target's: virtual for the in-process bus, the OS clock for real buses.
 
+pub mod control;
 pub mod inprocess;
 pub mod socketcan;
 
@@ -68,6 +70,15 @@ pub enum TransportError {
         /// How long nothing came.
         silent_ms: u64,
     },
+    /// A fault injection for a target with no twin to tell (real boards, or a bus without
+    /// a spawned twin's control channel).
+    #[error(
+        "fault injection on {target} needs a twin: real boards cannot be told to fail; run with --spawn-twin or in-process"
+    )]
+    NoTwin {
+        /// The target (as [`Transport::describe`] names it).
+        target: String,
+    },
     /// Any other I/O failure.
     #[error("{context}: {source}")]
     Io {
@@ -113,7 +124,12 @@ pub trait Transport {
     /// A short name for reports (`in-process twin`, `vcan0`).
     fn describe(&self) -> String;
 
-    /// The in-process twin, when there is one (for ground-truth checks and fault injection).
+    /// Starts `injection` in the twin behind this transport, now: the in-process twin
+    /// directly, a spawned `twin serve` through its control channel. A target without a
+    /// twin gives [`TransportError::NoTwin`].
+    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError>;
+
+    /// The in-process twin, when there is one (for ground-truth checks).
     fn twin(&mut self) -> Option<&mut twin::Twin> {
         None
     }

@@ -6,6 +6,7 @@ use can_protocol::CanFrame;
 use can_socket::{CanBus, Counters, Payload, Received};
 use twin::time::TimeNs;
 
+use crate::control::ControlSink;
 use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
 
 /// A SocketCAN interface (`vcan0`, `can0`) as a [`Transport`].
@@ -14,11 +15,14 @@ use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
 /// (`ppoll`) until the deadline while frames arrive, so a 1 ms tick costs no busy loop.
 /// Frames carry the kernel's arrival time. Error frames are counted (not passed on: the
 /// runner decodes data frames only); frames the kernel drops are counted in
-/// [`BusStats::dropped_rx`].
+/// [`BusStats::dropped_rx`]. Fault injections go to the control channel set with
+/// [`SocketCanBus::with_control`] (a spawned twin's stdin); without one they fail with
+/// [`TransportError::NoTwin`].
 #[derive(Debug)]
 pub struct SocketCanBus {
     bus: CanBus,
     rx: Vec<Received>,
+    control: ControlSink,
 }
 
 impl SocketCanBus {
@@ -34,7 +38,16 @@ impl SocketCanBus {
         Ok(Self {
             bus,
             rx: Vec::with_capacity(256),
+            control: ControlSink::none(),
         })
+    }
+
+    /// Sends fault injections to `sink`: the stdin of the `twin serve --control-stdin`
+    /// process on this bus (one JSON line per injection, flushed).
+    #[must_use]
+    pub fn with_control(mut self, sink: Box<dyn std::io::Write + Send>) -> Self {
+        self.control = ControlSink::new(sink);
+        self
     }
 
     /// The socket underneath (filters, counters).
@@ -111,6 +124,10 @@ impl Transport for SocketCanBus {
 
     fn describe(&self) -> String {
         self.bus.iface().to_string()
+    }
+
+    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
+        self.control.inject(injection, self.bus.iface())
     }
 }
 

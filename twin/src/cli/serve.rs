@@ -1,17 +1,27 @@
 //! `twin serve --bus IFACE`: the virtual boards as their own process on a real bus, in
 //! real time. The twin itself stays clock-free: this loop owns the clock and the socket.
+//!
+//! # Control channel
+//! With `--control-stdin`, stdin carries fault injections, one JSON [`Injection`] per line
+//! (serde's snake_case tagging: `"tendon_break"`, `{"tendon_slack":{"extra_mm":1.5}}`,
+//! `{"board_silent":{"board":"gear"}}`; see [`control_line`]). A thread reads them and hands
+//! them to the loop through a channel, which applies each in the tick it arrived in. A
+//! malformed line is reported on stderr (with its line number) and ignored; EOF only means
+//! no more injections. This is how `harness run --bus … --spawn-twin` runs `inject` steps.
 
+use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
 
 use can_socket::{CanBus, Payload, Received};
 use clap::Args;
 
 use super::CliError;
-use crate::Twin;
 use crate::boards::BoardId;
 use crate::time::DurationNs;
+use crate::{Injection, Twin};
 
 /// The firmware's loop period.
 const TICK: Duration = Duration::from_millis(1);
@@ -31,6 +41,108 @@ pub struct ServeArgs {
     /// Stop after this many seconds (default: until SIGINT/SIGTERM).
     #[arg(long, value_name = "S")]
     pub for_s: Option<f64>,
+    /// Read fault injections from stdin, one JSON per line (`"tendon_break"`,
+    /// `{"tendon_slack":{"extra_mm":1.5}}`), each applied in the tick it arrives in.
+    #[arg(long)]
+    pub control_stdin: bool,
+}
+
+/// What a control line must hold, for error messages.
+pub const CONTROL_LINE_FORMAT: &str = "one fault injection as JSON, e.g. \"tendon_break\", {\"tendon_slack\":{\"extra_mm\":1.5}} or {\"board_silent\":{\"board\":\"gear\"}}";
+
+/// A control line that is not an injection.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("control line {line}: {message}; each line must be {CONTROL_LINE_FORMAT}")]
+pub struct ControlLineError {
+    /// 1-based line number on the control channel.
+    pub line: usize,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// The control-channel form of `injection`: one line of JSON (without the newline).
+pub fn control_line(injection: &Injection) -> String {
+    // An enum of plain fields always serialises; a non-finite number becomes `null`,
+    // which the twin then rejects with a clear message.
+    serde_json::to_string(injection).unwrap_or_default()
+}
+
+/// Parses line number `line` of the control channel: `Ok(None)` for a blank line.
+pub fn parse_control_line(line: usize, text: &str) -> Result<Option<Injection>, ControlLineError> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    serde_json::from_str(text).map(Some).map_err(|e| {
+        // serde_json counts lines and columns within this one line: keep the column only.
+        let full = e.to_string();
+        let message = match full.rfind(" at line ") {
+            Some(i) if e.line() > 0 => format!("{} (column {})", &full[..i], e.column()),
+            _ => full,
+        };
+        ControlLineError { line, message }
+    })
+}
+
+/// Reads control lines from `input` until EOF (or until `tx`'s receiver is gone), sending
+/// each injection to `tx`; a malformed line is reported on `errors` and skipped. Returns
+/// the number of lines read.
+pub fn read_control(
+    mut input: impl BufRead,
+    tx: &Sender<Injection>,
+    errors: &mut dyn Write,
+) -> usize {
+    let mut buf = Vec::with_capacity(128);
+    let mut line = 0;
+    loop {
+        buf.clear();
+        match input.read_until(b'\n', &mut buf) {
+            Ok(0) => return line,
+            Ok(_) => {}
+            Err(e) => {
+                let _ = writeln!(
+                    errors,
+                    "twin serve: cannot read the control channel after line {line}: {e}; no more injections"
+                );
+                return line;
+            }
+        }
+        line += 1;
+        let parsed = std::str::from_utf8(&buf)
+            .map_err(|e| ControlLineError {
+                line,
+                message: format!("not UTF-8 ({e})"),
+            })
+            .and_then(|text| parse_control_line(line, text));
+        match parsed {
+            Ok(Some(injection)) => {
+                if tx.send(injection).is_err() {
+                    return line;
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                let _ = writeln!(errors, "twin serve: {e} (line ignored)");
+            }
+        }
+    }
+}
+
+/// Starts the thread that reads the control channel from stdin (fd 0, duplicated: the
+/// command line's stdin lock stays where it is). Its receiver goes to [`serve`].
+fn spawn_stdin_control() -> Result<Receiver<Injection>, CliError> {
+    use std::os::fd::AsFd;
+    let fd = std::io::stdin()
+        .as_fd()
+        .try_clone_to_owned()
+        .map_err(|e| CliError::Usage(format!("--control-stdin: cannot use stdin: {e}")))?;
+    let input = std::io::BufReader::new(std::fs::File::from(fd));
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("control-stdin".into())
+        .spawn(move || read_control(input, &tx, &mut std::io::stderr()))
+        .map_err(|e| CliError::Usage(format!("--control-stdin: cannot start the reader: {e}")))?;
+    Ok(rx)
 }
 
 /// What a serve run did.
@@ -42,18 +154,22 @@ pub struct ServeStats {
     pub late_ticks: u64,
     /// Worst lateness of a tick.
     pub max_late: Duration,
+    /// Fault injections applied (from the control channel).
+    pub injections: u64,
     /// Socket counters at the end.
     pub counters: can_socket::Counters,
 }
 
 /// Serves `twin` on `bus` until `stop` is set (or `limit` has passed): every 1 ms, on
 /// absolute deadlines from the start (so no drift accumulates), frames received meanwhile
-/// go to [`Twin::handle`] and what [`Twin::step`] returns goes on the bus.
+/// go to [`Twin::handle`], injections that came on `control` meanwhile to [`Twin::inject`]
+/// (never waiting for one), and what [`Twin::step`] returns goes on the bus.
 pub fn serve(
     bus: &mut CanBus,
     twin: &mut Twin,
     stop: &AtomicBool,
     limit: Option<Duration>,
+    control: Option<&Receiver<Injection>>,
 ) -> Result<ServeStats, can_socket::Error> {
     let start = Instant::now();
     let mut stats = ServeStats::default();
@@ -79,6 +195,16 @@ pub fn serve(
             if let Payload::Data(frame) = r.payload {
                 twin.handle(&frame);
             }
+        }
+        // A disconnected channel (EOF on stdin) just means no more injections.
+        for injection in control.into_iter().flat_map(Receiver::try_iter) {
+            twin.inject(&injection);
+            stats.injections += 1;
+            eprintln!(
+                "twin serve: injected {} at {:.3} s",
+                control_line(&injection),
+                twin.now().0 as f64 * 1e-9
+            );
         }
         for frame in twin.step(dt) {
             bus.send(frame)?;
@@ -106,11 +232,18 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     // SIGINT and SIGTERM end the loop between ticks; a second signal is handled the same way.
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
         .map_err(|e| CliError::Usage(format!("cannot install the signal handler: {e}")))?;
+    let control = args.control_stdin.then(spawn_stdin_control).transpose()?;
     let mut twin = Twin::new(cfg, args.seed);
     writeln!(
         out,
-        "twin serve: on {} (seed {}, 1 ms tick, real time); SIGINT/SIGTERM to stop",
-        args.bus, args.seed
+        "twin serve: on {} (seed {}, 1 ms tick, real time{}); SIGINT/SIGTERM to stop",
+        args.bus,
+        args.seed,
+        if control.is_some() {
+            ", fault injections from stdin"
+        } else {
+            ""
+        }
     )?;
     out.flush()?;
     let t0 = Instant::now();
@@ -119,6 +252,7 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
         &mut twin,
         &STOP,
         args.for_s.map(Duration::from_secs_f64),
+        control.as_ref(),
     );
     let states: Vec<String> = [BoardId::Servo, BoardId::Gear, BoardId::Stage]
         .iter()
@@ -135,7 +269,7 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     let c = stats.counters;
     writeln!(
         out,
-        "twin serve: stopped after {:.2} s: {} ticks ({} late, worst {:.2} ms), rx {} frames ({} rejected), tx {}, error frames {}, dropped {}; boards {}",
+        "twin serve: stopped after {:.2} s: {} ticks ({} late, worst {:.2} ms), rx {} frames ({} rejected), tx {}, error frames {}, dropped {}, {} injected; boards {}",
         t0.elapsed().as_secs_f64(),
         stats.ticks,
         stats.late_ticks,
@@ -145,6 +279,7 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
         c.tx_frames,
         c.error_frames,
         c.dropped_rx,
+        stats.injections,
         states.join(" ")
     )?;
     Ok(())
