@@ -4,9 +4,12 @@
 //! Real time and virtual time drift apart step by step (each step ends when a measured
 //! condition holds), so the traces are aligned at every step start, taken from the step
 //! verdicts both MCAP recordings carry. Within a step, each reference sample must be
-//! matched by a sample of the other run within ±[`TraceTolerance::time_ms`] of the same
-//! time into the step, and within the value tolerance — up to the first emergency stop,
-//! after which the springs move the fingers from wherever the stop caught them.
+//! matched by the other run within ±[`TraceTolerance::time_ms`] of the same time into the
+//! step and within the value tolerance — the other run taken as the line through its
+//! samples, so that a joint snapping several degrees between two 10 ms sensor frames is
+//! matched wherever it passed the reference value, not only where a frame happened to
+//! be — up to the first emergency stop, after which the springs move the fingers from
+//! wherever the stop caught them.
 
 use std::path::{Path, PathBuf};
 
@@ -109,6 +112,33 @@ fn read(path: &Path) -> Result<Traces, String> {
     })
 }
 
+/// The values the line through the samples `c` (sorted by time) takes on `[lo, hi]`: the
+/// samples inside and the interpolated values at both ends, `None` if it has no sample
+/// there and none on both sides.
+fn range_within(c: &[(u64, f64)], lo: u64, hi: u64) -> Option<(f64, f64)> {
+    let a = c.partition_point(|(t, _)| *t < lo);
+    let b = c.partition_point(|(t, _)| *t <= hi);
+    let mut range: Option<(f64, f64)> = None;
+    let mut add = |v: f64| {
+        range = Some(range.map_or((v, v), |(min, max)| (min.min(v), max.max(v))));
+    };
+    for &(_, v) in &c[a..b] {
+        add(v);
+    }
+    // Between c[i - 1] and c[i] (c[i - 1].t < t ≤ c[i].t or c[i - 1].t ≤ t < c[i].t).
+    let at = |t: u64, i: usize| {
+        let ((t0, v0), (t1, v1)) = (c[i - 1], c[i]);
+        v0 + (v1 - v0) * (t.saturating_sub(t0)) as f64 / (t1 - t0).max(1) as f64
+    };
+    if a > 0 && a < c.len() {
+        add(at(lo, a));
+    }
+    if b > 0 && b < c.len() {
+        add(at(hi, b));
+    }
+    range
+}
+
 /// The first disagreement of `other` with `reference`, if any, as a message.
 fn compare(reference: &Traces, other: &Traces, tol: TraceTolerance) -> Result<usize, String> {
     let steps = reference.step_starts.len().min(other.step_starts.len());
@@ -137,11 +167,8 @@ fn compare(reference: &Traces, other: &Traces, tol: TraceTolerance) -> Result<us
             let target = other.step_starts[step] + into;
             let lo = target.saturating_sub(window);
             let hi = target + window;
-            let best = cand
-                .iter()
-                .filter(|(tc, _)| (lo..=hi).contains(tc))
-                .map(|(_, vc)| (vc - v).abs())
-                .fold(f64::INFINITY, f64::min);
+            let best = range_within(cand, lo, hi)
+                .map_or(f64::INFINITY, |(min, max)| (min - v).max(v - max).max(0.0));
             if best > value_tol {
                 return Err(format!(
                     "{name_msg}.{name_sig}: {:.3} s into step {step} the reference reads {v:.3}, the run is off by {best:.3} (tolerance {value_tol} within ±{} ms)",
@@ -200,5 +227,67 @@ pub fn main(args: &TraceArgs) -> u8 {
         exit::CHECK_FAILED
     } else {
         exit::OK
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A joint that holds, snaps 35° in 50 ms (7° per 10 ms frame) and holds, sampled
+    /// every 10 ms from `phase_ms`, plus `offset_deg`.
+    fn snap(phase_ms: u64, offset_deg: f64) -> Traces {
+        let theta = |t_ms: f64| 100.0 - 35.0 * ((t_ms - 200.0) / 50.0).clamp(0.0, 1.0);
+        let samples: Vec<(u64, f64)> = (0..50)
+            .map(|k| {
+                let t_ms = phase_ms + 10 * k;
+                (t_ms * 1_000_000, theta(t_ms as f64) + offset_deg)
+            })
+            .collect();
+        Traces {
+            signals: vec![samples; TRACED.len()],
+            step_starts: vec![0, 600_000_000],
+            estop_at: None,
+        }
+    }
+
+    const TOL: TraceTolerance = TraceTolerance {
+        angle_deg: 3.0,
+        stroke_mm: 3.0,
+        time_ms: 20.0,
+    };
+
+    #[test]
+    fn a_snap_between_frames_matches_wherever_it_passed() {
+        // Sampled 5 ms later: no frame of the other run is within 3° of the reference
+        // frames in mid-snap (they are 3.5° apart), but the line through them passes.
+        let reference = snap(0, 0.0);
+        assert_eq!(
+            compare(&reference, &snap(5, 0.0), TOL),
+            Ok(50 * TRACED.len())
+        );
+        assert_eq!(
+            compare(&reference, &snap(0, 2.9), TOL),
+            Ok(50 * TRACED.len())
+        );
+    }
+
+    #[test]
+    fn a_run_off_in_value_or_time_fails() {
+        let reference = snap(0, 0.0);
+        let err = compare(&reference, &snap(0, 3.5), TOL).unwrap_err();
+        assert!(err.contains("off by 3.500"), "{err}");
+        // 60 ms late: the snap is outside the ±20 ms window.
+        let late = compare(&reference, &snap(60, 0.0), TOL).unwrap_err();
+        assert!(late.contains("into step 0"), "{late}");
+    }
+
+    #[test]
+    fn the_range_includes_the_interpolated_ends() {
+        let c = [(0, 0.0), (10, 10.0), (20, 0.0)];
+        assert_eq!(range_within(&c, 5, 5), Some((5.0, 5.0)));
+        assert_eq!(range_within(&c, 5, 15), Some((5.0, 10.0)));
+        assert_eq!(range_within(&c, 30, 40), None);
+        assert_eq!(range_within(&[], 0, 10), None);
     }
 }
