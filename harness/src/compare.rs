@@ -8,6 +8,7 @@
 //! for the frames it received. How the two directions interleave is reported, not judged:
 //! a frame that arrived just before a tick's send is recorded just after it.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use can_protocol::{CanFrame, catalog};
@@ -222,6 +223,7 @@ pub fn decode_log(args: &DecodeArgs) -> u8 {
             return exit::INVALID;
         }
     };
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     for (t, _, f) in frames
         .iter()
         .filter(|(_, _, f)| args.ids.is_empty() || args.ids.contains(&f.raw_id()))
@@ -241,8 +243,12 @@ pub fn decode_log(args: &DecodeArgs) -> u8 {
             }
             Err(e) => format!("REJECTED {e}"),
         };
-        println!("{:.6} {:03X} {text}", *t as f64 * 1e-9, f.raw_id());
+        // A closed pipe (`… | head`) ends the listing quietly instead of panicking.
+        if writeln!(out, "{:.6} {:03X} {text}", *t as f64 * 1e-9, f.raw_id()).is_err() {
+            return exit::OK;
+        }
     }
+    let _ = out.flush();
     exit::OK
 }
 
