@@ -11,8 +11,9 @@ use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict
 /// Items are handed over in batches of at most this many…
 const BATCH_ITEMS: usize = 1024;
 /// …or spanning at most this much recorded time, whichever comes first: in a real-time
-/// run a batch never holds more than this of the recording back from the files.
-const BATCH_SPAN_NS: u64 = 20_000_000;
+/// run a batch never holds more than this of the recording back from the writer (which
+/// flushes the files every [`FLUSH_PERIOD_NS`](crate::FLUSH_PERIOD_NS) of recorded time).
+const BATCH_SPAN_NS: u64 = 100_000_000;
 /// Batches in flight before the run waits for the writer: memory stays bounded, and a
 /// slow disk slows the run instead of losing records.
 const BATCHES_IN_FLIGHT: usize = 64;
@@ -167,12 +168,22 @@ impl Drop for BackgroundRecording {
 fn write_all(mut rec: Recording, rx: &Receiver<Vec<Item>>) -> Result<RecordingFiles, RecordError> {
     let mut first = None;
     for batch in rx {
-        for item in batch {
+        // Verdicts come in bursts at the end of a step or run: flushed once per batch,
+        // after the last of them, before anything later is written.
+        let last_verdict = batch.iter().rposition(|i| matches!(i, Item::Verdict(_)));
+        for (n, item) in batch.into_iter().enumerate() {
             let r = match item {
                 Item::Frame { t_ns, tx, frame } => rec.frame(t_ns, tx, &frame),
                 Item::Pose(p) => rec.pose(&p),
-                Item::Verdict(v) => rec.verdict(&v),
+                Item::Verdict(v) => rec.verdict_unflushed(&v),
             };
+            let r = r.and_then(|()| {
+                if Some(n) == last_verdict {
+                    rec.flush()
+                } else {
+                    Ok(())
+                }
+            });
             if let Err(e) = r {
                 first.get_or_insert(e);
             }

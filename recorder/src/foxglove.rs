@@ -1,18 +1,16 @@
-//! JSON Schemas and JSON messages for the MCAP channels.
+//! The MCAP channels' messages: JSON (with JSON Schemas) for the low-rate `/scene`,
+//! `/verdicts` and `/log`; the [`proto`] messages for `/tf` and `/joints`.
 //!
 //! Foxglove recognises its well-known schemas by name (`foxglove.FrameTransforms`,
-//! `foxglove.SceneUpdate`, `foxglove.Log`) whatever the encoding, so JSON channels with
-//! those schema names show in the 3D and Log panels without setup. The schemas below
-//! describe only the fields this crate writes; Foxglove's units are metres and radians,
-//! so millimetres are converted here, at the edge.
+//! `foxglove.SceneUpdate`, `foxglove.Log`) whatever the encoding, so these channels show
+//! in the 3D and Log panels without setup. The JSON schemas below describe only the
+//! fields this crate writes; Foxglove's units are metres and radians, so millimetres are
+//! converted here, at the edge.
 
-use can_protocol::catalog::MessageSpec;
-use can_protocol::messages::Messages;
 use serde::Serialize;
-use serde::ser::SerializeMap;
 use serde_json::{Value, json};
 
-use crate::{Pose, carcass};
+use crate::{Pose, carcass, proto};
 
 /// Names of the fingers, in the order of [`Pose`] arrays.
 pub const FINGERS: [&str; 3] = ["middle", "left", "right"];
@@ -54,25 +52,6 @@ fn array(items: Value) -> Value {
 fn object(title: &str, description: &str, properties: Value) -> Value {
     json!({"title": title, "description": description, "type": "object",
            "properties": properties})
-}
-
-/// `foxglove.FrameTransforms`.
-pub fn frame_transforms_schema() -> Value {
-    object(
-        "foxglove.FrameTransforms",
-        "An array of FrameTransform messages",
-        json!({"transforms": array(object(
-            "foxglove.FrameTransform",
-            "A transform between two reference frames in 3D space",
-            json!({
-                "timestamp": time(),
-                "parent_frame_id": {"type": "string"},
-                "child_frame_id": {"type": "string"},
-                "translation": xyz("foxglove.Vector3"),
-                "rotation": quaternion(),
-            }),
-        ))}),
-    )
 }
 
 /// `foxglove.SceneUpdate` with the primitives used here: lines, spheres, cylinders.
@@ -146,66 +125,6 @@ pub fn log_schema() -> Value {
     )
 }
 
-/// `effector.CanFrame`: one raw frame on `/can/raw`.
-pub fn can_frame_schema() -> Value {
-    object(
-        "effector.CanFrame",
-        "A raw classic CAN frame as seen by the harness",
-        json!({
-            "timestamp": time(),
-            "id": {"type": "integer", "description": "11- or 29-bit identifier"},
-            "extended": {"type": "boolean"},
-            "remote": {"type": "boolean"},
-            "dlc": {"type": "integer", "minimum": 0, "maximum": 8},
-            "data": array(json!({"type": "integer", "minimum": 0, "maximum": 255})),
-            "dir": {"type": "string", "enum": ["tx", "rx"],
-                    "description": "tx: sent by the harness, rx: received by it"},
-            "name": {"type": ["string", "null"], "description": "DBC message name if it decoded"},
-            "error": {"type": ["string", "null"], "description": "why it did not decode"},
-        }),
-    )
-}
-
-/// `effector.<Message>`: the physical signal values of one DBC message.
-pub fn decoded_schema(spec: &MessageSpec) -> Value {
-    let mut props = serde_json::Map::new();
-    props.insert("timestamp".into(), time());
-    props.insert(
-        "dir".into(),
-        json!({"type": "string", "enum": ["tx", "rx"]}),
-    );
-    props.insert("counter".into(), json!({"type": "integer"}));
-    for s in spec.signals {
-        // The DBC range goes into the description, not `minimum`/`maximum`: a faulty
-        // board can send raw values outside it, and the recording must still be valid.
-        let unit = if s.unit.is_empty() { "1" } else { s.unit };
-        let description = format!("{} ({unit}, DBC range {} … {})", s.comment, s.min, s.max);
-        props.insert(
-            s.name.into(),
-            json!({"type": "number", "description": description.trim_start()}),
-        );
-    }
-    object(
-        &format!("effector.{}", spec.name),
-        spec.comment,
-        Value::Object(props),
-    )
-}
-
-/// `effector.Joints` on `/joints`: the pose as plain numbers for the Plot panel.
-pub fn joints_schema() -> Value {
-    let finger = json!({"type": "object", "properties": {
-        "theta1_deg": {"type": "number"}, "theta2_deg": {"type": "number"},
-        "theta3_deg": {"type": "number"}}});
-    object(
-        "effector.Joints",
-        "Joint angles (deg) per finger, servo stroke, stage depth (mm) and gear angle (deg)",
-        json!({"timestamp": time(), "middle": finger, "left": finger, "right": finger,
-               "stroke_mm": {"type": "number"}, "depth_mm": {"type": "number"},
-               "gear_deg": {"type": "number"}}),
-    )
-}
-
 /// `effector.Verdict` on `/verdicts`.
 pub fn verdict_schema() -> Value {
     object(
@@ -232,79 +151,23 @@ impl Time {
     }
 }
 
-#[derive(Serialize)]
-pub struct RawFrame<'a> {
-    pub timestamp: Time,
-    pub id: u32,
-    pub extended: bool,
-    pub remote: bool,
-    pub dlc: u8,
-    pub data: &'a [u8],
-    pub dir: &'static str,
-    pub name: Option<&'static str>,
-    pub error: Option<String>,
-}
-
-/// The decoded signals as one flat JSON object, written without building a map.
-pub struct DecodedFrame<'a> {
-    pub timestamp: Time,
-    pub dir: &'static str,
-    pub counter: u8,
-    pub message: &'a Messages,
-}
-
-impl Serialize for DecodedFrame<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(None)?;
-        map.serialize_entry("timestamp", &self.timestamp)?;
-        map.serialize_entry("dir", self.dir)?;
-        map.serialize_entry("counter", &self.counter)?;
-        for (spec, value) in self.message.signals() {
-            map.serialize_entry(spec.name, &value)?;
-        }
-        map.end()
-    }
-}
-
-#[derive(Serialize)]
-struct FingerJoints {
-    theta1_deg: f64,
-    theta2_deg: f64,
-    theta3_deg: f64,
-}
-
-impl From<[f64; 3]> for FingerJoints {
-    fn from([theta1_deg, theta2_deg, theta3_deg]: [f64; 3]) -> Self {
-        Self {
+/// `/joints`: the pose as plain numbers for the Plot panel.
+pub fn joints(p: &Pose) -> proto::Joints {
+    let finger = |[theta1_deg, theta2_deg, theta3_deg]: [f64; 3]| {
+        Some(proto::FingerJoints {
             theta1_deg,
             theta2_deg,
             theta3_deg,
-        }
-    }
-}
-
-#[derive(Serialize)]
-pub struct Joints {
-    timestamp: Time,
-    middle: FingerJoints,
-    left: FingerJoints,
-    right: FingerJoints,
-    stroke_mm: f64,
-    depth_mm: f64,
-    gear_deg: f64,
-}
-
-impl From<&Pose> for Joints {
-    fn from(p: &Pose) -> Self {
-        Self {
-            timestamp: Time::from_ns(p.t_ns),
-            middle: p.theta_deg[0].into(),
-            left: p.theta_deg[1].into(),
-            right: p.theta_deg[2].into(),
-            stroke_mm: p.stroke_mm,
-            depth_mm: p.depth_mm,
-            gear_deg: p.gear_deg,
-        }
+        })
+    };
+    proto::Joints {
+        timestamp: Some(proto::Timestamp::from_ns(p.t_ns)),
+        middle: finger(p.theta_deg[0]),
+        left: finger(p.theta_deg[1]),
+        right: finger(p.theta_deg[2]),
+        stroke_mm: p.stroke_mm,
+        depth_mm: p.depth_mm,
+        gear_deg: p.gear_deg,
     }
 }
 
@@ -358,25 +221,6 @@ const IDENTITY: Quat = Quat {
     w: 1.0,
 };
 
-#[derive(Serialize)]
-struct FrameTransform<'a> {
-    timestamp: Time,
-    parent_frame_id: &'a str,
-    child_frame_id: String,
-    translation: Xyz,
-    rotation: Quat,
-}
-
-#[derive(Serialize)]
-struct FrameTransforms<'a> {
-    transforms: Vec<FrameTransform<'a>>,
-}
-
-/// Name of the frame of knuckle `k` of finger `f`, e.g. `middle/joint2`.
-pub fn knuckle_frame(f: usize, k: usize) -> String {
-    format!("{}/{}", FINGERS[f], KNUCKLES[k])
-}
-
 /// The rotation taking +z onto the direction `d` (any length; identity for a zero vector).
 fn z_onto(d: [f64; 3]) -> Quat {
     let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -419,29 +263,47 @@ fn link_mm(p: &Pose, f: usize, k: usize) -> f64 {
 /// the hand frame: at the knuckle, its z axis along the link to the next knuckle (the tip
 /// frame keeps the distal link's direction). The fingers' shapes on `/scene` are fixed
 /// in these frames, so the motion is all here.
-pub fn frame_transforms(p: &Pose) -> impl Serialize {
-    let timestamp = Time::from_ns(p.t_ns);
+pub fn frame_transforms(p: &Pose) -> proto::FrameTransforms {
+    let timestamp = Some(proto::Timestamp::from_ns(p.t_ns));
+    let vector = |p: [f64; 3]| {
+        Some(proto::Vector3 {
+            x: p[0] * MM,
+            y: p[1] * MM,
+            z: p[2] * MM,
+        })
+    };
     let mut transforms = Vec::with_capacity(1 + 12);
-    transforms.push(FrameTransform {
+    transforms.push(proto::FrameTransform {
         timestamp,
-        parent_frame_id: CARCASS_FRAME,
+        parent_frame_id: CARCASS_FRAME.into(),
         child_frame_id: HAND_FRAME.into(),
-        translation: Xyz::mm([0.0, 0.0, carcass::hand_z_mm(p.depth_mm)]),
-        rotation: IDENTITY,
+        translation: vector([0.0, 0.0, carcass::hand_z_mm(p.depth_mm)]),
+        rotation: Some(IDENTITY.into()),
     });
     for (f, finger) in p.knuckles_mm.iter().enumerate() {
         for (k, &pos) in finger.iter().enumerate() {
             let link = k.min(2);
-            transforms.push(FrameTransform {
+            transforms.push(proto::FrameTransform {
                 timestamp,
-                parent_frame_id: HAND_FRAME,
-                child_frame_id: knuckle_frame(f, k),
-                translation: Xyz::mm(pos),
-                rotation: z_onto(sub(finger[link + 1], finger[link])),
+                parent_frame_id: HAND_FRAME.into(),
+                child_frame_id: FRAME_IDS[f][k].into(),
+                translation: vector(pos),
+                rotation: Some(z_onto(sub(finger[link + 1], finger[link])).into()),
             });
         }
     }
-    FrameTransforms { transforms }
+    proto::FrameTransforms { transforms }
+}
+
+impl From<Quat> for proto::Quaternion {
+    fn from(q: Quat) -> Self {
+        Self {
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            w: q.w,
+        }
+    }
 }
 
 #[derive(Serialize, Clone)]
@@ -578,7 +440,8 @@ pub fn scene_update(p: &Pose) -> impl Serialize {
     }
 }
 
-/// [`knuckle_frame`] as static strings, for the scene's frame and entity ids.
+/// The knuckle frames, `finger/knuckle` ([`FINGERS`] × [`KNUCKLES`]): `/tf` child frames and
+/// the `/scene` entities locked to them.
 const FRAME_IDS: [[&str; 4]; 3] = [
     [
         "middle/base",
@@ -672,10 +535,10 @@ mod tests {
     }
 
     #[test]
-    fn scene_ids_are_the_tf_frame_names() {
+    fn frame_ids_name_finger_and_knuckle() {
         for (f, ids) in FRAME_IDS.iter().enumerate() {
             for (k, id) in ids.iter().enumerate() {
-                assert_eq!(*id, knuckle_frame(f, k));
+                assert_eq!(*id, format!("{}/{}", FINGERS[f], KNUCKLES[k]));
             }
         }
     }

@@ -11,16 +11,22 @@
 //! - `<scenario>.svg`: joint angles, gear angle, stroke and depth vs time, failed checks
 //!   marked; drawn by [`Recording::finish`] (or on drop).
 //!
-//! # MCAP channels (all JSON, with JSON Schemas)
-//! | topic | schema | written by |
-//! |---|---|---|
-//! | `/can/raw` | `effector.CanFrame` | [`Recording::frame`] |
-//! | `/can/<Message>` (e.g. `/can/ServoStatus`) | `effector.<Message>`: physical values by DBC signal name | [`Recording::frame`], frames that decode |
-//! | `/joints` | `effector.Joints` | [`Recording::pose`] |
-//! | `/tf` | `foxglove.FrameTransforms`: hand and knuckle frames | [`Recording::pose`], at most every [`TF_PERIOD_NS`] |
-//! | `/scene` | `foxglove.SceneUpdate`: links locked to the knuckle frames, carcass | [`Recording::pose`], every [`SCENE_REPEAT_NS`] |
-//! | `/verdicts` | `effector.Verdict` | [`Recording::verdict`] |
-//! | `/log` | `foxglove.Log` | [`Recording::verdict`] (INFO passed, ERROR failed) |
+//! # MCAP channels
+//! The high-rate ones are protobuf ([`proto`]: schemas as `FileDescriptorSet`s in the
+//! file, so Foxglove and `mcap-protobuf-support` decode them with nothing else), the
+//! low-rate ones JSON with JSON Schemas. Chunks are uncompressed: compressing two small
+//! records per CAN frame cost more than the run itself (the `mcap` crate feeds each record
+//! field to the compressor separately); `mcap compress` shrinks a file afterwards.
+//!
+//! | topic | encoding | schema | written by |
+//! |---|---|---|---|
+//! | `/can/raw` | protobuf | `effector.CanFrame` | [`Recording::frame`] |
+//! | `/can/<Message>` (e.g. `/can/ServoStatus`) | protobuf | `effector.<Message>`: physical values by DBC signal name | [`Recording::frame`], frames that decode |
+//! | `/joints` | protobuf | `effector.Joints` | [`Recording::pose`] |
+//! | `/tf` | protobuf | `foxglove.FrameTransforms`: hand and knuckle frames | [`Recording::pose`], at most every [`TF_PERIOD_NS`] |
+//! | `/scene` | JSON | `foxglove.SceneUpdate`: links locked to the knuckle frames, carcass | [`Recording::pose`], every [`SCENE_REPEAT_NS`] |
+//! | `/verdicts` | JSON | `effector.Verdict` | [`Recording::verdict`] |
+//! | `/log` | JSON | `foxglove.Log` | [`Recording::verdict`] (INFO passed, ERROR failed) |
 //!
 //! Plus an attachment (the scenario YAML, named by its path, `application/yaml`) and a
 //! metadata record `effector-hil` (scenario, seed, version, target, …) written first,
@@ -45,6 +51,7 @@ pub mod carcass;
 mod error;
 mod foxglove;
 mod plot;
+pub mod proto;
 mod read;
 
 use std::collections::{BTreeMap, HashMap};
@@ -53,7 +60,6 @@ use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
 use can_protocol::CanFrame;
-use embedded_can::Frame as _;
 use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 
@@ -169,7 +175,8 @@ struct Inner {
     passed: u64,
     failed: u64,
     line: String,
-    json: Vec<u8>,
+    /// The message being written.
+    buf: Vec<u8>,
 }
 
 /// One scenario run being recorded. See the [crate docs](crate) for the files and
@@ -237,15 +244,13 @@ impl Recording {
             })
         };
         let candump = BufWriter::with_capacity(64 * 1024, create(&files.candump)?);
-        let mcap_file = BufWriter::new(create(&files.mcap)?);
+        let mcap_file = BufWriter::with_capacity(256 * 1024, create(&files.mcap)?);
         let mcap_err = |source| RecordError::McapWrite {
             path: files.mcap.clone(),
             source,
         };
         let mut mcap = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
-            .compression_threads(0)
+            .compression(None)
             .chunk_size(Some(CHUNK_SIZE))
             .profile("")
             .library(concat!("effector-hil recorder ", env!("CARGO_PKG_VERSION")))
@@ -275,19 +280,32 @@ impl Recording {
         .map_err(mcap_err)?;
 
         let no_meta = BTreeMap::new();
+        let mut channels_of = |json: bool, topic: &str, schema_name: &str, schema: &[u8]| {
+            let (schema_encoding, encoding) = if json {
+                ("jsonschema", "json")
+            } else {
+                ("protobuf", "protobuf")
+            };
+            let schema_id = mcap.add_schema(schema_name, schema_encoding, schema)?;
+            mcap.add_channel(schema_id, topic, encoding, &no_meta)
+        };
+        let mut proto =
+            |topic: &str, name: &str, schema: Vec<u8>| channels_of(false, topic, name, &schema);
+        let raw = proto(RAW_TOPIC, "effector.CanFrame", proto::can_frame_schema());
+        let joints = proto("/joints", "effector.Joints", proto::joints_schema());
+        let tf = proto(
+            "/tf",
+            "foxglove.FrameTransforms",
+            proto::frame_transforms_schema(),
+        );
         let mut channel = |topic: &str, schema_name: &str, schema: serde_json::Value| {
-            let schema_id = mcap.add_schema(schema_name, "jsonschema", &json_bytes(&schema))?;
-            mcap.add_channel(schema_id, topic, "json", &no_meta)
+            channels_of(true, topic, schema_name, &json_bytes(&schema))
         };
         let channels = (|| {
             Ok(Channels {
-                raw: channel(RAW_TOPIC, "effector.CanFrame", foxglove::can_frame_schema())?,
-                joints: channel("/joints", "effector.Joints", foxglove::joints_schema())?,
-                tf: channel(
-                    "/tf",
-                    "foxglove.FrameTransforms",
-                    foxglove::frame_transforms_schema(),
-                )?,
+                raw: raw?,
+                joints: joints?,
+                tf: tf?,
                 scene: channel(
                     "/scene",
                     "foxglove.SceneUpdate",
@@ -324,7 +342,7 @@ impl Recording {
                 passed: 0,
                 failed: 0,
                 line: String::with_capacity(64),
-                json: Vec::with_capacity(1024),
+                buf: Vec::with_capacity(1024),
             }),
         })
     }
@@ -370,34 +388,18 @@ impl Recording {
             })?;
 
         let decoded = can_protocol::decode(frame);
-        let timestamp = foxglove::Time::from_ns(t_ns);
         let dir = if tx { "tx" } else { "rx" };
         let (name, error) = match &decoded {
-            Ok(d) => (Some(d.message.spec().name), None),
-            Err(e) => (None, Some(e.to_string())),
+            Ok(d) => (d.message.spec().name, String::new()),
+            Err(e) => ("", e.to_string()),
         };
-        let raw = foxglove::RawFrame {
-            timestamp,
-            id: frame.raw_id(),
-            extended: frame.is_extended(),
-            remote: frame.is_remote_frame(),
-            dlc: frame.dlc() as u8,
-            data: frame.data(),
-            dir,
-            name,
-            error,
-        };
+        proto::encode_can_frame(&mut inner.buf, t_ns, frame, dir, name, &error);
         let raw_channel = inner.channels.raw;
-        inner.write(raw_channel, t_ns, &raw)?;
+        inner.write_buf(raw_channel, t_ns)?;
         if let Ok(d) = &decoded {
             let channel = inner.decoded_channel(d.message.spec())?;
-            let msg = foxglove::DecodedFrame {
-                timestamp,
-                dir,
-                counter: d.counter,
-                message: &d.message,
-            };
-            inner.write(channel, t_ns, &msg)?;
+            proto::encode_decoded(&mut inner.buf, t_ns, dir, &d.message);
+            inner.write_buf(channel, t_ns)?;
         }
         inner.maybe_flush(t_ns)
     }
@@ -412,15 +414,11 @@ impl Recording {
         let inner = self.inner();
         inner.poses += 1;
         inner.samples.push(pose);
-        let joints = foxglove::Joints::from(pose);
-        inner.write(inner.channels.joints, pose.t_ns, &joints)?;
+        inner.write_proto(inner.channels.joints, pose.t_ns, &foxglove::joints(pose))?;
         if pose.t_ns >= inner.next_tf_ns {
             inner.next_tf_ns = pose.t_ns.saturating_add(TF_PERIOD_NS);
-            inner.write(
-                inner.channels.tf,
-                pose.t_ns,
-                &foxglove::frame_transforms(pose),
-            )?;
+            let tf = foxglove::frame_transforms(pose);
+            inner.write_proto(inner.channels.tf, pose.t_ns, &tf)?;
         }
         // The shapes are locked to the /tf frames: repeated only so that they are there
         // wherever playback starts.
@@ -441,6 +439,13 @@ impl Recording {
     /// # Errors
     /// [`RecordError::McapWrite`] naming the file.
     pub fn verdict(&mut self, v: &Verdict) -> Result<(), RecordError> {
+        self.verdict_unflushed(v)?;
+        self.inner().flush()
+    }
+
+    /// [`Recording::verdict`] without the flush, for a writer that flushes after a burst
+    /// of them.
+    pub(crate) fn verdict_unflushed(&mut self, v: &Verdict) -> Result<(), RecordError> {
         let inner = self.inner();
         if v.passed {
             inner.passed += 1;
@@ -469,8 +474,7 @@ impl Recording {
             file: "",
             line: 0,
         };
-        inner.write(inner.channels.log, v.t_ns, &log)?;
-        inner.flush()
+        inner.write(inner.channels.log, v.t_ns, &log)
     }
 
     /// Closes the current MCAP chunk and writes everything out, so that a reader (or a
@@ -513,14 +517,32 @@ impl Inner {
         }
     }
 
+    /// Writes a JSON message.
     fn write(
         &mut self,
         channel_id: u16,
         t_ns: u64,
         msg: &impl Serialize,
     ) -> Result<(), RecordError> {
-        self.json.clear();
-        serde_json::to_writer(&mut self.json, msg).expect("message types always serialize");
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg).expect("message types always serialize");
+        self.write_buf(channel_id, t_ns)
+    }
+
+    /// Writes a protobuf message.
+    fn write_proto(
+        &mut self,
+        channel_id: u16,
+        t_ns: u64,
+        msg: &impl prost::Message,
+    ) -> Result<(), RecordError> {
+        self.buf.clear();
+        msg.encode(&mut self.buf).expect("a Vec grows as needed");
+        self.write_buf(channel_id, t_ns)
+    }
+
+    /// Writes the message in `self.buf`.
+    fn write_buf(&mut self, channel_id: u16, t_ns: u64) -> Result<(), RecordError> {
         let header = MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -528,7 +550,7 @@ impl Inner {
             publish_time: t_ns,
         };
         self.sequence = self.sequence.wrapping_add(1);
-        let result = self.mcap.write_to_known_channel(&header, &self.json);
+        let result = self.mcap.write_to_known_channel(&header, &self.buf);
         result.map_err(self.mcap_err())
     }
 
@@ -539,15 +561,15 @@ impl Inner {
         if let Some(&id) = self.channels.decoded.get(&spec.id) {
             return Ok(id);
         }
-        let schema = json_bytes(&foxglove::decoded_schema(spec));
+        let schema = proto::decoded_schema(spec);
         let schema_name = format!("effector.{}", spec.name);
         let topic = format!("/can/{}", spec.name);
         let added = self
             .mcap
-            .add_schema(&schema_name, "jsonschema", &schema)
+            .add_schema(&schema_name, "protobuf", &schema)
             .and_then(|schema_id| {
                 self.mcap
-                    .add_channel(schema_id, &topic, "json", &BTreeMap::new())
+                    .add_channel(schema_id, &topic, "protobuf", &BTreeMap::new())
             });
         let id = added.map_err(self.mcap_err())?;
         self.channels.decoded.insert(spec.id, id);

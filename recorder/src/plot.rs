@@ -67,6 +67,9 @@ const FONT: &str = "sans-serif";
 const WIDTH_PX: u32 = 1400;
 const HEIGHT_PX: u32 = 1200;
 const LEGEND_PX: u32 = 190;
+/// Light grid lines between two labelled ones (plotters' default is 10: a dense grid that
+/// made up most of the SVG).
+const LIGHT_LINES: usize = 1;
 
 struct Legend<'a> {
     entries: Vec<(&'a str, RGBColor)>,
@@ -156,6 +159,7 @@ fn draw_inner(
             .build_cartesian_2d(t.clone(), y.clone())?;
         chart
             .configure_mesh()
+            .max_light_lines(LIGHT_LINES)
             .x_desc("time (s)")
             .y_desc("angle (deg)")
             .label_style((FONT, 14))
@@ -203,6 +207,7 @@ fn draw_inner(
         .set_secondary_coord(t.clone(), depth.clone());
     chart
         .configure_mesh()
+        .max_light_lines(LIGHT_LINES)
         .x_desc("time (s)")
         .y_desc("stroke (mm)")
         .label_style((FONT, 14))

@@ -6,19 +6,9 @@ use can_protocol::CanFrame;
 use embedded_can::{ExtendedId, Frame as _, Id, StandardId};
 use serde::Deserialize;
 
-use crate::{RAW_TOPIC, RecordError};
+use crate::{RAW_TOPIC, RecordError, proto};
 
-#[derive(Deserialize)]
-struct RawFrameIn {
-    id: u32,
-    extended: bool,
-    remote: bool,
-    dlc: u8,
-    data: Vec<u8>,
-    dir: String,
-}
-
-fn to_frame(m: RawFrameIn) -> Result<(bool, CanFrame), String> {
+fn to_frame(m: proto::CanFrame) -> Result<(bool, CanFrame), String> {
     let id: Id = if m.extended {
         ExtendedId::new(m.id)
             .ok_or("extended ID out of range")?
@@ -30,7 +20,7 @@ fn to_frame(m: RawFrameIn) -> Result<(bool, CanFrame), String> {
             .into()
     };
     let frame = if m.remote {
-        CanFrame::new_remote(id, usize::from(m.dlc))
+        CanFrame::new_remote(id, m.dlc as usize)
     } else {
         CanFrame::new(id, &m.data)
     }
@@ -43,11 +33,12 @@ fn to_frame(m: RawFrameIn) -> Result<(bool, CanFrame), String> {
     Ok((tx, frame))
 }
 
-/// Every message on `topic`, deserialized: (log time in ns, message), in file order. A file
-/// cut short is read as far as its last complete chunk.
-fn read_topic<T: serde::de::DeserializeOwned>(
+/// Every message on `topic`, parsed by `parse`: (log time in ns, message), in file order.
+/// A file cut short is read as far as its last complete chunk.
+fn read_topic<T, E: std::fmt::Display>(
     path: &Path,
     topic: &str,
+    parse: impl Fn(&[u8]) -> Result<T, E>,
 ) -> Result<Vec<(u64, T)>, RecordError> {
     let bytes = std::fs::read(path).map_err(|source| RecordError::Read {
         path: path.to_owned(),
@@ -68,8 +59,7 @@ fn read_topic<T: serde::de::DeserializeOwned>(
             continue;
         }
         let n = out.len();
-        let m: T = serde_json::from_slice(&message.data)
-            .map_err(|e| bad(format!("{topic} message {n}: {e}")))?;
+        let m = parse(&message.data).map_err(|e| bad(format!("{topic} message {n}: {e}")))?;
         out.push((message.log_time, m));
     }
     Ok(out)
@@ -86,7 +76,9 @@ fn read_topic<T: serde::de::DeserializeOwned>(
 /// [`RecordError::Read`] if the file cannot be read; [`RecordError::McapRead`] if it is
 /// not an MCAP file, or a `/can/raw` message is not a frame written by this crate.
 pub fn read_mcap_frames(path: &Path) -> Result<Vec<(u64, bool, CanFrame)>, RecordError> {
-    let raw: Vec<(u64, RawFrameIn)> = read_topic(path, RAW_TOPIC)?;
+    let raw = read_topic(path, RAW_TOPIC, |b: &[u8]| {
+        <proto::CanFrame as prost::Message>::decode(b)
+    })?;
     raw.into_iter()
         .enumerate()
         .map(|(n, (t, m))| {
@@ -112,7 +104,9 @@ struct VerdictIn {
 /// # Errors
 /// As [`read_mcap_frames`].
 pub fn read_mcap_verdicts(path: &Path) -> Result<Vec<crate::Verdict>, RecordError> {
-    let raw: Vec<(u64, VerdictIn)> = read_topic(path, "/verdicts")?;
+    let raw = read_topic(path, "/verdicts", |b: &[u8]| {
+        serde_json::from_slice::<VerdictIn>(b)
+    })?;
     Ok(raw
         .into_iter()
         .map(|(t_ns, v)| crate::Verdict {

@@ -8,9 +8,10 @@ use can_protocol::catalog::message_by_name;
 use can_protocol::codec::build;
 use can_protocol::{CanFrame, encode};
 use embedded_can::{ExtendedId, Frame as _, StandardId};
+use prost::Message as _;
 use recorder::{
     BackgroundRecording, FLUSH_PERIOD_NS, Pose, RecordError, Recording, RecordingMeta, Verdict,
-    read_candump, read_mcap_frames,
+    proto, read_candump, read_mcap_frames,
 };
 
 fn out_dir(test: &str) -> PathBuf {
@@ -166,8 +167,19 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
         );
     }
     for c in summary.channels.values() {
-        assert_eq!(c.message_encoding, "json");
-        assert_eq!(c.schema.as_ref().unwrap().encoding, "jsonschema");
+        let binary = c.topic.starts_with("/can/") || ["/tf", "/joints"].contains(&c.topic.as_str());
+        let (encoding, schema_encoding) = if binary {
+            ("protobuf", "protobuf")
+        } else {
+            ("json", "jsonschema")
+        };
+        assert_eq!(c.message_encoding, encoding, "{}", c.topic);
+        assert_eq!(
+            c.schema.as_ref().unwrap().encoding,
+            schema_encoding,
+            "{}",
+            c.topic
+        );
     }
 
     assert_eq!(summary.attachment_indexes.len(), 1);
@@ -202,22 +214,43 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
     let mut seen = BTreeMap::<String, usize>::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
         let topic = m.channel.topic.as_str();
-        let stamped = v
-            .get("timestamp")
-            .or_else(|| v.pointer("/transforms/0/timestamp"));
-        let stamped = stamped.or_else(|| v.pointer("/entities/0/timestamp"));
-        assert!(
-            stamped.is_some_and(|t| t["sec"].is_u64() && t["nsec"].is_u64()),
-            "{topic}"
-        );
-        match m.channel.topic.as_str() {
-            "/can/ServoStatus" => assert!(v["Stroke_mm"].is_f64()),
-            "/tf" => assert_eq!(v["transforms"].as_array().unwrap().len(), 13),
-            "/scene" => assert!(v["entities"][0]["lines"][0]["points"].is_array()),
-            "/joints" => assert!(v["middle"]["theta2_deg"].is_f64()),
-            _ => {}
+        let (t_ns, data) = (m.log_time, &m.data[..]);
+        let stamp = |t: Option<proto::Timestamp>| {
+            let t = t.unwrap();
+            t.seconds as u64 * 1_000_000_000 + t.nanos as u64
+        };
+        match topic {
+            "/tf" => {
+                let v = proto::FrameTransforms::decode(data).unwrap();
+                assert_eq!(v.transforms.len(), 13);
+                assert_eq!(stamp(v.transforms[0].timestamp), t_ns);
+            }
+            "/joints" => {
+                let v = proto::Joints::decode(data).unwrap();
+                assert_eq!(stamp(v.timestamp), t_ns);
+                assert_eq!(v.middle.unwrap().theta2_deg, pose(t_ns).theta_deg[0][1]);
+            }
+            "/can/raw" => {
+                let v = proto::CanFrame::decode(data).unwrap();
+                assert_eq!(stamp(v.timestamp), t_ns);
+            }
+            // The per-message channels: checked field by field in the crate's unit tests
+            // and against their descriptors by the Python cross-check.
+            t if t.starts_with("/can/") => {}
+            _ => {
+                let v: serde_json::Value = serde_json::from_slice(data).unwrap();
+                let stamped = v
+                    .get("timestamp")
+                    .or_else(|| v.pointer("/entities/0/timestamp"));
+                assert!(
+                    stamped.is_some_and(|t| t["sec"].is_u64() && t["nsec"].is_u64()),
+                    "{topic}"
+                );
+                if topic == "/scene" {
+                    assert!(v["entities"][0]["lines"][0]["points"].is_array());
+                }
+            }
         }
         *seen.entry(m.channel.topic.clone()).or_default() += 1;
     }

@@ -6,7 +6,6 @@ package opens with the Foxglove channels and the scenario attached, and a candum
 python-can's LogReader reads with exactly the frames of the MCAP's raw CAN channel.
 """
 
-import json
 import os
 import subprocess
 from pathlib import Path
@@ -15,6 +14,7 @@ import can
 import pytest
 from junitparser import JUnitXml
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml"))
@@ -62,9 +62,11 @@ def read_mcap(path):
         topics = {c.topic for c in summary.channels.values()}
         raw = []
         f.seek(0)
+        decode = None
         for schema, channel, message in make_reader(f).iter_messages(topics=["/can/raw"]):
-            m = json.loads(message.data)
-            raw.append((m["id"], bytes(m["data"])))
+            decode = decode or DecoderFactory().decoder_for(channel.message_encoding, schema)
+            m = decode(message.data)
+            raw.append((m.id, bytes(m.data)))
         f.seek(0)
         attachments = list(make_reader(f).iter_attachments())
         f.seek(0)

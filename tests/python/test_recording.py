@@ -1,8 +1,9 @@
 """Cross-check of the recorder's files against peers nobody here wrote.
 
 The `recorder` crate's demo example writes a recording; the MCAP must open with the
-`mcap` package (Foxglove's own reader) with the Foxglove schemas, JSON messages with
-the expected fields, the scenario attachment and the run metadata, and python-can's
+`mcap` package (Foxglove's own reader) with the Foxglove schemas, its protobuf channels
+must decode with mcap-protobuf-support from the descriptors the file carries (and the JSON
+ones with json), with the expected fields, the scenario attachment and the run metadata, and python-can's
 candump reader must see the same frames, in the same order, as the MCAP's raw channel.
 """
 
@@ -14,6 +15,9 @@ from pathlib import Path
 import can
 import pytest
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+PROTOBUF_TOPICS = {"/can/raw", "/tf", "/joints"}
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -47,18 +51,49 @@ def recording(tmp_path_factory):
     return mcap_path, candump_path, svg_path
 
 
+def to_dict(m):
+    """A decoded protobuf message as the JSON shape: timestamps as {sec, nsec}."""
+    if m.DESCRIPTOR.full_name == "google.protobuf.Timestamp":
+        return {"sec": m.seconds, "nsec": m.nanos}
+    out = {}
+    for f in m.DESCRIPTOR.fields:
+        v = getattr(m, f.name)
+        repeated = f.is_repeated if hasattr(f, "is_repeated") else f.label == f.LABEL_REPEATED
+        if f.message_type is not None:
+            v = [to_dict(x) for x in v] if repeated else to_dict(v)
+        elif isinstance(v, bytes):
+            v = list(v)
+        out[f.name] = v
+    return out
+
+
+def decode_all(reader):
+    """(schema, channel, message, dict) for every message: protobuf through the decoder
+    built from the file's own descriptors, JSON with json."""
+    factory, decoders = DecoderFactory(), {}
+    out = []
+    for s, c, m in reader.iter_messages(log_time_order=False):
+        if c.message_encoding == "protobuf":
+            if c.id not in decoders:
+                decoders[c.id] = factory.decoder_for(c.message_encoding, s)
+            out.append((s, c, m, to_dict(decoders[c.id](m.data))))
+        else:
+            out.append((s, c, m, json.loads(m.data)))
+    return out
+
+
 @pytest.fixture(scope="module")
 def mcap_messages(recording):
     with open(recording[0], "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
-        messages = [(s, c, m, json.loads(m.data)) for s, c, m in reader.iter_messages(log_time_order=False)]
+        messages = decode_all(reader)
         attachments = list(reader.iter_attachments())
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     return summary, messages, attachments, metadata
 
 
-def test_mcap_has_foxglove_schemas_on_json_channels(mcap_messages):
+def test_mcap_has_foxglove_schemas_on_its_channels(mcap_messages):
     summary, _, _, _ = mcap_messages
     by_topic = {c.topic: (summary.schemas[c.schema_id], c) for c in summary.channels.values()}
     for topic, schema in [
@@ -72,8 +107,11 @@ def test_mcap_has_foxglove_schemas_on_json_channels(mcap_messages):
     ]:
         s, c = by_topic[topic]
         assert s.name == schema
-        assert s.encoding == "jsonschema" and c.message_encoding == "json"
-        assert json.loads(s.data)["title"] == schema
+        if topic in PROTOBUF_TOPICS or topic.startswith("/can/"):
+            assert s.encoding == "protobuf" and c.message_encoding == "protobuf"
+        else:
+            assert s.encoding == "jsonschema" and c.message_encoding == "json"
+            assert json.loads(s.data)["title"] == schema
     assert summary.statistics.message_count > 0
 
 
@@ -126,6 +164,8 @@ def test_foxglove_messages_have_the_expected_fields(mcap_messages):
 
     status = by_topic["/can/ServoStatus"][-1]
     assert status["Stroke_mm"] == pytest.approx(7.5, abs=1e-3) and status["dir"] == "rx"
+    # Every DBC signal is a field, the E2E counter included.
+    assert {"Stroke_mm", "Counter", "Crc"} <= set(status)
 
 
 def test_mcap_has_the_scenario_attachment_and_run_metadata(mcap_messages):
@@ -151,7 +191,7 @@ def test_python_can_reads_the_same_frames_as_the_mcap_raw_channel(recording, mca
         assert msg.dlc == v["dlc"]
         assert bytes(msg.data or b"") == bytes(v["data"])
         assert round(msg.timestamp * 1e6) == log_time // 1000
-    kinds = {(v["extended"], v["remote"], v["name"] is None) for _, v in raw}
+    kinds = {(v["extended"], v["remote"], v["name"] == "") for _, v in raw}
     assert kinds == {(False, False, False), (False, False, True), (True, False, True), (False, True, True)}
 
 
