@@ -1,5 +1,5 @@
 //! [`BackgroundRecording`]: a [`Recording`] written on its own thread, so that encoding
-//! and compressing the files runs beside the scenario instead of inside its loop.
+//! and writing the files runs beside the scenario instead of inside its loop.
 
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
@@ -71,11 +71,6 @@ impl BackgroundRecording {
             tx: Some(tx),
             writer: Some(writer),
         })
-    }
-
-    /// The files being written.
-    pub fn files(&self) -> &RecordingFiles {
-        &self.files
     }
 
     /// Queues [`Recording::frame`].
@@ -168,22 +163,12 @@ impl Drop for BackgroundRecording {
 fn write_all(mut rec: Recording, rx: &Receiver<Vec<Item>>) -> Result<RecordingFiles, RecordError> {
     let mut first = None;
     for batch in rx {
-        // Verdicts come in bursts at the end of a step or run: flushed once per batch,
-        // after the last of them, before anything later is written.
-        let last_verdict = batch.iter().rposition(|i| matches!(i, Item::Verdict(_)));
-        for (n, item) in batch.into_iter().enumerate() {
+        for item in batch {
             let r = match item {
                 Item::Frame { t_ns, tx, frame } => rec.frame(t_ns, tx, &frame),
                 Item::Pose(p) => rec.pose(&p),
-                Item::Verdict(v) => rec.verdict_unflushed(&v),
+                Item::Verdict(v) => rec.verdict(&v),
             };
-            let r = r.and_then(|()| {
-                if Some(n) == last_verdict {
-                    rec.flush()
-                } else {
-                    Ok(())
-                }
-            });
             if let Err(e) = r {
                 first.get_or_insert(e);
             }

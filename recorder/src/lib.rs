@@ -217,6 +217,23 @@ fn json_bytes(value: &serde_json::Value) -> Vec<u8> {
     serde_json::to_vec(value).expect("a serde_json::Value always serializes")
 }
 
+/// (schema encoding, message encoding) of a channel.
+type Encoding = (&'static str, &'static str);
+const JSON: Encoding = ("jsonschema", "json");
+const PROTOBUF: Encoding = ("protobuf", "protobuf");
+
+/// Adds a schema and its channel on `topic`: the channel's ID.
+fn add_channel<W: std::io::Write + std::io::Seek>(
+    mcap: &mut mcap::Writer<W>,
+    topic: &str,
+    schema_name: &str,
+    (schema_encoding, message_encoding): Encoding,
+    schema: &[u8],
+) -> Result<u16, mcap::McapError> {
+    let schema_id = mcap.add_schema(schema_name, schema_encoding, schema)?;
+    mcap.add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
+}
+
 impl Recording {
     /// Creates `dir` if needed and starts `<dir>/<scenario_name>.mcap` and
     /// `<dir>/<scenario_name>.candump.log` (replacing earlier ones); the plot is drawn
@@ -279,40 +296,51 @@ impl Recording {
         })
         .map_err(mcap_err)?;
 
-        let no_meta = BTreeMap::new();
-        let mut channels_of = |json: bool, topic: &str, schema_name: &str, schema: &[u8]| {
-            let (schema_encoding, encoding) = if json {
-                ("jsonschema", "json")
-            } else {
-                ("protobuf", "protobuf")
-            };
-            let schema_id = mcap.add_schema(schema_name, schema_encoding, schema)?;
-            mcap.add_channel(schema_id, topic, encoding, &no_meta)
-        };
-        let mut proto =
-            |topic: &str, name: &str, schema: Vec<u8>| channels_of(false, topic, name, &schema);
-        let raw = proto(RAW_TOPIC, "effector.CanFrame", proto::can_frame_schema());
-        let joints = proto("/joints", "effector.Joints", proto::joints_schema());
-        let tf = proto(
-            "/tf",
-            "foxglove.FrameTransforms",
-            proto::frame_transforms_schema(),
-        );
-        let mut channel = |topic: &str, schema_name: &str, schema: serde_json::Value| {
-            channels_of(true, topic, schema_name, &json_bytes(&schema))
-        };
         let channels = (|| {
+            let m = &mut mcap;
             Ok(Channels {
-                raw: raw?,
-                joints: joints?,
-                tf: tf?,
-                scene: channel(
+                raw: add_channel(
+                    m,
+                    RAW_TOPIC,
+                    "effector.CanFrame",
+                    PROTOBUF,
+                    &proto::can_frame_schema(),
+                )?,
+                joints: add_channel(
+                    m,
+                    "/joints",
+                    "effector.Joints",
+                    PROTOBUF,
+                    &proto::joints_schema(),
+                )?,
+                tf: add_channel(
+                    m,
+                    "/tf",
+                    "foxglove.FrameTransforms",
+                    PROTOBUF,
+                    &proto::frame_transforms_schema(),
+                )?,
+                scene: add_channel(
+                    m,
                     "/scene",
                     "foxglove.SceneUpdate",
-                    foxglove::scene_update_schema(),
+                    JSON,
+                    &json_bytes(&foxglove::scene_update_schema()),
                 )?,
-                verdicts: channel("/verdicts", "effector.Verdict", foxglove::verdict_schema())?,
-                log: channel("/log", "foxglove.Log", foxglove::log_schema())?,
+                verdicts: add_channel(
+                    m,
+                    "/verdicts",
+                    "effector.Verdict",
+                    JSON,
+                    &json_bytes(&foxglove::verdict_schema()),
+                )?,
+                log: add_channel(
+                    m,
+                    "/log",
+                    "foxglove.Log",
+                    JSON,
+                    &json_bytes(&foxglove::log_schema()),
+                )?,
                 decoded: HashMap::new(),
             })
         })()
@@ -439,13 +467,6 @@ impl Recording {
     /// # Errors
     /// [`RecordError::McapWrite`] naming the file.
     pub fn verdict(&mut self, v: &Verdict) -> Result<(), RecordError> {
-        self.verdict_unflushed(v)?;
-        self.inner().flush()
-    }
-
-    /// [`Recording::verdict`] without the flush, for a writer that flushes after a burst
-    /// of them.
-    pub(crate) fn verdict_unflushed(&mut self, v: &Verdict) -> Result<(), RecordError> {
         let inner = self.inner();
         if v.passed {
             inner.passed += 1;
@@ -474,7 +495,8 @@ impl Recording {
             file: "",
             line: 0,
         };
-        inner.write(inner.channels.log, v.t_ns, &log)
+        inner.write(inner.channels.log, v.t_ns, &log)?;
+        inner.flush()
     }
 
     /// Closes the current MCAP chunk and writes everything out, so that a reader (or a
@@ -561,16 +583,13 @@ impl Inner {
         if let Some(&id) = self.channels.decoded.get(&spec.id) {
             return Ok(id);
         }
-        let schema = proto::decoded_schema(spec);
-        let schema_name = format!("effector.{}", spec.name);
-        let topic = format!("/can/{}", spec.name);
-        let added = self
-            .mcap
-            .add_schema(&schema_name, "protobuf", &schema)
-            .and_then(|schema_id| {
-                self.mcap
-                    .add_channel(schema_id, &topic, "protobuf", &BTreeMap::new())
-            });
+        let added = add_channel(
+            &mut self.mcap,
+            &format!("/can/{}", spec.name),
+            &format!("effector.{}", spec.name),
+            PROTOBUF,
+            &proto::decoded_schema(spec),
+        );
         let id = added.map_err(self.mcap_err())?;
         self.channels.decoded.insert(spec.id, id);
         Ok(id)

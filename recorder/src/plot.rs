@@ -67,8 +67,8 @@ const FONT: &str = "sans-serif";
 const WIDTH_PX: u32 = 1400;
 const HEIGHT_PX: u32 = 1200;
 const LEGEND_PX: u32 = 190;
-/// Light grid lines between two labelled ones (plotters' default is 10: a dense grid that
-/// made up most of the SVG).
+/// Light grid lines between two labelled ones (plotters' default of 10 made a dense grid
+/// and a third of the SVG's bytes: 155 kB vs 110 kB for the full cycle).
 const LIGHT_LINES: usize = 1;
 
 struct Legend<'a> {

@@ -278,7 +278,13 @@ fn timestamp_file() -> FileDescriptorProto {
     )
 }
 
-fn set(files: Vec<FileDescriptorProto>) -> Vec<u8> {
+/// The schema bytes of one `.proto` file's messages (which may use timestamps): the
+/// file and `google/protobuf/timestamp.proto`, as a `FileDescriptorSet`.
+fn schema(name: &str, package: &str, message_type: Vec<DescriptorProto>) -> Vec<u8> {
+    let files = vec![
+        timestamp_file(),
+        file(name, package, &[TIMESTAMP_FILE], message_type),
+    ];
     FileDescriptorSet { file: files }.encode_to_vec()
 }
 
@@ -298,15 +304,7 @@ pub fn can_frame_schema() -> Vec<u8> {
             field("error", 9, Type::String, None),
         ],
     );
-    set(vec![
-        timestamp_file(),
-        file(
-            "effector/CanFrame.proto",
-            "effector",
-            &[TIMESTAMP_FILE],
-            vec![m],
-        ),
-    ])
+    schema("effector/CanFrame.proto", "effector", vec![m])
 }
 
 /// Schema of `effector.Joints`.
@@ -331,15 +329,7 @@ pub fn joints_schema() -> Vec<u8> {
             field("gear_deg", 7, Type::Double, None),
         ],
     );
-    set(vec![
-        timestamp_file(),
-        file(
-            "effector/Joints.proto",
-            "effector",
-            &[TIMESTAMP_FILE],
-            vec![finger, joints],
-        ),
-    ])
+    schema("effector/Joints.proto", "effector", vec![finger, joints])
 }
 
 /// Schema of `foxglove.FrameTransforms` (Foxglove's field numbers).
@@ -374,20 +364,16 @@ pub fn frame_transforms_schema() -> Vec<u8> {
             Some(".foxglove.FrameTransform"),
         ))],
     );
-    set(vec![
-        timestamp_file(),
-        file(
-            "foxglove/FrameTransforms.proto",
-            "foxglove",
-            &[TIMESTAMP_FILE],
-            vec![
-                xyz("Vector3", false),
-                xyz("Quaternion", true),
-                transform,
-                transforms,
-            ],
-        ),
-    ])
+    schema(
+        "foxglove/FrameTransforms.proto",
+        "foxglove",
+        vec![
+            xyz("Vector3", false),
+            xyz("Quaternion", true),
+            transform,
+            transforms,
+        ],
+    )
 }
 
 /// Schema of `effector.<Message>` for one DBC message: the timestamp, the direction and
@@ -400,15 +386,11 @@ pub fn decoded_schema(spec: &MessageSpec) -> Vec<u8> {
     for (tag, s) in (FIRST_SIGNAL_TAG..).zip(spec.signals) {
         fields.push(field(s.name, tag, Type::Double, None));
     }
-    set(vec![
-        timestamp_file(),
-        file(
-            &format!("effector/{}.proto", spec.name),
-            "effector",
-            &[TIMESTAMP_FILE],
-            vec![message(spec.name, fields)],
-        ),
-    ])
+    schema(
+        &format!("effector/{}.proto", spec.name),
+        "effector",
+        vec![message(spec.name, fields)],
+    )
 }
 
 #[cfg(test)]

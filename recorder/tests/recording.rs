@@ -114,6 +114,20 @@ fn record_in_background(rec: &mut BackgroundRecording, frames: &[(u64, bool, Can
     }
 }
 
+/// `<dir>/<name>.*` are finished files holding `frames`: an MCAP with its summary, the
+/// candump log and the plot.
+fn assert_complete(dir: &Path, name: &str, frames: &[(u64, bool, CanFrame)]) {
+    let mcap_path = dir.join(format!("{name}.mcap"));
+    let bytes = std::fs::read(&mcap_path).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "drop wrote the summary"
+    );
+    assert_eq!(read_mcap_frames(&mcap_path).unwrap(), frames);
+    assert_candump(&dir.join(format!("{name}.candump.log")), frames);
+    assert!(dir.join(format!("{name}.svg")).exists());
+}
+
 fn assert_candump(path: &Path, frames: &[(u64, bool, CanFrame)]) {
     let back = read_candump(path).unwrap();
     assert_eq!(back.len(), frames.len());
@@ -272,15 +286,7 @@ fn a_recording_dropped_by_a_panic_is_complete() {
         panic!("a check blew up mid-run");
     });
     assert!(result.is_err());
-    let mcap_path = dir.join("panic.mcap");
-    let bytes = std::fs::read(&mcap_path).unwrap();
-    assert!(
-        mcap::Summary::read(&bytes).unwrap().is_some(),
-        "drop wrote the summary"
-    );
-    assert_eq!(read_mcap_frames(&mcap_path).unwrap(), frames);
-    assert_candump(&dir.join("panic.candump.log"), &frames);
-    assert!(dir.join("panic.svg").exists());
+    assert_complete(&dir, "panic", &frames);
 }
 
 #[test]
@@ -409,10 +415,5 @@ fn a_background_recording_dropped_by_a_panic_is_complete() {
         panic!("a check blew up mid-run");
     });
     assert!(result.is_err());
-    let mcap_path = dir.join("panic.mcap");
-    let bytes = std::fs::read(&mcap_path).unwrap();
-    assert!(mcap::Summary::read(&bytes).unwrap().is_some());
-    assert_eq!(read_mcap_frames(&mcap_path).unwrap(), frames);
-    assert_candump(&dir.join("panic.candump.log"), &frames);
-    assert!(dir.join("panic.svg").exists());
+    assert_complete(&dir, "panic", &frames);
 }
