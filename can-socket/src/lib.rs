@@ -442,6 +442,30 @@ pub fn decode_raw(buf: &[u8; FRAME_LEN]) -> Option<Payload> {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_pinned_thread_has_one_cpu_until_dropped() {
+        use nix::sched::{CpuSet, sched_getaffinity};
+        use nix::unistd::Pid;
+        let count = |set: &CpuSet| {
+            (0..CpuSet::count())
+                .filter(|&c| set.is_set(c).unwrap())
+                .count()
+        };
+        std::thread::spawn(move || {
+            let before = sched_getaffinity(Pid::from_raw(0)).unwrap();
+            let pinned = PinnedThread::here().unwrap();
+            let now = sched_getaffinity(Pid::from_raw(0)).unwrap();
+            assert_eq!(count(&now), 1);
+            assert!(now.is_set(pinned.cpu()).unwrap());
+            drop(pinned);
+            let after = sched_getaffinity(Pid::from_raw(0)).unwrap();
+            assert_eq!(count(&after), count(&before));
+        })
+        .join()
+        .unwrap();
+    }
+
     use super::*;
 
     #[test]
@@ -489,5 +513,55 @@ mod tests {
     fn hints_differ_for_virtual_and_real_interfaces() {
         assert!(no_interface_hint("vcan0").contains("scripts/vcan-vm"));
         assert!(no_interface_hint("can0").contains("adapter"));
+    }
+}
+
+/// The calling thread held on the CPU it runs on, until dropped (then its earlier CPU set
+/// is restored).
+///
+/// Why a sender wants this: on `vcan` (and any interface that loops frames back through
+/// the kernel's receive path) a sent frame is queued on the receive backlog of the CPU
+/// the sender was on. A thread that moves to another CPU between two sends can have its
+/// second frame delivered first — seen in this project's vcan tier as a status frame
+/// overtaking its predecessor by 3 ms, which the harness rightly reports as a counter
+/// gap. A thread that stays on one CPU keeps its frames in order. Real CAN controllers
+/// serialise frames themselves; pinning does no harm there.
+#[derive(Debug)]
+pub struct PinnedThread {
+    cpu: usize,
+    before: nix::sched::CpuSet,
+}
+
+impl PinnedThread {
+    /// Pins the calling thread to its current CPU.
+    ///
+    /// # Errors
+    /// [`Error::Io`] if the CPU or the affinity cannot be read or set (e.g. a restricted
+    /// cpuset): callers may go on unpinned.
+    pub fn here() -> Result<Self, Error> {
+        use nix::sched::{CpuSet, sched_getaffinity, sched_getcpu, sched_setaffinity};
+        use nix::unistd::Pid;
+        let io = |what: &str, e: nix::Error| Error::Io {
+            context: format!("pinning the sending thread to one CPU: {what}"),
+            source: io::Error::from(e),
+        };
+        let this = Pid::from_raw(0);
+        let before = sched_getaffinity(this).map_err(|e| io("reading its CPU set", e))?;
+        let cpu = sched_getcpu().map_err(|e| io("reading its CPU", e))?;
+        let mut one = CpuSet::new();
+        one.set(cpu).map_err(|e| io("building the CPU set", e))?;
+        sched_setaffinity(this, &one).map_err(|e| io("setting its CPU set", e))?;
+        Ok(Self { cpu, before })
+    }
+
+    /// The CPU the thread is held on.
+    pub fn cpu(&self) -> usize {
+        self.cpu
+    }
+}
+
+impl Drop for PinnedThread {
+    fn drop(&mut self) {
+        let _ = nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), &self.before);
     }
 }

@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use transport::socketcan::SocketCanBus;
+use transport::socketcan::{PinnedThread, SocketCanBus};
 use transport::{BusStats, Direction, TimedFrame, Transport, TransportError};
 use twin::time::{DurationNs, TimeNs};
 
@@ -242,6 +242,16 @@ impl<T: Transport> Transport for Watched<T> {
     }
 }
 
+/// Holds the run's thread (the one that sends) on one CPU for the scenario, so that vcan
+/// keeps its frames in order ([`PinnedThread`]); pinned after the recorder's writer thread
+/// is started, so that the writer stays free to run on the other CPUs. Best effort: a
+/// thread that cannot be pinned runs unpinned, with a warning.
+fn pin_sender() -> Option<PinnedThread> {
+    PinnedThread::here()
+        .map_err(|e| eprintln!("warning: {e}; frames on vcan may arrive out of order"))
+        .ok()
+}
+
 /// Waits up to `limit` for any frame from the target.
 fn wait_for_target(bus: &mut SocketCanBus, limit: Duration) -> Result<(), TransportError> {
     let give_up = bus.now() + DurationNs(u64::try_from(limit.as_nanos()).unwrap_or(u64::MAX));
@@ -290,7 +300,9 @@ pub fn run_on_bus(
             let mut rec =
                 crate::record::Recorder::create(dir, job, seed, &watched.describe(), &opts.iface)
                     .map_err(RunError::Record)?;
+            let pinned = pin_sender();
             let report = runner::run(&job.scenario, seed, &mut watched, &mut rec);
+            drop(pinned);
             // Finish the recording whatever the run did: it is most needed after a failure.
             let files = rec.finish();
             report.and_then(|mut r| match files {
@@ -301,7 +313,10 @@ pub fn run_on_bus(
                 Err(e) => Err(RunError::Record(e)),
             })
         }
-        None => runner::run(&job.scenario, seed, &mut watched, &mut NullSink),
+        None => {
+            let _pinned = pin_sender();
+            runner::run(&job.scenario, seed, &mut watched, &mut NullSink)
+        }
     };
     if let Some(t) = twin.as_mut() {
         t.stop();

@@ -4,6 +4,9 @@ use std::time::Duration;
 
 use can_protocol::CanFrame;
 use can_socket::{CanBus, Counters, Payload, Received};
+
+/// Keeps a sending thread on one CPU so that `vcan` delivers its frames in order.
+pub use can_socket::PinnedThread;
 use twin::time::TimeNs;
 
 use crate::control::ControlSink;

@@ -233,6 +233,11 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
         .map_err(|e| CliError::Usage(format!("cannot install the signal handler: {e}")))?;
     let control = args.control_stdin.then(spawn_stdin_control).transpose()?;
+    // The loop that sends stays on one CPU, so that vcan keeps its frames in order
+    // (can_socket::PinnedThread); the control reader above is free to run elsewhere.
+    let _pinned = can_socket::PinnedThread::here()
+        .map_err(|e| eprintln!("twin serve: warning: {e}; frames on vcan may arrive out of order"))
+        .ok();
     let mut twin = Twin::new(cfg, args.seed);
     writeln!(
         out,
