@@ -9,8 +9,11 @@ use std::time::Instant;
 use can_protocol::{CanFrame, decode};
 use harness::checks::Monitor;
 use harness::observe::Observed;
+use harness::record::Recorder;
+use harness::runner::{self, Sink};
 use harness::scenario;
 use harness::suite::{self, Job};
+use transport::inprocess::InProcessBus;
 use transport::{Direction, TimedFrame};
 use twin::time::{DurationNs, TimeNs};
 
@@ -38,6 +41,43 @@ fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     (best, last.expect("n > 0"))
 }
 
+/// What a run hands its recorder, kept to be replayed into one.
+#[derive(Default)]
+struct Tape {
+    events: Vec<Event>,
+}
+
+enum Event {
+    Frame(TimedFrame),
+    Sample(TimeNs, Box<Observed>),
+    Verdict(TimeNs, String, bool, String),
+}
+
+impl Sink for Tape {
+    fn frame(&mut self, f: &TimedFrame) {
+        self.events.push(Event::Frame(*f));
+    }
+    fn sample(&mut self, t: TimeNs, m: &Observed) {
+        self.events.push(Event::Sample(t, Box::new(m.clone())));
+    }
+    fn verdict(&mut self, t: TimeNs, check: &str, passed: bool, message: &str) {
+        self.events
+            .push(Event::Verdict(t, check.into(), passed, message.into()));
+    }
+}
+
+impl Tape {
+    fn replay(&self, into: &mut impl Sink) {
+        for e in &self.events {
+            match e {
+                Event::Frame(f) => into.frame(f),
+                Event::Sample(t, m) => into.sample(*t, m),
+                Event::Verdict(t, c, p, m) => into.verdict(*t, c, *p, m),
+            }
+        }
+    }
+}
+
 fn main() {
     let full = job("full-cycle.yaml");
     let (wall, report) = best_of(5, || suite::run_in_process(&full, 1, None).expect("runs"));
@@ -56,6 +96,29 @@ fn main() {
         "full-cycle, in-process, recording on:  {sim:.2} s simulated in {:.1} ms = {:.0}× real time",
         wall_rec * 1e3,
         sim / wall_rec
+    );
+
+    // The recording's share: the same run's frames, poses and verdicts replayed into a
+    // recorder with no run beside it (creating the files, the writer thread, finishing).
+    let mut tape = Tape::default();
+    let twin = twin::Twin::new(twin::Config::default(), 1);
+    let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
+    runner::run(&full.scenario, 1, &mut bus, &mut tape).expect("runs");
+    let n_frames = tape
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::Frame(_)))
+        .count();
+    let (wall_write, _) = best_of(5, || {
+        let mut rec = Recorder::create(&out, &full, 1, "bench", "twin0").expect("creates");
+        tape.replay(&mut rec);
+        rec.finish().expect("finishes")
+    });
+    println!(
+        "full-cycle, recording alone: {} events ({n_frames} frames) written in {:.1} ms = {:.0} ns/event",
+        tape.events.len(),
+        wall_write * 1e3,
+        wall_write * 1e9 / tape.events.len() as f64
     );
 
     let frames: Vec<TimedFrame> = recorder::read_candump(&out.join("full-cycle.candump.log"))

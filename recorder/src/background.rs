@@ -6,7 +6,8 @@ use std::thread::JoinHandle;
 
 use can_protocol::CanFrame;
 
-use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict};
+use crate::plot::Plot;
+use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict, plot_for};
 
 /// Items are handed over in batches of at most this many…
 const BATCH_ITEMS: usize = 1024;
@@ -31,9 +32,15 @@ enum Item {
 /// A [`Recording`] on a writer thread. The methods only queue (in order, never dropping:
 /// when the writer falls behind they wait); errors of the writer come back from
 /// [`BackgroundRecording::finish`]. Dropping it (an unwinding panic included) hands over
-/// what is queued and waits for the files to be finished.
+/// what is queued and waits for the files to be finished. The plot is collected and
+/// drawn on the caller's side, while the writer finishes the MCAP. The files are the
+/// same, byte for byte, as a [`Recording`] given the same calls writes.
 pub struct BackgroundRecording {
     files: RecordingFiles,
+    /// `None` once drawn.
+    plot: Option<Plot>,
+    /// The last item queued is a verdict.
+    after_verdict: bool,
     batch: Vec<Item>,
     batch_from_ns: u64,
     tx: Option<SyncSender<Vec<Item>>>,
@@ -54,8 +61,9 @@ impl BackgroundRecording {
     /// # Errors
     /// As [`Recording::create`]; [`RecordError::Thread`] if no thread can be started.
     pub fn create(dir: &std::path::Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
-        let rec = Recording::create(dir, meta)?;
+        let rec = Recording::create_unplotted(dir, meta)?;
         let files = rec.files().clone();
+        let plot = Some(plot_for(&files, meta));
         let (tx, rx) = sync_channel(BATCHES_IN_FLIGHT);
         let writer = std::thread::Builder::new()
             .name(format!("record {}", meta.scenario_name))
@@ -66,6 +74,8 @@ impl BackgroundRecording {
             })?;
         Ok(Self {
             files,
+            plot,
+            after_verdict: false,
             batch: Vec::with_capacity(BATCH_ITEMS),
             batch_from_ns: 0,
             tx: Some(tx),
@@ -87,23 +97,35 @@ impl BackgroundRecording {
 
     /// Queues [`Recording::pose`].
     pub fn pose(&mut self, pose: &Pose) {
+        if let Some(plot) = &mut self.plot {
+            plot.pose(pose);
+        }
         self.push(pose.t_ns, Item::Pose(Box::new(*pose)));
     }
 
-    /// Queues [`Recording::verdict`] and hands the batch over at once: a verdict is what
-    /// the run is for.
+    /// Queues [`Recording::verdict`]. The batch is handed over with the next frame or
+    /// pose, which is what makes the writer flush the verdict: in a real-time run one
+    /// frame period after it was decided; a burst of verdicts goes together.
     pub fn verdict(&mut self, v: Verdict) {
+        if let Some(plot) = &mut self.plot {
+            plot.verdict(&v);
+        }
         let t_ns = v.t_ns;
-        self.push(t_ns, Item::Verdict(v));
-        self.send();
+        if self.batch.is_empty() {
+            self.batch_from_ns = t_ns;
+        }
+        self.batch.push(Item::Verdict(v));
+        self.after_verdict = true;
     }
 
+    /// Queues a frame or pose.
     fn push(&mut self, t_ns: u64, item: Item) {
         if self.batch.is_empty() {
             self.batch_from_ns = t_ns;
         }
         self.batch.push(item);
-        if self.batch.len() >= BATCH_ITEMS
+        if std::mem::take(&mut self.after_verdict)
+            || self.batch.len() >= BATCH_ITEMS
             || t_ns.saturating_sub(self.batch_from_ns) >= BATCH_SPAN_NS
         {
             self.send();
@@ -126,10 +148,12 @@ impl BackgroundRecording {
     fn stop(&mut self) -> Result<RecordingFiles, RecordError> {
         self.send();
         self.tx = None;
+        // Drawn here while the writer finishes the MCAP.
+        let plotted = self.plot.take().map_or(Ok(()), |p| p.draw());
         let Some(writer) = self.writer.take() else {
-            return Ok(self.files.clone());
+            return plotted.map(|()| self.files.clone());
         };
-        writer.join().unwrap_or_else(|panic| {
+        let written = writer.join().unwrap_or_else(|panic| {
             let reason = panic
                 .downcast_ref::<&str>()
                 .map(|s| (*s).to_string())
@@ -139,14 +163,16 @@ impl BackgroundRecording {
                 path: self.files.mcap.clone(),
                 reason,
             })
-        })
+        });
+        let files = written?;
+        plotted.map(|()| files)
     }
 
     /// Hands over what is queued, waits for the writer and finishes the files.
     ///
     /// # Errors
     /// The first error the writer met (it goes on writing after one, so the other
-    /// records still land), or [`RecordError::Thread`] if it panicked.
+    /// records still land), or [`RecordError::Thread`] if it panicked; else the plot's.
     pub fn finish(mut self) -> Result<RecordingFiles, RecordError> {
         self.stop()
     }

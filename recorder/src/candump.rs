@@ -6,7 +6,6 @@
 //! optional length digit for a remote frame. The format carries no direction and only
 //! microseconds: the MCAP keeps both.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use can_protocol::CanFrame;
@@ -15,28 +14,55 @@ use embedded_can::{ExtendedId, Frame as _, Id, StandardId};
 use crate::RecordError;
 
 /// Appends the log line for `frame` at `t_ns` (newline included) to `out`.
+///
+/// Formatted by hand: `core::fmt` was a tenth of the recorder's time (one line per
+/// frame); the test `formats_like_write` holds it to the `write!` formatting.
 pub(crate) fn format_line(out: &mut String, t_ns: u64, iface: &str, frame: &CanFrame) {
-    let secs = t_ns / 1_000_000_000;
-    let micros = (t_ns % 1_000_000_000) / 1_000;
-    // Writing into a String cannot fail.
-    let _ = write!(out, "({secs:010}.{micros:06}) {iface} ");
-    let _ = match frame.id() {
-        Id::Standard(id) => write!(out, "{:03X}#", id.as_raw()),
-        Id::Extended(id) => write!(out, "{:08X}#", id.as_raw()),
-    };
+    out.push('(');
+    push_decimal(out, t_ns / 1_000_000_000, 10);
+    out.push('.');
+    push_decimal(out, (t_ns % 1_000_000_000) / 1_000, 6);
+    out.push_str(") ");
+    out.push_str(iface);
+    out.push(' ');
+    match frame.id() {
+        Id::Standard(id) => push_hex(out, u32::from(id.as_raw()), 3),
+        Id::Extended(id) => push_hex(out, id.as_raw(), 8),
+    }
+    out.push('#');
     if frame.is_remote_frame() {
         out.push('R');
         if frame.dlc() > 0 {
-            let _ = write!(out, "{}", frame.dlc());
+            push_decimal(out, frame.dlc() as u64, 1);
         }
     } else {
-        const HEX: &[u8; 16] = b"0123456789ABCDEF";
         for &byte in frame.data() {
-            out.push(char::from(HEX[usize::from(byte >> 4)]));
-            out.push(char::from(HEX[usize::from(byte & 0xF)]));
+            push_hex(out, u32::from(byte), 2);
         }
     }
     out.push('\n');
+}
+
+/// `value` in decimal, zero-padded to at least `width` (≤ 20) digits.
+fn push_decimal(out: &mut String, mut value: u64, width: usize) {
+    let mut digits = [b'0'; 20];
+    let mut n = 0;
+    while value > 0 || n == 0 {
+        digits[19 - n] = b'0' + (value % 10) as u8;
+        value /= 10;
+        n += 1;
+    }
+    for &d in &digits[20 - n.max(width)..] {
+        out.push(char::from(d));
+    }
+}
+
+/// The low `digits` nibbles of `value` in upper-case hex.
+fn push_hex(out: &mut String, value: u32, digits: u32) {
+    const HEX: &[u8; 16] = b"0123456789ABCDEF";
+    for k in (0..digits).rev() {
+        out.push(char::from(HEX[((value >> (4 * k)) & 0xF) as usize]));
+    }
 }
 
 /// Parses one non-empty log line into (t_ns, iface, frame).
@@ -162,6 +188,47 @@ mod tests {
         assert_eq!(line(5_000, &rtr), "(0000000000.000005) vcan0 7FF#R3\n");
         let empty = CanFrame::standard(0x001, &[]).unwrap();
         assert_eq!(line(0, &empty), "(0000000000.000000) vcan0 001#\n");
+    }
+
+    proptest::proptest! {
+        /// The hand-written formatting is candump's `write!` formatting.
+        #[test]
+        fn formats_like_write(
+            t_ns in proptest::prelude::any::<u64>(),
+            raw_id in 0u32..0x2000_0000,
+            extended: bool,
+            data in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..=8),
+            remote: bool,
+        ) {
+            use std::fmt::Write as _;
+            let (id, mut expected): (Id, String) = if extended {
+                (ExtendedId::new(raw_id).unwrap().into(), String::new())
+            } else {
+                (StandardId::new((raw_id & 0x7FF) as u16).unwrap().into(), String::new())
+            };
+            let f = if remote {
+                CanFrame::new_remote(id, data.len()).unwrap()
+            } else {
+                CanFrame::new(id, &data).unwrap()
+            };
+            let _ = write!(expected, "({:010}.{:06}) vcan0 ", t_ns / 1_000_000_000, t_ns % 1_000_000_000 / 1000);
+            let _ = match id {
+                Id::Standard(id) => write!(expected, "{:03X}#", id.as_raw()),
+                Id::Extended(id) => write!(expected, "{:08X}#", id.as_raw()),
+            };
+            if remote {
+                expected.push('R');
+                if !data.is_empty() {
+                    let _ = write!(expected, "{}", data.len());
+                }
+            } else {
+                for b in &data {
+                    let _ = write!(expected, "{b:02X}");
+                }
+            }
+            expected.push('\n');
+            proptest::prop_assert_eq!(line(t_ns, &f), expected);
+        }
     }
 
     #[test]

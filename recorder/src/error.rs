@@ -21,13 +21,13 @@ pub enum RecordError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// The MCAP writer refused a record.
+    /// A write to the MCAP file failed.
     #[error("failed to write MCAP file {path}: {source}")]
     McapWrite {
         /// The MCAP file.
         path: PathBuf,
-        /// The writer's error.
-        source: mcap::McapError,
+        /// The OS error.
+        source: std::io::Error,
     },
     /// A file could not be read.
     #[error("failed to read {path}: {source}")]

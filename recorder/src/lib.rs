@@ -37,7 +37,9 @@
 //! # Crash safety
 //! A run that fails a check, panics or is interrupted must still leave its evidence:
 //! - both files are flushed (MCAP chunk closed, everything written to the file) every
-//!   [`FLUSH_PERIOD_NS`] of recorded time and after every verdict, so a killed process
+//!   [`FLUSH_PERIOD_NS`] of recorded time, and after a verdict before the next frame or
+//!   pose is recorded (a burst of verdicts, as at the end of a run, is one flush, and
+//!   which records share a chunk depends only on what was recorded), so a killed process
 //!   leaves a candump log complete up to the last flush and an MCAP without summary that
 //!   [`read_mcap_frames`] (and any linear MCAP reader) reads up to the last flush;
 //! - [`Drop`] finishes the recording (summary, index, plot), so an unwinding panic or an
@@ -50,6 +52,7 @@ mod candump;
 pub mod carcass;
 mod error;
 mod foxglove;
+mod mcap_writer;
 mod plot;
 pub mod proto;
 mod read;
@@ -60,8 +63,9 @@ use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
 use can_protocol::CanFrame;
-use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
+
+use mcap_writer::McapWriter;
 
 pub use background::BackgroundRecording;
 pub use candump::read_candump;
@@ -80,7 +84,7 @@ pub const TF_PERIOD_NS: u64 = 20_000_000;
 /// often, so that it is there wherever Foxglove's playback starts; it does not move.
 pub const SCENE_REPEAT_NS: u64 = 1_000_000_000;
 /// Chunks are closed at this uncompressed size (or at a flush, whichever comes first).
-const CHUNK_SIZE: u64 = 256 * 1024;
+const CHUNK_SIZE: usize = 256 * 1024;
 
 /// What the run was: written into the MCAP metadata and attachment.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -158,9 +162,8 @@ struct Channels {
 
 struct Inner {
     files: RecordingFiles,
-    title: String,
     iface: String,
-    mcap: mcap::Writer<BufWriter<File>>,
+    mcap: McapWriter<BufWriter<File>>,
     candump: BufWriter<File>,
     channels: Channels,
     sequence: u32,
@@ -168,15 +171,15 @@ struct Inner {
     next_flush_ns: u64,
     next_tf_ns: u64,
     next_shapes_ns: u64,
-    samples: plot::Samples,
-    failures_s: Vec<f64>,
+    /// `None` when a [`BackgroundRecording`] draws the plot on its own side.
+    plot: Option<plot::Plot>,
+    /// A verdict was recorded and the chunk holding it is still open.
+    verdict_unflushed: bool,
     frames: u64,
     poses: u64,
     passed: u64,
     failed: u64,
     line: String,
-    /// The message being written.
-    buf: Vec<u8>,
 }
 
 /// One scenario run being recorded. See the [crate docs](crate) for the files and
@@ -213,8 +216,27 @@ fn file_stem(name: &str) -> String {
     }
 }
 
+/// The plot of a recording of `meta` (drawn to `files.plot`).
+fn plot_for(files: &RecordingFiles, meta: &RecordingMeta) -> plot::Plot {
+    let title = format!(
+        "{} — seed {}, {}",
+        meta.scenario_name, meta.seed, meta.target
+    );
+    plot::Plot::new(files.plot.clone(), title)
+}
+
 fn json_bytes(value: &serde_json::Value) -> Vec<u8> {
     serde_json::to_vec(value).expect("a serde_json::Value always serializes")
+}
+
+/// Appends `msg` as JSON.
+fn put_json(buf: &mut Vec<u8>, msg: &impl Serialize) {
+    serde_json::to_writer(buf, msg).expect("message types always serialize");
+}
+
+/// Appends `msg` as protobuf.
+fn put_proto(buf: &mut Vec<u8>, msg: &impl prost::Message) {
+    msg.encode(buf).expect("a Vec grows as needed");
 }
 
 /// (schema encoding, message encoding) of a channel.
@@ -223,15 +245,15 @@ const JSON: Encoding = ("jsonschema", "json");
 const PROTOBUF: Encoding = ("protobuf", "protobuf");
 
 /// Adds a schema and its channel on `topic`: the channel's ID.
-fn add_channel<W: std::io::Write + std::io::Seek>(
-    mcap: &mut mcap::Writer<W>,
+fn add_channel<W: std::io::Write>(
+    mcap: &mut McapWriter<W>,
     topic: &str,
     schema_name: &str,
     (schema_encoding, message_encoding): Encoding,
     schema: &[u8],
-) -> Result<u16, mcap::McapError> {
+) -> std::io::Result<u16> {
     let schema_id = mcap.add_schema(schema_name, schema_encoding, schema)?;
-    mcap.add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
+    mcap.add_channel(schema_id, topic, message_encoding)
 }
 
 impl Recording {
@@ -244,6 +266,13 @@ impl Recording {
     /// [`RecordError::Create`] if the folder or a file cannot be created,
     /// [`RecordError::McapWrite`] if the MCAP header cannot be written.
     pub fn create(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
+        let mut rec = Self::create_unplotted(dir, meta)?;
+        rec.inner().plot = Some(plot_for(rec.files(), meta));
+        Ok(rec)
+    }
+
+    /// [`Recording::create`] without the plot: the caller draws it ([`plot_for`]).
+    fn create_unplotted(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
         std::fs::create_dir_all(dir).map_err(|source| RecordError::Create {
             path: dir.to_owned(),
             source,
@@ -255,6 +284,9 @@ impl Recording {
             plot: dir.join(format!("{stem}.svg")),
         };
         let create = |path: &Path| {
+            // A new file, not the old one truncated: ext4 writes a file that was truncated
+            // and written again back to disk when it is closed (`auto_da_alloc`).
+            let _ = std::fs::remove_file(path);
             File::create(path).map_err(|source| RecordError::Create {
                 path: path.to_owned(),
                 source,
@@ -266,21 +298,19 @@ impl Recording {
             path: files.mcap.clone(),
             source,
         };
-        let mut mcap = mcap::WriteOptions::new()
-            .compression(None)
-            .chunk_size(Some(CHUNK_SIZE))
-            .profile("")
-            .library(concat!("effector-hil recorder ", env!("CARGO_PKG_VERSION")))
-            .create(mcap_file)
-            .map_err(mcap_err)?;
+        let mut mcap = McapWriter::new(
+            mcap_file,
+            "",
+            concat!("effector-hil recorder ", env!("CARGO_PKG_VERSION")),
+            CHUNK_SIZE,
+        )
+        .map_err(mcap_err)?;
 
-        mcap.attach(&mcap::Attachment {
-            log_time: 0,
-            create_time: 0,
-            name: meta.scenario_path.clone(),
-            media_type: "application/yaml".into(),
-            data: meta.scenario_yaml.as_bytes().into(),
-        })
+        mcap.attach(
+            &meta.scenario_path,
+            "application/yaml",
+            meta.scenario_yaml.as_bytes(),
+        )
         .map_err(mcap_err)?;
         let metadata = BTreeMap::from([
             ("scenario".to_owned(), meta.scenario_name.clone()),
@@ -290,11 +320,7 @@ impl Recording {
             ("target".to_owned(), meta.target.clone()),
             ("iface".to_owned(), meta.iface.clone()),
         ]);
-        mcap.write_metadata(&Metadata {
-            name: "effector-hil".into(),
-            metadata,
-        })
-        .map_err(mcap_err)?;
+        mcap.metadata("effector-hil", &metadata).map_err(mcap_err)?;
 
         let channels = (|| {
             let m = &mut mcap;
@@ -349,10 +375,6 @@ impl Recording {
 
         Ok(Self {
             inner: Some(Inner {
-                title: format!(
-                    "{} — seed {}, {}",
-                    meta.scenario_name, meta.seed, meta.target
-                ),
                 files,
                 iface: meta.iface.clone(),
                 mcap,
@@ -363,14 +385,13 @@ impl Recording {
                 next_flush_ns: FLUSH_PERIOD_NS,
                 next_tf_ns: 0,
                 next_shapes_ns: 0,
-                samples: plot::Samples::default(),
-                failures_s: Vec::new(),
+                plot: None,
+                verdict_unflushed: false,
                 frames: 0,
                 poses: 0,
                 passed: 0,
                 failed: 0,
                 line: String::with_capacity(64),
-                buf: Vec::with_capacity(1024),
             }),
         })
     }
@@ -401,6 +422,7 @@ impl Recording {
     /// [`RecordError::Write`] or [`RecordError::McapWrite`] naming the file.
     pub fn frame(&mut self, t_ns: u64, tx: bool, frame: &CanFrame) -> Result<(), RecordError> {
         let inner = self.inner();
+        inner.flush_verdicts()?;
         let t_ns = t_ns.max(inner.last_can_ns);
         inner.last_can_ns = t_ns;
         inner.frames += 1;
@@ -421,13 +443,14 @@ impl Recording {
             Ok(d) => (d.message.spec().name, String::new()),
             Err(e) => ("", e.to_string()),
         };
-        proto::encode_can_frame(&mut inner.buf, t_ns, frame, dir, name, &error);
-        let raw_channel = inner.channels.raw;
-        inner.write_buf(raw_channel, t_ns)?;
+        inner.write(inner.channels.raw, t_ns, |b| {
+            proto::encode_can_frame(b, t_ns, frame, dir, name, &error);
+        })?;
         if let Ok(d) = &decoded {
             let channel = inner.decoded_channel(d.message.spec())?;
-            proto::encode_decoded(&mut inner.buf, t_ns, dir, &d.message);
-            inner.write_buf(channel, t_ns)?;
+            inner.write(channel, t_ns, |b| {
+                proto::encode_decoded(b, t_ns, dir, &d.message);
+            })?;
         }
         inner.maybe_flush(t_ns)
     }
@@ -440,29 +463,34 @@ impl Recording {
     /// [`RecordError::McapWrite`] naming the file.
     pub fn pose(&mut self, pose: &Pose) -> Result<(), RecordError> {
         let inner = self.inner();
+        inner.flush_verdicts()?;
         inner.poses += 1;
-        inner.samples.push(pose);
-        inner.write_proto(inner.channels.joints, pose.t_ns, &foxglove::joints(pose))?;
+        if let Some(plot) = &mut inner.plot {
+            plot.pose(pose);
+        }
+        inner.write(inner.channels.joints, pose.t_ns, |b| {
+            put_proto(b, &foxglove::joints(pose));
+        })?;
         if pose.t_ns >= inner.next_tf_ns {
             inner.next_tf_ns = pose.t_ns.saturating_add(TF_PERIOD_NS);
-            let tf = foxglove::frame_transforms(pose);
-            inner.write_proto(inner.channels.tf, pose.t_ns, &tf)?;
+            inner.write(inner.channels.tf, pose.t_ns, |b| {
+                put_proto(b, &foxglove::frame_transforms(pose));
+            })?;
         }
         // The shapes are locked to the /tf frames: repeated only so that they are there
         // wherever playback starts.
         if pose.t_ns >= inner.next_shapes_ns {
             inner.next_shapes_ns = pose.t_ns.saturating_add(SCENE_REPEAT_NS);
-            inner.write(
-                inner.channels.scene,
-                pose.t_ns,
-                &foxglove::scene_update(pose),
-            )?;
+            inner.write(inner.channels.scene, pose.t_ns, |b| {
+                put_json(b, &foxglove::scene_update(pose));
+            })?;
         }
         inner.maybe_flush(pose.t_ns)
     }
 
-    /// Records a check's verdict on `/verdicts` and `/log`, then flushes the MCAP: a
-    /// verdict is what the run is for, so it must survive what comes after it.
+    /// Records a check's verdict on `/verdicts` and `/log`. Both files are flushed before
+    /// the next frame or pose is recorded (or at the end): a verdict is what the run is
+    /// for, so it must survive what comes after it, and a burst of them is one flush.
     ///
     /// # Errors
     /// [`RecordError::McapWrite`] naming the file.
@@ -472,7 +500,9 @@ impl Recording {
             inner.passed += 1;
         } else {
             inner.failed += 1;
-            inner.failures_s.push(v.t_ns as f64 * 1e-9);
+        }
+        if let Some(plot) = &mut inner.plot {
+            plot.verdict(v);
         }
         let timestamp = foxglove::Time::from_ns(v.t_ns);
         let verdict = foxglove::Verdict {
@@ -481,7 +511,7 @@ impl Recording {
             passed: v.passed,
             message: &v.message,
         };
-        inner.write(inner.channels.verdicts, v.t_ns, &verdict)?;
+        inner.write(inner.channels.verdicts, v.t_ns, |b| put_json(b, &verdict))?;
         let log = foxglove::Log {
             timestamp,
             level: if v.passed { 2 } else { 4 },
@@ -495,8 +525,9 @@ impl Recording {
             file: "",
             line: 0,
         };
-        inner.write(inner.channels.log, v.t_ns, &log)?;
-        inner.flush()
+        inner.write(inner.channels.log, v.t_ns, |b| put_json(b, &log))?;
+        inner.verdict_unflushed = true;
+        Ok(())
     }
 
     /// Closes the current MCAP chunk and writes everything out, so that a reader (or a
@@ -532,47 +563,23 @@ impl Drop for Recording {
 }
 
 impl Inner {
-    fn mcap_err(&self) -> impl Fn(mcap::McapError) -> RecordError + '_ {
+    fn mcap_err(&self) -> impl Fn(std::io::Error) -> RecordError + '_ {
         |source| RecordError::McapWrite {
             path: self.files.mcap.clone(),
             source,
         }
     }
 
-    /// Writes a JSON message.
+    /// Writes a message on `channel_id` whose data `encode` appends.
     fn write(
         &mut self,
         channel_id: u16,
         t_ns: u64,
-        msg: &impl Serialize,
+        encode: impl FnOnce(&mut Vec<u8>),
     ) -> Result<(), RecordError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).expect("message types always serialize");
-        self.write_buf(channel_id, t_ns)
-    }
-
-    /// Writes a protobuf message.
-    fn write_proto(
-        &mut self,
-        channel_id: u16,
-        t_ns: u64,
-        msg: &impl prost::Message,
-    ) -> Result<(), RecordError> {
-        self.buf.clear();
-        msg.encode(&mut self.buf).expect("a Vec grows as needed");
-        self.write_buf(channel_id, t_ns)
-    }
-
-    /// Writes the message in `self.buf`.
-    fn write_buf(&mut self, channel_id: u16, t_ns: u64) -> Result<(), RecordError> {
-        let header = MessageHeader {
-            channel_id,
-            sequence: self.sequence,
-            log_time: t_ns,
-            publish_time: t_ns,
-        };
+        let sequence = self.sequence;
         self.sequence = self.sequence.wrapping_add(1);
-        let result = self.mcap.write_to_known_channel(&header, &self.buf);
+        let result = self.mcap.message(channel_id, sequence, t_ns, encode);
         result.map_err(self.mcap_err())
     }
 
@@ -595,6 +602,15 @@ impl Inner {
         Ok(id)
     }
 
+    /// Flushes if a verdict was recorded since the last flush: called before the next
+    /// frame or pose, so that a burst of verdicts costs one flush.
+    fn flush_verdicts(&mut self) -> Result<(), RecordError> {
+        if self.verdict_unflushed {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
     fn maybe_flush(&mut self, t_ns: u64) -> Result<(), RecordError> {
         if t_ns >= self.next_flush_ns {
             self.next_flush_ns = t_ns.saturating_add(FLUSH_PERIOD_NS);
@@ -604,6 +620,7 @@ impl Inner {
     }
 
     fn flush(&mut self) -> Result<(), RecordError> {
+        self.verdict_unflushed = false;
         let result = self.mcap.flush();
         result.map_err(self.mcap_err())?;
         self.candump.flush().map_err(|source| RecordError::Write {
@@ -612,36 +629,32 @@ impl Inner {
         })
     }
 
-    fn finish(mut self) -> Result<RecordingFiles, RecordError> {
+    fn finish(self) -> Result<RecordingFiles, RecordError> {
         let metadata = BTreeMap::from([
             ("frames".to_owned(), self.frames.to_string()),
             ("poses".to_owned(), self.poses.to_string()),
             ("checks_passed".to_owned(), self.passed.to_string()),
             ("checks_failed".to_owned(), self.failed.to_string()),
         ]);
-        let result = self.mcap.write_metadata(&Metadata {
-            name: "effector-hil.result".into(),
-            metadata,
-        });
-        let mut first = result.map_err(self.mcap_err()).err();
-        let finished = self.mcap.finish();
-        if let Err(e) = finished.map_err(self.mcap_err()) {
-            first.get_or_insert(e);
-        }
         let Self {
             files,
-            title,
-            mcap,
+            mut mcap,
             mut candump,
-            samples,
-            failures_s,
+            plot,
             ..
         } = self;
-        if let Err(e) = mcap.into_inner().flush() {
-            first.get_or_insert(RecordError::Write {
-                path: files.mcap.clone(),
-                source: e,
-            });
+        let mcap_err = |source| RecordError::McapWrite {
+            path: files.mcap.clone(),
+            source,
+        };
+        let mut first = mcap
+            .metadata("effector-hil.result", &metadata)
+            .map_err(mcap_err)
+            .err();
+        // The summary goes on even after a failed write: the file's end is what makes it
+        // quick to open.
+        if let Err(e) = mcap.finish().map_err(mcap_err) {
+            first.get_or_insert(e);
         }
         if let Err(source) = candump.flush() {
             first.get_or_insert(RecordError::Write {
@@ -649,7 +662,7 @@ impl Inner {
                 source,
             });
         }
-        if let Err(e) = plot::draw(&files.plot, &title, &samples, &failures_s) {
+        if let Some(Err(e)) = plot.map(|p| p.draw()) {
             first.get_or_insert(e);
         }
         match first {

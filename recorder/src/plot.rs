@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::{Pose, RecordError};
+use crate::{Pose, RecordError, Verdict};
 
 /// Samples kept for the plot. Beyond this the series is decimated 2:1 (and the stride
 /// doubled), so memory stays bounded for long runs; 2048 points is finer than the
@@ -51,6 +51,43 @@ impl Samples {
             }
         }
         self.seen += 1;
+    }
+}
+
+/// What the plot shows, collected as the run goes: the poses (thinned) and the times of
+/// failed checks.
+#[derive(Debug)]
+pub struct Plot {
+    path: std::path::PathBuf,
+    title: String,
+    samples: Samples,
+    failures_s: Vec<f64>,
+}
+
+impl Plot {
+    /// A plot to be drawn to `path` under `title`.
+    pub fn new(path: std::path::PathBuf, title: String) -> Self {
+        Self {
+            path,
+            title,
+            samples: Samples::default(),
+            failures_s: Vec::new(),
+        }
+    }
+
+    pub fn pose(&mut self, p: &Pose) {
+        self.samples.push(p);
+    }
+
+    pub fn verdict(&mut self, v: &Verdict) {
+        if !v.passed {
+            self.failures_s.push(v.t_ns as f64 * 1e-9);
+        }
+    }
+
+    /// Draws the SVG.
+    pub fn draw(&self) -> Result<(), RecordError> {
+        draw(&self.path, &self.title, &self.samples, &self.failures_s)
     }
 }
 
@@ -108,12 +145,7 @@ fn draw_legend(area: &Area, legend: &Legend) -> Result<(), Failure> {
 }
 
 /// Draws the plot to `path`; `failures` are the times (s) of failed checks.
-pub fn draw(
-    path: &Path,
-    title: &str,
-    samples: &Samples,
-    failures: &[f64],
-) -> Result<(), RecordError> {
+fn draw(path: &Path, title: &str, samples: &Samples, failures: &[f64]) -> Result<(), RecordError> {
     draw_inner(path, title, samples, failures).map_err(|e| RecordError::Plot {
         path: path.to_owned(),
         reason: e.to_string(),

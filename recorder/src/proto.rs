@@ -182,7 +182,7 @@ fn put_varint(buf: &mut Vec<u8>, tag: u32, v: u64) {
     }
 }
 
-/// Encodes a [`CanFrame`] from borrowed parts into `buf` (cleared first), without the
+/// Appends a [`CanFrame`] encoded from borrowed parts to `buf`, without the
 /// allocations of building one: the same bytes as `CanFrame { … }.encode(buf)` (tested).
 pub fn encode_can_frame(
     buf: &mut Vec<u8>,
@@ -193,7 +193,6 @@ pub fn encode_can_frame(
     error: &str,
 ) {
     use embedded_can::Frame as _;
-    buf.clear();
     prost::encoding::message::encode(1, &Timestamp::from_ns(t_ns), buf);
     put_varint(buf, 2, u64::from(frame.raw_id()));
     put_varint(buf, 3, u64::from(frame.is_extended()));
@@ -210,9 +209,8 @@ pub fn encode_can_frame(
 const FIRST_SIGNAL_TAG: u32 = 3;
 
 /// Encodes the physical signal values of a decoded frame as `effector.<Message>` (see
-/// [`decoded_schema`]) into `buf` (cleared first). Every signal is written, zeros too.
+/// [`decoded_schema`]) to `buf`. Every signal is written, zeros too.
 pub fn encode_decoded(buf: &mut Vec<u8>, t_ns: u64, dir: &str, message: &Messages) {
-    buf.clear();
     prost::encoding::message::encode(1, &Timestamp::from_ns(t_ns), buf);
     put_bytes(buf, 2, dir.as_bytes());
     for (tag, (_, value)) in (FIRST_SIGNAL_TAG..).zip(message.signals()) {

@@ -11,7 +11,7 @@ use embedded_can::{ExtendedId, Frame as _, StandardId};
 use prost::Message as _;
 use recorder::{
     BackgroundRecording, FLUSH_PERIOD_NS, Pose, RecordError, Recording, RecordingMeta, Verdict,
-    proto, read_candump, read_mcap_frames,
+    proto, read_candump, read_mcap_frames, read_mcap_verdicts,
 };
 
 fn out_dir(test: &str) -> PathBuf {
@@ -84,15 +84,21 @@ fn record(rec: &mut Recording, frames: &[(u64, bool, CanFrame)]) {
         if i % 5 == 0 {
             rec.pose(&pose(*t)).unwrap();
         }
+        // Bursts of verdicts, as at a step's end.
         if i % 1000 == 999 {
-            rec.verdict(&Verdict {
-                t_ns: *t,
-                check: format!("check {i}"),
-                passed: i % 2000 == 999,
-                message: "synthetic".into(),
-            })
-            .unwrap();
+            for k in 0..3 {
+                rec.verdict(&synthetic_verdict(*t, i, k)).unwrap();
+            }
         }
+    }
+}
+
+fn synthetic_verdict(t_ns: u64, i: usize, k: usize) -> Verdict {
+    Verdict {
+        t_ns,
+        check: format!("check {i}.{k}"),
+        passed: (i + k) % 2000 == 999,
+        message: "synthetic".into(),
     }
 }
 
@@ -104,12 +110,9 @@ fn record_in_background(rec: &mut BackgroundRecording, frames: &[(u64, bool, Can
             rec.pose(&pose(*t));
         }
         if i % 1000 == 999 {
-            rec.verdict(Verdict {
-                t_ns: *t,
-                check: format!("check {i}"),
-                passed: i % 2000 == 999,
-                message: "synthetic".into(),
-            });
+            for k in 0..3 {
+                rec.verdict(synthetic_verdict(*t, i, k));
+            }
         }
     }
 }
@@ -217,12 +220,13 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
     assert_eq!(run["scenario"], "mcap");
     let result = &metadata["effector-hil.result"];
     assert_eq!(result["frames"], "2500");
+    // Two bursts of three (after frames 999 and 1999): only `check 999.0` passes.
     assert_eq!(
         (
             result["checks_passed"].as_str(),
             result["checks_failed"].as_str()
         ),
-        ("1", "1")
+        ("1", "5")
     );
 
     let mut seen = BTreeMap::<String, usize>::new();
@@ -271,7 +275,7 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
     assert_eq!(seen["/can/raw"], 2500);
     assert_eq!(seen["/can/ServoStatus"], 1000);
     assert_eq!(seen["/joints"], 500);
-    assert_eq!(seen["/verdicts"], 2);
+    assert_eq!(seen["/verdicts"], 6);
     // 2.5 s of poses at 200 Hz, 3D topics at 50 Hz.
     assert!((120..=130).contains(&seen["/tf"]), "{seen:?}");
 }
@@ -310,6 +314,37 @@ fn a_killed_recording_keeps_the_log_and_the_mcap_up_to_the_last_flush() {
         last - flushed_until <= FLUSH_PERIOD_NS,
         "{flushed_until} vs {last}"
     );
+}
+
+/// A burst of verdicts reaches the MCAP once the next frame is recorded: a process killed
+/// right after that frame leaves them in the file.
+#[test]
+fn verdicts_are_flushed_before_the_next_frame() {
+    let dir = out_dir("killed-after-verdicts");
+    let frames = frames(300);
+    let mut rec = Recording::create(&dir, &meta("verdicts")).unwrap();
+    for (t, tx, f) in &frames[..200] {
+        rec.frame(*t, *tx, f).unwrap();
+    }
+    let t = frames[199].0;
+    for k in 0..3 {
+        rec.verdict(&synthetic_verdict(t, 199, k)).unwrap();
+    }
+    let path = dir.join("verdicts.mcap");
+    assert!(
+        read_mcap_verdicts(&path).unwrap().is_empty(),
+        "not flushed yet"
+    );
+    let (t, tx, f) = &frames[200];
+    rec.frame(*t, *tx, f).unwrap();
+    std::mem::forget(rec);
+    let back: Vec<String> = read_mcap_verdicts(&path)
+        .unwrap()
+        .into_iter()
+        .map(|v| v.check)
+        .collect();
+    assert_eq!(back, ["check 199.0", "check 199.1", "check 199.2"]);
+    assert_eq!(read_mcap_frames(&path).unwrap()[..], frames[..200]);
 }
 
 #[test]

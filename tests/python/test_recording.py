@@ -14,7 +14,7 @@ from pathlib import Path
 
 import can
 import pytest
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 PROTOBUF_TOPICS = {"/can/raw", "/tf", "/joints"}
@@ -85,12 +85,23 @@ def decode_all(reader):
 @pytest.fixture(scope="module")
 def mcap_messages(recording):
     with open(recording[0], "rb") as f:
-        reader = make_reader(f)
+        # Indexed reading (summary, chunk and message indexes), chunk CRCs checked.
+        reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
         messages = decode_all(reader)
         attachments = list(reader.iter_attachments())
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     return summary, messages, attachments, metadata
+
+
+def test_mcap_reads_linearly_with_every_crc_checked(recording, mcap_messages):
+    """The non-seeking reader checks the data section's CRC as well, and must see the same
+    messages as the indexed reader."""
+    summary, messages, _, _ = mcap_messages
+    with open(recording[0], "rb") as f:
+        linear = [(c.topic, m.log_time, m.data) for _, c, m in NonSeekingReader(f, validate_crcs=True).iter_messages()]
+    assert len(linear) == summary.statistics.message_count
+    assert sorted(linear) == sorted((c.topic, m.log_time, m.data) for _, c, m, _ in messages)
 
 
 def test_mcap_has_foxglove_schemas_on_its_channels(mcap_messages):
