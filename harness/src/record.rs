@@ -56,17 +56,17 @@ impl Sink for Recorder {
     }
 
     fn sample(&mut self, t: TimeNs, m: &Observed) {
-        let pts = self
+        let knuckles_mm = self
             .geometry
             .kinematics()
-            .chain_points_hand_mm(&m.theta_deg);
+            .chain_points_hand_array_mm(&m.theta_deg);
         let pose = Pose {
             t_ns: t.0,
             theta_deg: m.theta_deg,
             stroke_mm: m.servo.position,
             depth_mm: m.stage.position,
             gear_deg: m.gear.position,
-            knuckles_mm: pts.map(|f| f.map(|p| [p.x, p.y, p.z])),
+            knuckles_mm,
         };
         self.rec.pose(&pose);
     }

@@ -3,6 +3,7 @@
 
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use can_protocol::CanFrame;
 
@@ -11,10 +12,14 @@ use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict
 
 /// Items are handed over in batches of at most this many…
 const BATCH_ITEMS: usize = 1024;
-/// …or spanning at most this much recorded time, whichever comes first: in a real-time
-/// run a batch never holds more than this of the recording back from the writer (which
-/// flushes the files every [`FLUSH_PERIOD_NS`](crate::FLUSH_PERIOD_NS) of recorded time).
-const BATCH_SPAN_NS: u64 = 100_000_000;
+/// …or collected over at most about this long (checked every [`BATCH_CHECK_ITEMS`]),
+/// whichever comes first: in a real-time run a batch never holds more than this of the
+/// recording back from the writer; in virtual time, where 100 ms of recording take a
+/// tenth of a millisecond, batches stay large and the writer is woken seldom. (Batches
+/// only carry items: where the files are flushed depends on the items alone.)
+const BATCH_WALL: Duration = Duration::from_millis(100);
+/// How often (in items) a batch's age is looked at.
+const BATCH_CHECK_ITEMS: usize = 16;
 /// Batches in flight before the run waits for the writer: memory stays bounded, and a
 /// slow disk slows the run instead of losing records.
 const BATCHES_IN_FLIGHT: usize = 64;
@@ -42,7 +47,8 @@ pub struct BackgroundRecording {
     /// The last item queued is a verdict.
     after_verdict: bool,
     batch: Vec<Item>,
-    batch_from_ns: u64,
+    /// When the current batch got its first item.
+    batch_started: Instant,
     tx: Option<SyncSender<Vec<Item>>>,
     writer: Option<JoinHandle<Result<RecordingFiles, RecordError>>>,
 }
@@ -56,18 +62,23 @@ impl std::fmt::Debug for BackgroundRecording {
 }
 
 impl BackgroundRecording {
-    /// Creates the files (errors here, on the caller's thread) and starts the writer.
+    /// Creates the folder and the files (errors here, on the caller's thread) and starts
+    /// the writer, which writes what a recording starts with (header, attachment,
+    /// metadata, channels) while the run begins.
     ///
     /// # Errors
-    /// As [`Recording::create`]; [`RecordError::Thread`] if no thread can be started.
+    /// [`RecordError::Create`] as [`Recording::create`]; [`RecordError::Thread`] if no
+    /// thread can be started. A failure to write the start comes from
+    /// [`BackgroundRecording::finish`].
     pub fn create(dir: &std::path::Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
-        let rec = Recording::create_unplotted(dir, meta)?;
-        let files = rec.files().clone();
+        let opened = Recording::open(dir, meta)?;
+        let files = opened.files.clone();
         let plot = Some(plot_for(&files, meta));
         let (tx, rx) = sync_channel(BATCHES_IN_FLIGHT);
+        let start_meta = meta.clone();
         let writer = std::thread::Builder::new()
             .name(format!("record {}", meta.scenario_name))
-            .spawn(move || write_all(rec, &rx))
+            .spawn(move || write_all(opened.start(&start_meta)?, &rx))
             .map_err(|e| RecordError::Thread {
                 path: files.mcap.clone(),
                 reason: e.to_string(),
@@ -77,7 +88,7 @@ impl BackgroundRecording {
             plot,
             after_verdict: false,
             batch: Vec::with_capacity(BATCH_ITEMS),
-            batch_from_ns: 0,
+            batch_started: Instant::now(),
             tx: Some(tx),
             writer: Some(writer),
         })
@@ -85,14 +96,11 @@ impl BackgroundRecording {
 
     /// Queues [`Recording::frame`].
     pub fn frame(&mut self, t_ns: u64, tx: bool, frame: &CanFrame) {
-        self.push(
+        self.push(Item::Frame {
             t_ns,
-            Item::Frame {
-                t_ns,
-                tx,
-                frame: *frame,
-            },
-        );
+            tx,
+            frame: *frame,
+        });
     }
 
     /// Queues [`Recording::pose`].
@@ -100,7 +108,7 @@ impl BackgroundRecording {
         if let Some(plot) = &mut self.plot {
             plot.pose(pose);
         }
-        self.push(pose.t_ns, Item::Pose(Box::new(*pose)));
+        self.push(Item::Pose(Box::new(*pose)));
     }
 
     /// Queues [`Recording::verdict`]. The batch is handed over with the next frame or
@@ -110,23 +118,25 @@ impl BackgroundRecording {
         if let Some(plot) = &mut self.plot {
             plot.verdict(&v);
         }
-        let t_ns = v.t_ns;
-        if self.batch.is_empty() {
-            self.batch_from_ns = t_ns;
-        }
+        self.start_batch();
         self.batch.push(Item::Verdict(v));
         self.after_verdict = true;
     }
 
-    /// Queues a frame or pose.
-    fn push(&mut self, t_ns: u64, item: Item) {
+    fn start_batch(&mut self) {
         if self.batch.is_empty() {
-            self.batch_from_ns = t_ns;
+            self.batch_started = Instant::now();
         }
+    }
+
+    /// Queues a frame or pose.
+    fn push(&mut self, item: Item) {
+        self.start_batch();
         self.batch.push(item);
+        let n = self.batch.len();
         if std::mem::take(&mut self.after_verdict)
-            || self.batch.len() >= BATCH_ITEMS
-            || t_ns.saturating_sub(self.batch_from_ns) >= BATCH_SPAN_NS
+            || n >= BATCH_ITEMS
+            || (n.is_multiple_of(BATCH_CHECK_ITEMS) && self.batch_started.elapsed() >= BATCH_WALL)
         {
             self.send();
         }

@@ -256,44 +256,22 @@ fn add_channel<W: std::io::Write>(
     mcap.add_channel(schema_id, topic, message_encoding)
 }
 
-impl Recording {
-    /// Creates `dir` if needed and starts `<dir>/<scenario_name>.mcap` and
-    /// `<dir>/<scenario_name>.candump.log` (replacing earlier ones); the plot is drawn
-    /// at the end. The scenario attachment and the `effector-hil` metadata are written
-    /// first, so that even a cut-short file says what ran.
-    ///
-    /// # Errors
-    /// [`RecordError::Create`] if the folder or a file cannot be created,
-    /// [`RecordError::McapWrite`] if the MCAP header cannot be written.
-    pub fn create(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
-        let mut rec = Self::create_unplotted(dir, meta)?;
-        rec.inner().plot = Some(plot_for(rec.files(), meta));
-        Ok(rec)
-    }
+/// The output files of a [`Recording`], created and still empty.
+struct Opened {
+    files: RecordingFiles,
+    candump: BufWriter<File>,
+    mcap: BufWriter<File>,
+}
 
-    /// [`Recording::create`] without the plot: the caller draws it ([`plot_for`]).
-    fn create_unplotted(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
-        std::fs::create_dir_all(dir).map_err(|source| RecordError::Create {
-            path: dir.to_owned(),
-            source,
-        })?;
-        let stem = file_stem(&meta.scenario_name);
-        let files = RecordingFiles {
-            mcap: dir.join(format!("{stem}.mcap")),
-            candump: dir.join(format!("{stem}.candump.log")),
-            plot: dir.join(format!("{stem}.svg")),
-        };
-        let create = |path: &Path| {
-            // A new file, not the old one truncated: ext4 writes a file that was truncated
-            // and written again back to disk when it is closed (`auto_da_alloc`).
-            let _ = std::fs::remove_file(path);
-            File::create(path).map_err(|source| RecordError::Create {
-                path: path.to_owned(),
-                source,
-            })
-        };
-        let candump = BufWriter::with_capacity(64 * 1024, create(&files.candump)?);
-        let mcap_file = BufWriter::with_capacity(256 * 1024, create(&files.mcap)?);
+impl Opened {
+    /// Writes what a recording starts with: the MCAP header, the scenario attachment, the
+    /// `effector-hil` metadata and the fixed channels, flushed.
+    fn start(self, meta: &RecordingMeta) -> Result<Recording, RecordError> {
+        let Opened {
+            files,
+            candump,
+            mcap: mcap_file,
+        } = self;
         let mcap_err = |source| RecordError::McapWrite {
             path: files.mcap.clone(),
             source,
@@ -373,7 +351,7 @@ impl Recording {
         .map_err(mcap_err)?;
         mcap.flush().map_err(mcap_err)?;
 
-        Ok(Self {
+        Ok(Recording {
             inner: Some(Inner {
                 files,
                 iface: meta.iface.clone(),
@@ -395,7 +373,51 @@ impl Recording {
             }),
         })
     }
+}
 
+impl Recording {
+    /// Creates `dir` if needed and starts `<dir>/<scenario_name>.mcap` and
+    /// `<dir>/<scenario_name>.candump.log` (replacing earlier ones); the plot is drawn
+    /// at the end. The scenario attachment and the `effector-hil` metadata are written
+    /// first, so that even a cut-short file says what ran.
+    ///
+    /// # Errors
+    /// [`RecordError::Create`] if the folder or a file cannot be created,
+    /// [`RecordError::McapWrite`] if the MCAP header cannot be written.
+    pub fn create(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
+        let mut rec = Self::open(dir, meta)?.start(meta)?;
+        rec.inner().plot = Some(plot_for(rec.files(), meta));
+        Ok(rec)
+    }
+
+    /// Creates the folder and the empty files: the part of [`Recording::create`] that a
+    /// wrong path or missing permission fails.
+    fn open(dir: &Path, meta: &RecordingMeta) -> Result<Opened, RecordError> {
+        std::fs::create_dir_all(dir).map_err(|source| RecordError::Create {
+            path: dir.to_owned(),
+            source,
+        })?;
+        let stem = file_stem(&meta.scenario_name);
+        let files = RecordingFiles {
+            mcap: dir.join(format!("{stem}.mcap")),
+            candump: dir.join(format!("{stem}.candump.log")),
+            plot: dir.join(format!("{stem}.svg")),
+        };
+        let create = |path: &Path| {
+            // A new file, not the old one truncated: ext4 writes a file that was truncated
+            // and written again back to disk when it is closed (`auto_da_alloc`).
+            let _ = std::fs::remove_file(path);
+            File::create(path).map_err(|source| RecordError::Create {
+                path: path.to_owned(),
+                source,
+            })
+        };
+        Ok(Opened {
+            candump: BufWriter::with_capacity(64 * 1024, create(&files.candump)?),
+            mcap: BufWriter::with_capacity(256 * 1024, create(&files.mcap)?),
+            files,
+        })
+    }
     /// The files being written.
     pub fn files(&self) -> &RecordingFiles {
         &self

@@ -115,6 +115,79 @@ struct Legend<'a> {
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Failure = Box<dyn std::error::Error>;
 
+/// The fraction of a row's height (a quarter of [`HEIGHT_PX`], more than its plot area)
+/// that a thinned line may be off by: a tenth of a pixel or less, so even a zoomed-in SVG
+/// shows the samples' line. (Half a pixel thinned the full cycle's lines hardly more:
+/// the gain is in the stretches where a signal holds still.)
+const THIN_FRACTION: f64 = 0.1 / (HEIGHT_PX as f64 / 4.0);
+
+/// `points` (in increasing `x`) thinned to a polyline within `tol` vertically of every
+/// one of them (the first and last are kept exactly, non-finite values and repeated `x`
+/// as they are). A cone of slopes from the last vertex narrows with each point; when a
+/// point falls outside it, the line ends at the previous `x` with a slope inside the
+/// cone. Long flat or straight stretches become one segment: most of the plot's points,
+/// and of the time to draw them.
+fn thin(points: impl IntoIterator<Item = (f64, f64)>, tol: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    // The segment being grown: from `anchor`, slopes in lo..=hi keep every point since
+    // within `tol`; `last` is the latest point.
+    let mut anchor = (0.0, 0.0);
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut last: Option<(f64, f64)> = None;
+    for (x, y) in points {
+        let Some((lx, ly)) = last else {
+            out.push((x, y));
+            anchor = (x, y);
+            last = Some((x, y));
+            continue;
+        };
+        let dx = x - anchor.0;
+        let open = lx > anchor.0;
+        let ok = y.is_finite() && anchor.1.is_finite() && dx > 0.0 && tol > 0.0;
+        let (slo, shi) = ((y - tol - anchor.1) / dx, (y + tol - anchor.1) / dx);
+        if ok && slo.max(lo) <= shi.min(hi) {
+            lo = lo.max(slo);
+            hi = hi.min(shi);
+        } else {
+            // End the segment at the previous point, on a slope inside the cone (which
+            // its own limits are part of, so the vertex is within `tol` of it).
+            if open {
+                let s = ((ly - anchor.1) / (lx - anchor.0)).clamp(lo, hi);
+                let vertex = (lx, anchor.1 + s * (lx - anchor.0));
+                let vertex = if vertex.1.is_finite() {
+                    vertex
+                } else {
+                    (lx, ly)
+                };
+                out.push(vertex);
+                anchor = vertex;
+            }
+            let dx = x - anchor.0;
+            if y.is_finite() && anchor.1.is_finite() && dx > 0.0 && tol > 0.0 {
+                lo = (y - tol - anchor.1) / dx;
+                hi = (y + tol - anchor.1) / dx;
+            } else {
+                out.push((x, y));
+                anchor = (x, y);
+                (lo, hi) = (f64::NEG_INFINITY, f64::INFINITY);
+            }
+        }
+        last = Some((x, y));
+    }
+    if let Some((lx, ly)) = last
+        && out.last() != Some(&(lx, ly))
+    {
+        // The exact last point, after a vertex inside the cone if the straight line to it
+        // leaves the cone (the two are at most `tol` apart).
+        let s = (ly - anchor.1) / (lx - anchor.0);
+        if lx > anchor.0 && !(lo..=hi).contains(&s) && s.is_finite() {
+            out.push((lx, anchor.1 + s.clamp(lo, hi) * (lx - anchor.0)));
+        }
+        out.push((lx, ly));
+    }
+    out
+}
+
 fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
@@ -200,16 +273,17 @@ fn draw_inner(
         let mut legend = Legend {
             entries: Vec::new(),
         };
+        let tol = (y.end - y.start) * THIN_FRACTION;
         for (j, label) in ["θ1 (deg)", "θ2 (deg)", "θ3 (deg)"].iter().enumerate() {
             chart.draw_series(LineSeries::new(
-                s.iter().map(|p| (p.t_s, p.theta_deg[f][j])),
+                thin(s.iter().map(|p| (p.t_s, p.theta_deg[f][j])), tol),
                 JOINT_COLORS[j].stroke_width(2),
             ))?;
             legend.entries.push((label, JOINT_COLORS[j]));
         }
         if with_gear {
             chart.draw_series(LineSeries::new(
-                s.iter().map(|p| (p.t_s, p.gear_deg)),
+                thin(s.iter().map(|p| (p.t_s, p.gear_deg)), tol),
                 GEAR_COLOR.stroke_width(1),
             ))?;
             legend.entries.push(("gear γ (deg)", GEAR_COLOR));
@@ -252,11 +326,17 @@ fn draw_inner(
         .axis_desc_style((FONT, 15))
         .draw()?;
     chart.draw_series(LineSeries::new(
-        s.iter().map(|p| (p.t_s, p.stroke_mm)),
+        thin(
+            s.iter().map(|p| (p.t_s, p.stroke_mm)),
+            (stroke.end - stroke.start) * THIN_FRACTION,
+        ),
         STROKE_COLOR.stroke_width(2),
     ))?;
     chart.draw_secondary_series(LineSeries::new(
-        s.iter().map(|p| (p.t_s, p.depth_mm)),
+        thin(
+            s.iter().map(|p| (p.t_s, p.depth_mm)),
+            (depth.end - depth.start) * THIN_FRACTION,
+        ),
         DEPTH_COLOR.stroke_width(2),
     ))?;
     for &tf in failures {
@@ -277,4 +357,77 @@ fn draw_inner(
     draw_legend(&legend_area, &legend)?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::thin;
+    use proptest::prelude::*;
+
+    /// The polyline's value at `x` (linear between its vertices; at a repeated `x`, the
+    /// nearer of the two values).
+    fn at(line: &[(f64, f64)], x: f64, y: f64) -> f64 {
+        line.windows(2)
+            .filter(|w| w[0].0 <= x && x <= w[1].0)
+            .map(|w| {
+                if w[1].0 == w[0].0 {
+                    if (w[0].1 - y).abs() < (w[1].1 - y).abs() {
+                        w[0].1
+                    } else {
+                        w[1].1
+                    }
+                } else {
+                    w[0].1 + (w[1].1 - w[0].1) * (x - w[0].0) / (w[1].0 - w[0].0)
+                }
+            })
+            .min_by(|a, b| (a - y).abs().total_cmp(&(b - y).abs()))
+            .unwrap_or(line[0].1)
+    }
+
+    proptest! {
+        /// Every point is within `tol` of the thinned line, which keeps the ends and
+        /// never adds an `x`.
+        #[test]
+        fn thinned_lines_stay_within_tolerance(
+            steps in proptest::collection::vec((0.001f64..0.02, -3.0f64..3.0, 0u8..4), 1..300),
+            tol in 0.01f64..1.0,
+        ) {
+            let mut pts = Vec::new();
+            let (mut x, mut y) = (0.0, 0.0);
+            for (dx, dy, kind) in steps {
+                x += dx;
+                // Flat stretches, ramps and jumps.
+                y = match kind { 0 => y, 1 => y + dy * 0.1, 2 => y + dy, _ => dy };
+                pts.push((x, y));
+            }
+            let line = thin(pts.iter().copied(), tol);
+            prop_assert_eq!(line.first(), pts.first());
+            prop_assert_eq!(line.last(), pts.last());
+            for &(x, y) in &pts {
+                let off = (at(&line, x, y) - y).abs();
+                prop_assert!(off <= tol * (1.0 + 1e-9) + 1e-12, "{x}: {y} is {off} off (tol {tol})");
+            }
+            prop_assert!(line.windows(2).all(|w| w[0].0 <= w[1].0));
+            prop_assert!(line.iter().all(|p| pts.iter().any(|q| q.0 == p.0)));
+        }
+    }
+
+    #[test]
+    fn flat_and_straight_stretches_become_one_segment() {
+        let flat: Vec<_> = (0..100)
+            .map(|i| (f64::from(i), 5.0 + 0.01 * f64::from(i % 2)))
+            .collect();
+        assert_eq!(thin(flat.iter().copied(), 0.1).len(), 2);
+        let ramp: Vec<_> = (0..100)
+            .map(|i| (f64::from(i), 2.0 * f64::from(i)))
+            .collect();
+        assert_eq!(thin(ramp.iter().copied(), 0.1), [(0.0, 0.0), (99.0, 198.0)]);
+        // A corner is kept.
+        let corner: Vec<_> = (0..100)
+            .map(|i| (f64::from(i), f64::from(i.max(50))))
+            .collect();
+        assert_eq!(thin(corner.iter().copied(), 0.1).len(), 3);
+        assert!(thin(std::iter::empty(), 0.1).is_empty());
+        assert_eq!(thin([(1.0, f64::NAN), (2.0, 3.0)], 0.1).len(), 2);
+    }
 }
