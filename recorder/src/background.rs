@@ -11,7 +11,7 @@ use crate::plot::Plot;
 use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict, plot_for};
 
 /// Items are handed over in batches of at most this many…
-const BATCH_ITEMS: usize = 1024;
+const BATCH_ITEMS: usize = 256;
 /// …or collected over at most about this long (checked every [`BATCH_CHECK_ITEMS`]),
 /// whichever comes first: in a real-time run a batch never holds more than this of the
 /// recording back from the writer; in virtual time, where 100 ms of recording take a

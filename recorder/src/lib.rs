@@ -256,22 +256,27 @@ fn add_channel<W: std::io::Write>(
     mcap.add_channel(schema_id, topic, message_encoding)
 }
 
-/// The output files of a [`Recording`], created and still empty.
+/// The output files of a [`Recording`], known to be writable.
 struct Opened {
     files: RecordingFiles,
-    candump: BufWriter<File>,
-    mcap: BufWriter<File>,
 }
 
 impl Opened {
     /// Writes what a recording starts with: the MCAP header, the scenario attachment, the
     /// `effector-hil` metadata and the fixed channels, flushed.
     fn start(self, meta: &RecordingMeta) -> Result<Recording, RecordError> {
-        let Opened {
-            files,
-            candump,
-            mcap: mcap_file,
-        } = self;
+        let Opened { files } = self;
+        let create = |path: &Path| {
+            // A new file, not the old one truncated: ext4 writes a file that was truncated
+            // and written again back to disk when it is closed (`auto_da_alloc`).
+            let _ = std::fs::remove_file(path);
+            File::create(path).map_err(|source| RecordError::Create {
+                path: path.to_owned(),
+                source,
+            })
+        };
+        let candump = BufWriter::with_capacity(64 * 1024, create(&files.candump)?);
+        let mcap_file = BufWriter::with_capacity(256 * 1024, create(&files.mcap)?);
         let mcap_err = |source| RecordError::McapWrite {
             path: files.mcap.clone(),
             source,
@@ -403,21 +408,22 @@ impl Recording {
             candump: dir.join(format!("{stem}.candump.log")),
             plot: dir.join(format!("{stem}.svg")),
         };
-        let create = |path: &Path| {
-            // A new file, not the old one truncated: ext4 writes a file that was truncated
-            // and written again back to disk when it is closed (`auto_da_alloc`).
-            let _ = std::fs::remove_file(path);
-            File::create(path).map_err(|source| RecordError::Create {
-                path: path.to_owned(),
-                source,
-            })
-        };
-        Ok(Opened {
-            candump: BufWriter::with_capacity(64 * 1024, create(&files.candump)?),
-            mcap: BufWriter::with_capacity(256 * 1024, create(&files.mcap)?),
-            files,
-        })
+        // Only checked here (the files can be written): replacing them, which frees an
+        // earlier recording's pages, is left to [`Opened::start`] (on the writer's
+        // thread, for a background recording).
+        for path in [&files.candump, &files.mcap] {
+            File::options()
+                .append(true)
+                .create(true)
+                .open(path)
+                .map_err(|source| RecordError::Create {
+                    path: path.clone(),
+                    source,
+                })?;
+        }
+        Ok(Opened { files })
     }
+
     /// The files being written.
     pub fn files(&self) -> &RecordingFiles {
         &self

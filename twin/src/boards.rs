@@ -207,9 +207,10 @@ impl Drive {
         }
     }
 
-    /// Fault events raised or cleared since the last call.
-    pub fn take_events(&mut self) -> impl Iterator<Item = (FaultCode, bool)> + '_ {
-        self.events.drain(..)
+    /// Fault events raised or cleared since the last call (usually none: then nothing is
+    /// allocated).
+    pub fn take_events(&mut self) -> Vec<(FaultCode, bool)> {
+        std::mem::take(&mut self.events)
     }
 
     fn report(&mut self, code: FaultCode) {

@@ -372,7 +372,7 @@ impl Twin {
             let reading = self.reading(b);
             let now = self.now;
             self.drive_mut(b).tick(now, reading, master_alive, &cfg);
-            let events: Vec<_> = self.drive_mut(b).take_events().collect();
+            let events = self.drive_mut(b).take_events();
             for (code, active) in events {
                 self.emit_fault(b, code, active);
             }

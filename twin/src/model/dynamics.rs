@@ -559,11 +559,21 @@ impl Plant {
         let mut kinetic = 0.0;
         let reel = p.roller_r * self.servo.pos;
         let mut thetas = [[0.0; 3]; 3];
+        let mut strokes = [0.0; 3];
         for f in 0..3 {
             let [j2, j3] = self.joints[f];
-            let stroke = self
-                .tendon
-                .stroke_rad(core::f64::consts::FRAC_PI_2 - j2.theta_rad, -j3.theta_rad);
+            // A finger in the previous one's pose (usually all three) has its stroke.
+            let same_pose = |g: usize| {
+                self.joints[g].map(|j| j.theta_rad.to_bits())
+                    == [j2, j3].map(|j| j.theta_rad.to_bits())
+            };
+            let stroke = if f > 0 && same_pose(f - 1) {
+                strokes[f - 1]
+            } else {
+                self.tendon
+                    .stroke_rad(core::f64::consts::FRAC_PI_2 - j2.theta_rad, -j3.theta_rad)
+            };
+            strokes[f] = stroke;
             let stretch = reel - stroke - self.faults.tendon_slack_mm[f];
             if stretch > 0.0 && !self.faults.tendon_broken[f] {
                 tendon_e += 0.5 * p.k_t * stretch * stretch;

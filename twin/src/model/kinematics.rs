@@ -144,10 +144,15 @@ impl FingerKinematics {
 
     /// [`Self::chain_points_mm`] as plain arrays (cheap in unoptimised builds too).
     pub fn chain_points_array_mm(&self, theta_deg: [f64; 3]) -> [[f64; 3]; 4] {
-        let [t1, t2, t3] = theta_deg.map(f64::to_radians);
-        let (s1, c1) = t1.sin_cos();
-        let (s2, c2) = t2.sin_cos();
-        let (s23, c23) = (t2 + t3).sin_cos();
+        self.chain_points_from_trig(theta_deg[0].to_radians().sin_cos(), planar_trig(theta_deg))
+    }
+
+    /// The chain points from (sin, cos) of θ1 and [`planar_trig`] of the angles.
+    fn chain_points_from_trig(
+        &self,
+        (s1, c1): (f64, f64),
+        [s2, c2, s23, c23]: [f64; 4],
+    ) -> [[f64; 3]; 4] {
         let rho2 = self.l2_mm * c2;
         let rho3 = rho2 + self.l3_mm * c23;
         let z2 = self.l1_mm + self.l2_mm * s2;
@@ -287,9 +292,21 @@ impl HandKinematics {
         &self,
         fingers_theta_deg: &[[f64; 3]; 3],
     ) -> [[[f64; 3]; 4]; 3] {
+        // The fingers usually share θ2 and θ3 (one tendon): their sines are taken once.
+        let mut planar: [Option<[f64; 4]>; 3] = [None; 3];
         core::array::from_fn(|k| {
+            let th = fingers_theta_deg[k];
+            let same = |j: usize| {
+                let o = fingers_theta_deg[j];
+                o[1].to_bits() == th[1].to_bits() && o[2].to_bits() == th[2].to_bits()
+            };
+            let trig = match (0..k).find(|&j| same(j)).and_then(|j| planar[j]) {
+                Some(t) => t,
+                None => planar_trig(th),
+            };
+            planar[k] = Some(trig);
             self.finger
-                .chain_points_array_mm(fingers_theta_deg[k])
+                .chain_points_from_trig(th[0].to_radians().sin_cos(), trig)
                 .map(|p| self.mounts[k].to_hand_array(p))
         })
     }
@@ -305,6 +322,15 @@ impl HandKinematics {
                 .map(|p| self.mounts[k].to_hand(p))
         })
     }
+}
+
+/// (sin θ2, cos θ2, sin(θ2+θ3), cos(θ2+θ3)) of a finger's angles in degrees.
+fn planar_trig(theta_deg: [f64; 3]) -> [f64; 4] {
+    let t2 = theta_deg[1].to_radians();
+    let t3 = theta_deg[2].to_radians();
+    let (s2, c2) = t2.sin_cos();
+    let (s23, c23) = (t2 + t3).sin_cos();
+    [s2, c2, s23, c23]
 }
 
 fn mounts(m: &MountConfig) -> [FingerMount; 3] {
