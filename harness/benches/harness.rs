@@ -29,16 +29,24 @@ fn job(name: &str) -> Job {
     }
 }
 
-fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let mut best = f64::INFINITY;
+/// Runs `f` `n` times: (fastest, median) wall time in seconds, and the last result. The
+/// fastest is what the code can do; the median shows what a busy machine makes of it.
+fn timed<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, f64, T) {
+    let mut times = Vec::with_capacity(n);
     let mut last = None;
     for _ in 0..n {
         let t = Instant::now();
         let r = f();
-        best = best.min(t.elapsed().as_secs_f64());
+        times.push(t.elapsed().as_secs_f64());
         last = Some(r);
     }
-    (best, last.expect("n > 0"))
+    times.sort_by(f64::total_cmp);
+    (times[0], times[n / 2], last.expect("n > 0"))
+}
+
+fn best_of<T>(n: usize, f: impl FnMut() -> T) -> (f64, T) {
+    let (best, _, r) = timed(n, f);
+    (best, r)
 }
 
 /// What a run hands its recorder, kept to be replayed into one.
@@ -80,22 +88,29 @@ impl Tape {
 
 fn main() {
     let full = job("full-cycle.yaml");
-    let (wall, report) = best_of(5, || suite::run_in_process(&full, 1, None).expect("runs"));
+    const RUNS: usize = 30;
+    let (wall, median, report) = timed(RUNS, || {
+        suite::run_in_process(&full, 1, None).expect("runs")
+    });
     let sim = report.sim_ns as f64 * 1e-9;
     println!(
-        "full-cycle, in-process, recording off: {sim:.2} s simulated in {:.1} ms = {:.0}× real time",
+        "full-cycle, in-process, recording off: {sim:.2} s simulated in {:.1} ms = {:.0}× real time (median of {RUNS}: {:.1} ms = {:.0}×)",
         wall * 1e3,
-        sim / wall
+        sim / wall,
+        median * 1e3,
+        sim / median
     );
 
     let out = std::env::temp_dir().join(format!("effector-hil-bench-{}", std::process::id()));
-    let (wall_rec, _) = best_of(5, || {
+    let (wall_rec, median_rec, _) = timed(RUNS, || {
         suite::run_in_process(&full, 1, Some(&out)).expect("runs")
     });
     println!(
-        "full-cycle, in-process, recording on:  {sim:.2} s simulated in {:.1} ms = {:.0}× real time",
+        "full-cycle, in-process, recording on:  {sim:.2} s simulated in {:.1} ms = {:.0}× real time (median of {RUNS}: {:.1} ms = {:.0}×)",
         wall_rec * 1e3,
-        sim / wall_rec
+        sim / wall_rec,
+        median_rec * 1e3,
+        sim / median_rec
     );
 
     // The recording's share: the same run's frames, poses and verdicts replayed into a
