@@ -14,9 +14,10 @@
 //! # MCAP channels
 //! The high-rate ones are protobuf ([`proto`]: schemas as `FileDescriptorSet`s in the
 //! file, so Foxglove and `mcap-protobuf-support` decode them with nothing else), the
-//! low-rate ones JSON with JSON Schemas. Chunks are uncompressed: compressing two small
-//! records per CAN frame cost more than the run itself (the `mcap` crate feeds each record
-//! field to the compressor separately); `mcap compress` shrinks a file afterwards.
+//! low-rate ones JSON with JSON Schemas. The file is written by this crate's streaming
+//! writer (`mcap_writer`: one buffer per chunk, indexed and summarized; the `mcap` crate
+//! reads it). Chunks are uncompressed: compressing them (tried with the `mcap` crate's
+//! writer) took longer than the run itself; `mcap compress` shrinks a file afterwards.
 //!
 //! | topic | encoding | schema | written by |
 //! |---|---|---|---|
