@@ -134,9 +134,10 @@ fn check(log: &std::path::Path, scenario_path: &std::path::Path) -> u8 {
             return exit::INVALID;
         }
     };
+    let (outcome, summary) = report.outcome(&scenario);
     println!(
-        "{} {}: {} frames over {:.3} s against scenario `{}`",
-        if report.failed() { "FAIL" } else { "PASS" },
+        "{} {}: {} frames over {:.3} s against scenario `{}`: {summary}",
+        crate::report::label(outcome).trim_end(),
         log.display(),
         report.frames,
         report.span_ns as f64 * 1e-9,
@@ -162,10 +163,10 @@ fn check(log: &std::path::Path, scenario_path: &std::path::Path) -> u8 {
             steps.join(", ")
         );
     }
-    if report.failed() {
-        exit::CHECK_FAILED
-    } else {
+    if outcome.ok() {
         exit::OK
+    } else {
+        exit::CHECK_FAILED
     }
 }
 

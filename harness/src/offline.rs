@@ -4,7 +4,9 @@
 //! Only the frames are needed, so bench logs work too. An MCAP recording of this harness
 //! also holds the step timeline (the step verdicts on `/verdicts`), so step-level check
 //! overrides apply where each step ran; a candump log has none, and the report lists the
-//! steps whose overrides were left out. The steps' own expectations are not re-checked.
+//! steps whose overrides were left out. The steps' own expectations are not re-checked;
+//! the scenario's outcome follows its `expected_failure` as a run's does
+//! ([`OfflineReport::outcome`]).
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +18,7 @@ use twin::time::{DurationNs, TimeNs};
 use crate::checks::{BusCounters, CheckOutcome, Monitor};
 use crate::kin;
 use crate::observe::Observed;
+use crate::runner::Outcome;
 use crate::scenario::model::Scenario;
 use crate::scenario::raw::{Board, FaultCode};
 
@@ -49,6 +52,12 @@ impl OfflineReport {
     /// Whether any check failed.
     pub fn failed(&self) -> bool {
         self.checks.iter().any(CheckOutcome::failed)
+    }
+
+    /// The scenario's outcome on this log: as a run's, from the checks (a negative
+    /// scenario passes when its expected check failed, for the expected signal).
+    pub fn outcome(&self, scenario: &Scenario) -> (Outcome, String) {
+        crate::runner::checks_outcome(scenario, &self.checks)
     }
 }
 

@@ -65,7 +65,8 @@ impl Summary {
     }
 }
 
-fn label(o: Outcome) -> &'static str {
+/// The five-letter verdict a run or an offline check prints.
+pub(crate) fn label(o: Outcome) -> &'static str {
     match o {
         Outcome::Passed => "PASS ",
         Outcome::Failed => "FAIL ",

@@ -651,6 +651,12 @@ fn first_failure(
     aborted.map(|a| ("step".into(), Some(a.to_string())))
 }
 
+/// The scenario's outcome from its whole-run checks alone (no steps ran), as for a log
+/// checked offline: a negative scenario passes when its expected check failed.
+pub fn checks_outcome(scenario: &Scenario, checks: &[CheckOutcome]) -> (Outcome, String) {
+    verdict(scenario, checks, &[], false, None)
+}
+
 fn verdict(
     scenario: &Scenario,
     checks: &[CheckOutcome],

@@ -164,6 +164,14 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
                     assert_eq!(a.signal, b.signal, "{name}.{ext}");
                 }
             }
+            // The scenario's outcome on the log is the run's on its bus checks (the
+            // ground truth is not in a log).
+            let bus: Vec<_> = live.checks.iter().filter(|c| !c.truth).cloned().collect();
+            assert_eq!(
+                offline.outcome(&job.scenario).0,
+                harness::runner::checks_outcome(&job.scenario, &bus).0,
+                "{name}.{ext}"
+            );
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
