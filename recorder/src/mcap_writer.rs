@@ -119,6 +119,10 @@ fn widen(bounds: &mut Option<(u64, u64)>, t: u64) {
 /// has no summary (still readable linearly up to the last [`McapWriter::flush`]).
 pub(crate) struct McapWriter<W: Write> {
     out: W,
+    /// A write to `out` failed: nothing more is written, so the file stays what it was up
+    /// to the last complete record written (readable linearly, as after a crash), rather
+    /// than going on at offsets that no longer match it.
+    broken: bool,
     /// Bytes written to `out` so far: the offset of the next record.
     offset: u64,
     /// CRC-32 of every byte written so far: the data section's, at data end.
@@ -150,6 +154,7 @@ impl<W: Write> McapWriter<W> {
     pub(crate) fn new(out: W, profile: &str, library: &str, chunk_size: usize) -> io::Result<Self> {
         let mut w = Self {
             out,
+            broken: false,
             offset: 0,
             data_crc: crc32fast::Hasher::new(),
             chunk: Chunk::default(),
@@ -180,8 +185,22 @@ impl<W: Write> McapWriter<W> {
         Ok(w)
     }
 
+    /// An error if an earlier write failed.
+    fn intact(&self) -> io::Result<()> {
+        if self.broken {
+            return Err(io::Error::other(
+                "an earlier write to this file failed; nothing after it was written",
+            ));
+        }
+        Ok(())
+    }
+
     fn write_out(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.out.write_all(bytes)?;
+        self.intact()?;
+        if let Err(e) = self.out.write_all(bytes) {
+            self.broken = true;
+            return Err(e);
+        }
         self.data_crc.update(bytes);
         self.offset += bytes.len() as u64;
         Ok(())
@@ -263,6 +282,7 @@ impl<W: Write> McapWriter<W> {
         log_time: u64,
         encode: impl FnOnce(&mut Vec<u8>),
     ) -> io::Result<()> {
+        self.intact()?;
         if self.chunk.records.len() > self.chunk_size {
             self.finish_chunk()?;
         }
@@ -363,6 +383,9 @@ impl<W: Write> McapWriter<W> {
         let written = self.write_scratch().and_then(|()| self.write_out(&records));
         self.chunk.records = records;
         self.chunk.records.clear();
+        if written.is_err() {
+            self.chunk.index.values_mut().for_each(Vec::clear);
+        }
         written?;
         let chunk_length = self.offset - chunk_start;
 
@@ -408,6 +431,7 @@ impl<W: Write> McapWriter<W> {
 
     /// Closes the open chunk and flushes `out`: everything so far reaches the file.
     pub(crate) fn flush(&mut self) -> io::Result<()> {
+        self.intact()?;
         self.finish_chunk()?;
         self.out.flush()
     }
@@ -415,6 +439,7 @@ impl<W: Write> McapWriter<W> {
     /// Closes the open chunk, writes data end, the summary, the footer and the closing
     /// magic, and flushes `out`.
     pub(crate) fn finish(mut self) -> io::Result<W> {
+        self.intact()?;
         self.finish_chunk()?;
         self.scratch.clear();
         let data_crc = self.data_crc.clone().finalize();
@@ -609,6 +634,59 @@ mod tests {
             crc32fast::hash(&bytes[summary_start..end])
         );
         assert!(bytes.ends_with(MAGIC));
+    }
+
+    /// A sink that takes `room` bytes, then fails every write.
+    struct Full {
+        bytes: Vec<u8>,
+        room: usize,
+    }
+    impl Write for Full {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            if self.bytes.len() >= self.room {
+                return Err(io::Error::new(io::ErrorKind::StorageFull, "disk full"));
+            }
+            let n = buf.len().min(self.room - self.bytes.len());
+            self.bytes.extend_from_slice(&buf[..n]);
+            Ok(n)
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn after_a_failed_write_nothing_more_is_written() {
+        let full = Full {
+            bytes: Vec::new(),
+            room: 2000,
+        };
+        let mut w = McapWriter::new(full, "", "test", 200).unwrap();
+        let s = w.add_schema("s", "jsonschema", b"{}").unwrap();
+        let c = w.add_channel(s, "/a", "json").unwrap();
+        let errors: Vec<io::ErrorKind> = (0..200u32)
+            .filter_map(|i| {
+                w.message(c, i, u64::from(i), |b| b.extend_from_slice(&[b'x'; 20]))
+                    .err()
+                    .map(|e| e.kind())
+            })
+            .collect();
+        // The disk filled once; every later chunk was refused without writing.
+        assert_eq!(errors.first(), Some(&io::ErrorKind::StorageFull));
+        assert!(
+            errors[1..].iter().all(|&k| k == io::ErrorKind::Other),
+            "{errors:?}"
+        );
+        let bytes = w.out.bytes.clone();
+        assert!(w.flush().is_err() && w.finish().is_err());
+        // What reached the sink is a file cut short: read up to its last whole chunk.
+        let read: Vec<u32> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map_while(Result::ok)
+            .map(|m| m.sequence)
+            .collect();
+        assert!(read.len() > 10, "{}", read.len());
+        assert_eq!(read, (0..read.len() as u32).collect::<Vec<_>>());
     }
 
     #[test]
