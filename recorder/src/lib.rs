@@ -396,8 +396,9 @@ impl Recording {
         Ok(rec)
     }
 
-    /// Creates the folder and the empty files: the part of [`Recording::create`] that a
-    /// wrong path or missing permission fails.
+    /// Creates the folder and checks the files can be written (creating any that are
+    /// missing): the part of [`Recording::create`] that a wrong path or a missing
+    /// permission fails.
     fn open(dir: &Path, meta: &RecordingMeta) -> Result<Opened, RecordError> {
         std::fs::create_dir_all(dir).map_err(|source| RecordError::Create {
             path: dir.to_owned(),
