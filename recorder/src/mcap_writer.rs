@@ -134,11 +134,10 @@ pub(crate) struct McapWriter<W: Write> {
     scratch: Vec<u8>,
     next_schema_id: u16,
     next_channel_id: u16,
-    // The summary's groups, serialized as they grow, and their record counts.
+    // The summary's groups, serialized as they grow, and their record counts (schemas and
+    // channels are counted by their next IDs).
     schemas: Vec<u8>,
-    schema_count: u16,
     channels: Vec<u8>,
-    channel_count: u32,
     chunk_indexes: Vec<u8>,
     chunk_count: u32,
     attachment_indexes: Vec<u8>,
@@ -163,9 +162,7 @@ impl<W: Write> McapWriter<W> {
             next_schema_id: 1,
             next_channel_id: 1,
             schemas: Vec::new(),
-            schema_count: 0,
             channels: Vec::new(),
-            channel_count: 0,
             chunk_indexes: Vec::new(),
             chunk_count: 0,
             attachment_indexes: Vec::new(),
@@ -244,7 +241,6 @@ impl<W: Write> McapWriter<W> {
             });
         };
         record(&mut self.schemas);
-        self.schema_count += 1;
         self.put_definition(record)?;
         Ok(id)
     }
@@ -268,7 +264,6 @@ impl<W: Write> McapWriter<W> {
             });
         };
         record(&mut self.channels);
-        self.channel_count += 1;
         self.put_definition(record)?;
         Ok(id)
     }
@@ -451,8 +446,9 @@ impl<W: Write> McapWriter<W> {
         let (start_ns, end_ns) = self.message_bounds.unwrap_or((0, 0));
         statistics.record(op::STATISTICS, |b| {
             b.u64(self.channel_message_counts.values().sum());
-            b.u16(self.schema_count);
-            b.u32(self.channel_count);
+            // IDs are handed out from 1, in order.
+            b.u16(self.next_schema_id - 1);
+            b.u32(u32::from(self.next_channel_id - 1));
             b.u32(self.attachment_count);
             b.u32(self.metadata_count);
             b.u32(self.chunk_count);

@@ -293,18 +293,18 @@ impl HandKinematics {
         fingers_theta_deg: &[[f64; 3]; 3],
     ) -> [[[f64; 3]; 4]; 3] {
         // The fingers usually share θ2 and θ3 (one tendon): their sines are taken once.
-        let mut planar: [Option<[f64; 4]>; 3] = [None; 3];
+        let mut planar = [[0.0; 4]; 3];
         core::array::from_fn(|k| {
             let th = fingers_theta_deg[k];
             let same = |j: usize| {
                 let o = fingers_theta_deg[j];
                 o[1].to_bits() == th[1].to_bits() && o[2].to_bits() == th[2].to_bits()
             };
-            let trig = match (0..k).find(|&j| same(j)).and_then(|j| planar[j]) {
-                Some(t) => t,
+            planar[k] = match (0..k).find(|&j| same(j)) {
+                Some(j) => planar[j],
                 None => planar_trig(th),
             };
-            planar[k] = Some(trig);
+            let trig = planar[k];
             self.finger
                 .chain_points_from_trig(th[0].to_radians().sin_cos(), trig)
                 .map(|p| self.mounts[k].to_hand_array(p))
