@@ -7,15 +7,16 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use can_protocol::{CanFrame, decode};
-use harness::checks::Monitor;
+use harness::checks::CheckOutcome;
+use harness::frame_path::FramePath;
 use harness::observe::Observed;
 use harness::record::Recorder;
-use harness::runner::{self, Sink};
+use harness::runner::{self, Judged, Sink, StepReport};
 use harness::scenario;
 use harness::suite::{self, Job};
+use hil_time::{DurationNs, TimeNs};
 use transport::inprocess::InProcessBus;
 use transport::{Direction, TimedFrame};
-use twin::time::{DurationNs, TimeNs};
 
 fn scenarios_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
@@ -58,7 +59,8 @@ struct Tape {
 enum Event {
     Frame(TimedFrame),
     Sample(TimeNs, Box<Observed>),
-    Verdict(TimeNs, String, bool, String),
+    Step(TimeNs, StepReport),
+    Check(TimeNs, CheckOutcome),
 }
 
 impl Sink for Tape {
@@ -68,9 +70,11 @@ impl Sink for Tape {
     fn sample(&mut self, t: TimeNs, m: &Observed) {
         self.events.push(Event::Sample(t, Box::new(m.clone())));
     }
-    fn verdict(&mut self, t: TimeNs, check: &str, passed: bool, message: &str) {
-        self.events
-            .push(Event::Verdict(t, check.into(), passed, message.into()));
+    fn verdict(&mut self, t: TimeNs, judged: Judged<'_>) {
+        self.events.push(match judged {
+            Judged::Step(s) => Event::Step(t, s.clone()),
+            Judged::Check(c) => Event::Check(t, c.clone()),
+        });
     }
 }
 
@@ -80,7 +84,8 @@ impl Tape {
             match e {
                 Event::Frame(f) => into.frame(f),
                 Event::Sample(t, m) => into.sample(*t, m),
-                Event::Verdict(t, c, p, m) => into.verdict(*t, c, *p, m),
+                Event::Step(t, s) => into.verdict(*t, Judged::Step(s)),
+                Event::Check(t, c) => into.verdict(*t, Judged::Check(c)),
             }
         }
     }
@@ -92,7 +97,7 @@ fn main() {
     let (wall, median, report) = timed(RUNS, || {
         suite::run_in_process(&full, 1, None).expect("runs")
     });
-    let sim = report.sim_ns as f64 * 1e-9;
+    let sim = report.sim.as_secs_f64();
     println!(
         "full-cycle, in-process, recording off: {sim:.2} s simulated in {:.1} ms = {:.0}× real time (median of {RUNS}: {:.1} ms = {:.0}×)",
         wall * 1e3,
@@ -118,7 +123,7 @@ fn main() {
     let mut tape = Tape::default();
     let twin = twin::Twin::new(twin::Config::default(), 1);
     let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
-    runner::run(&full.scenario, 1, &mut bus, &mut tape).expect("runs");
+    runner::run_twin(&full.scenario, 1, &mut bus, &mut tape).expect("runs");
     let n_frames = tape
         .events
         .iter()
@@ -147,24 +152,19 @@ fn main() {
         .collect();
     let _ = std::fs::remove_dir_all(&out);
 
-    // Decode, update the measured state and run the frame checks, as the runner does.
+    // Decode, update the measured state and run the frame checks: the runner's frame path.
     let reps = 200;
     let checks = &full.scenario.checks;
     let (wall_dec, n) = best_of(3, || {
-        let mut monitor = Monitor::new(DurationNs::from_ms(200));
-        let mut obs = Observed::default();
+        let mut path = FramePath::new(&full.scenario);
         let mut n = 0u64;
         for _ in 0..reps {
             for tf in &frames {
-                let d = decode(&tf.frame);
-                if let Ok(d) = &d {
-                    let _ = obs.update(&d.message);
-                }
-                monitor.on_frame(tf, &d, checks);
+                path.on_frame(tf, checks);
                 n += 1;
             }
         }
-        std::hint::black_box(&monitor);
+        std::hint::black_box(&path);
         n
     });
     println!(

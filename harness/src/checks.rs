@@ -7,21 +7,67 @@ use can_protocol::catalog;
 use can_protocol::codec::{DecodeError, Decoded};
 use can_protocol::e2e::{Freshness, Sequence};
 use embedded_can::Frame;
-use serde::Serialize;
+use hil_time::{DurationNs, TimeNs};
 use transport::{Direction, TimedFrame};
-use twin::time::{DurationNs, TimeNs};
 
 use crate::observe::{FaultEvent, Observed};
 use crate::scenario::model::{Checks, Finger, Joint, Signal};
-use crate::scenario::raw::CheckName;
+use crate::scenario::raw::{Board, CheckName, FaultCode};
+
+/// What a violation is about: a scenario signal, or something the bus showed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Quantity {
+    /// A scenario signal (joint angle, stroke, stroke rate, clearance).
+    Signal(Signal),
+    /// The time between two frames of a cyclic message (its DBC name).
+    Period(&'static str),
+    /// The time since a cyclic message was last seen, at the end of the run.
+    Silence(&'static str),
+    /// A bus-health counter (`unknown_ids`, …) that passed its limit at a frame.
+    BusCounter {
+        /// The counter's name, as in the scenario's `bus_health` keys.
+        counter: &'static str,
+        /// The frame that passed it.
+        frame_id: u32,
+    },
+    /// The bus load over the run.
+    BusLoad,
+    /// Error frames over the run.
+    ErrorFrames,
+    /// A board fault nobody expected.
+    Fault {
+        /// The board.
+        board: Board,
+        /// The fault.
+        code: FaultCode,
+    },
+}
+
+impl std::fmt::Display for Quantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Signal(s) => f.write_str(s.name()),
+            Self::Period(m) => write!(f, "{m} period"),
+            Self::Silence(m) => write!(f, "{m} silence"),
+            Self::BusCounter { counter, frame_id } => {
+                write!(f, "{counter} (frame {frame_id:#05x})")
+            }
+            Self::BusLoad => f.write_str("bus load"),
+            Self::ErrorFrames => f.write_str("error frames"),
+            Self::Fault { board, code } => {
+                write!(f, "{}", format!("{board:?} fault {code:?}").to_lowercase())
+            }
+        }
+    }
+}
 
 /// One violation: when, which signal, what value, against what limit.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Violation {
     /// Time of the run.
     pub t_ns: u64,
     /// The signal or message concerned.
-    pub signal: String,
+    pub signal: Quantity,
     /// Its value.
     pub value: f64,
     /// The limit it broke, in words.
@@ -42,10 +88,10 @@ impl std::fmt::Display for Violation {
 }
 
 /// The verdict of one check over a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CheckOutcome {
     /// Which check.
-    pub check: &'static str,
+    pub check: CheckName,
     /// Checked on the twin's ground truth rather than on the bus.
     pub truth: bool,
     /// Whether it ran (disabled checks are reported as skipped).
@@ -59,7 +105,7 @@ pub struct CheckOutcome {
 impl CheckOutcome {
     fn new(check: CheckName, truth: bool) -> Self {
         Self {
-            check: check.name(),
+            check,
             truth,
             enabled: false,
             violations: 0,
@@ -81,7 +127,7 @@ impl CheckOutcome {
 }
 
 /// Counters of what the bus carried.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BusCounters {
     /// Frames sent by the harness.
     pub tx_frames: u64,
@@ -198,7 +244,10 @@ impl Monitor {
                     let id = tf.frame.raw_id();
                     self.bus_health.violate(|| Violation {
                         t_ns: at,
-                        signal: format!("{name} (frame {id:#05x})"),
+                        signal: Quantity::BusCounter {
+                            counter: name,
+                            frame_id: id,
+                        },
                         value: count as f64,
                         limit: format!("≤ {max}"),
                     });
@@ -224,7 +273,7 @@ impl Monitor {
             if period_ms > max_ms {
                 self.cycle_time.violate(|| Violation {
                     t_ns: at.0,
-                    signal: format!("{} period", spec.name),
+                    signal: Quantity::Period(spec.name),
                     value: period_ms,
                     limit: format!(
                         "≤ {max_ms:.1} ms (GenMsgCycleTime {} ms + {}%)",
@@ -260,7 +309,7 @@ impl Monitor {
             if !s.range_mm.contains(stroke) {
                 self.stroke.violate(|| Violation {
                     t_ns: t.0,
-                    signal: Signal::StrokeMm.name().into(),
+                    signal: Quantity::Signal(Signal::StrokeMm),
                     value: stroke,
                     limit: format!("[{}, {}] mm", s.range_mm.lo, s.range_mm.hi),
                 });
@@ -268,7 +317,7 @@ impl Monitor {
                 let v = measured.servo.speed;
                 self.stroke.violate(|| Violation {
                     t_ns: t.0,
-                    signal: Signal::ServoSpeedMmS.name().into(),
+                    signal: Quantity::Signal(Signal::ServoSpeedMmS),
                     value: v,
                     limit: format!("|rate| ≤ {} mm/s", s.max_rate_mm_s),
                 });
@@ -301,7 +350,10 @@ impl Monitor {
         if ev.active && !allowed {
             self.faults.violate(|| Violation {
                 t_ns: t.0,
-                signal: format!("{:?} fault {:?}", ev.board, ev.code).to_lowercase(),
+                signal: Quantity::Fault {
+                    board: ev.board,
+                    code: ev.code,
+                },
                 value: 1.0,
                 limit: "not expected by the scenario".into(),
             });
@@ -330,7 +382,7 @@ impl Monitor {
                 if silent_ms > max_ms {
                     self.cycle_time.violate(|| Violation {
                         t_ns: end.0,
-                        signal: format!("{} silence", spec.name),
+                        signal: Quantity::Silence(spec.name),
                         value: silent_ms,
                         limit: format!("≤ {max_ms:.1} ms"),
                     });
@@ -345,7 +397,7 @@ impl Monitor {
             if load_pct > bus.max_load_pct {
                 self.bus_health.violate(|| Violation {
                     t_ns: end.0,
-                    signal: "bus load".into(),
+                    signal: Quantity::BusLoad,
                     value: load_pct,
                     limit: format!("≤ {}%", bus.max_load_pct),
                 });
@@ -353,7 +405,7 @@ impl Monitor {
             if error_frames > u64::from(bus.max_error_frames) {
                 self.bus_health.violate(|| Violation {
                     t_ns: end.0,
-                    signal: "error frames".into(),
+                    signal: Quantity::ErrorFrames,
                     value: error_frames as f64,
                     limit: format!("≤ {}", bus.max_error_frames),
                 });
@@ -384,12 +436,12 @@ fn joint_limits(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
                 continue;
             }
             let r = jl.range(finger, joint);
-            let v = obs.get(Signal::Theta { finger, joint });
+            let signal = Signal::Theta { finger, joint };
+            let v = obs.get(signal);
             if v < r.lo - jl.tolerance_deg || v > r.hi + jl.tolerance_deg {
-                let signal = Signal::Theta { finger, joint }.name();
                 out.violate(|| Violation {
                     t_ns: t.0,
-                    signal: signal.into(),
+                    signal: Quantity::Signal(signal),
                     value: v,
                     limit: format!("[{}, {}]° ± {}°", r.lo, r.hi, jl.tolerance_deg),
                 });
@@ -405,7 +457,7 @@ fn interference(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
         let v = obs.finger_clearance_mm;
         out.violate(|| Violation {
             t_ns: t.0,
-            signal: Signal::FingerClearanceMm.name().into(),
+            signal: Quantity::Signal(Signal::FingerClearanceMm),
             value: v,
             limit: format!("≥ {} mm", i.min_finger_clearance_mm),
         });
@@ -413,7 +465,7 @@ fn interference(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
         let v = obs.carcass_clearance_mm;
         out.violate(|| Violation {
             t_ns: t.0,
-            signal: Signal::CarcassClearanceMm.name().into(),
+            signal: Quantity::Signal(Signal::CarcassClearanceMm),
             value: v,
             limit: format!("≥ {} mm", i.min_carcass_clearance_mm),
         });

@@ -14,6 +14,7 @@ use std::path::PathBuf;
 use can_protocol::{CanFrame, catalog};
 use embedded_can::Frame;
 
+use crate::cli::CliError;
 use crate::exit;
 
 /// Arguments of `harness compare-log`.
@@ -92,14 +93,11 @@ fn show(k: &Key) -> String {
 }
 
 /// Compares and prints one line per log; the exit code.
-pub fn main(args: &CompareArgs) -> u8 {
-    let bus: Vec<CanFrame> = match recorder::read_candump(&args.bus_log) {
-        Ok(v) => v.into_iter().map(|(_, _, f)| f).collect(),
-        Err(e) => {
-            eprintln!("error: {e}");
-            return exit::INVALID;
-        }
-    };
+pub fn main(args: &CompareArgs) -> Result<u8, CliError> {
+    let bus: Vec<CanFrame> = recorder::read_candump(&args.bus_log)?
+        .into_iter()
+        .map(|(_, _, f)| f)
+        .collect();
     let (bus_tx, bus_rx) = (split(&bus, true), split(&bus, false));
     println!(
         "bus log {}: {} frames ({} from the harness's IDs, {} others)",
@@ -110,13 +108,10 @@ pub fn main(args: &CompareArgs) -> u8 {
     );
     let mut bad = 0;
     for path in &args.logs {
-        let mine: Vec<CanFrame> = match recorder::read_candump(path) {
-            Ok(v) => v.into_iter().map(|(_, _, f)| f).collect(),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return exit::INVALID;
-            }
-        };
+        let mine: Vec<CanFrame> = recorder::read_candump(path)?
+            .into_iter()
+            .map(|(_, _, f)| f)
+            .collect();
         let (tx, rx) = (split(&mine, true), split(&mine, false));
         let name = path.file_name().map_or_else(
             || path.display().to_string(),
@@ -162,11 +157,11 @@ pub fn main(args: &CompareArgs) -> u8 {
         args.logs.len() - bad,
         args.logs.len()
     );
-    if bad > 0 {
+    Ok(if bad > 0 {
         exit::CHECK_FAILED
     } else {
         exit::OK
-    }
+    })
 }
 
 #[cfg(test)]
@@ -215,14 +210,8 @@ fn parse_hex(s: &str) -> Result<u32, String> {
 }
 
 /// Prints each frame of a candump log decoded: `t_s ID Name Signal=value …`, or why not.
-pub fn decode_log(args: &DecodeArgs) -> u8 {
-    let frames = match recorder::read_candump(&args.log) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return exit::INVALID;
-        }
-    };
+pub fn decode_log(args: &DecodeArgs) -> Result<u8, CliError> {
+    let frames = recorder::read_candump(&args.log)?;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     for (t, _, f) in frames
         .iter()
@@ -245,16 +234,16 @@ pub fn decode_log(args: &DecodeArgs) -> u8 {
         };
         // A closed pipe (`… | head`) ends the listing quietly instead of panicking.
         if writeln!(out, "{:.6} {:03X} {text}", *t as f64 * 1e-9, f.raw_id()).is_err() {
-            return exit::OK;
+            return Ok(exit::OK);
         }
     }
     let _ = out.flush();
-    exit::OK
+    Ok(exit::OK)
 }
 
 /// Prints `ID#DATA` for `cansend` with a valid counter and CRC over arbitrary data: for
 /// sending commands that are well-formed on the wire but out of range.
-pub fn seal(args: &SealArgs) -> u8 {
+pub fn seal(args: &SealArgs) -> Result<u8, CliError> {
     let bytes: Vec<u8> = (0..args.data.len() / 2)
         .filter_map(|i| u8::from_str_radix(args.data.get(2 * i..2 * i + 2)?, 16).ok())
         .collect();
@@ -262,11 +251,12 @@ pub fn seal(args: &SealArgs) -> u8 {
         u16::try_from(args.id),
         <[u8; 8]>::try_from(bytes.as_slice()),
     ) else {
-        eprintln!("error: need an 11-bit ID and 8 data bytes (16 hex digits)");
-        return exit::INVALID;
+        return Err(CliError::Usage(
+            "need an 11-bit ID and 8 data bytes (16 hex digits)".into(),
+        ));
     };
     can_protocol::e2e::seal(id, &mut data, args.counter);
     let hex: String = data.iter().map(|b| format!("{b:02X}")).collect();
     println!("{id:03X}#{hex}");
-    exit::OK
+    Ok(exit::OK)
 }

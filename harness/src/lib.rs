@@ -15,6 +15,7 @@ pub mod checks;
 pub mod cli;
 pub mod compare;
 pub mod exit;
+pub mod frame_path;
 pub mod kin;
 pub mod observe;
 pub mod offline;

@@ -34,6 +34,18 @@ pub mod state {
     pub const FAULT: u8 = 3;
     /// Emergency-stopped.
     pub const ESTOP: u8 = 4;
+
+    /// The DBC's name of a state, lower case, for reports.
+    pub fn name(s: u8) -> &'static str {
+        match s {
+            BOOT => "boot",
+            DISABLED => "disabled",
+            ENABLED => "enabled",
+            FAULT => "fault",
+            ESTOP => "estop",
+            _ => "unknown",
+        }
+    }
 }
 
 /// A fault event seen on the bus.

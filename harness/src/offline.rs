@@ -10,17 +10,15 @@
 
 use std::path::{Path, PathBuf};
 
-use can_protocol::{CanFrame, catalog, decode};
+use can_protocol::{CanFrame, catalog};
 use embedded_can::Frame;
+use hil_time::TimeNs;
 use transport::{Direction, TimedFrame};
-use twin::time::{DurationNs, TimeNs};
 
-use crate::checks::{BusCounters, CheckOutcome, Monitor};
-use crate::kin;
-use crate::observe::Observed;
+use crate::checks::{BusCounters, CheckOutcome};
+use crate::frame_path::FramePath;
 use crate::runner::Outcome;
-use crate::scenario::model::Scenario;
-use crate::scenario::raw::{Board, FaultCode};
+use crate::scenario::model::{Checks, Scenario};
 
 /// Why a log could not be checked.
 #[derive(Debug, thiserror::Error)]
@@ -42,8 +40,8 @@ pub struct OfflineReport {
     pub counters: BusCounters,
     /// Frames read.
     pub frames: usize,
-    /// Time span of the log.
-    pub span_ns: u64,
+    /// Time span of the log (up to the harness's stop).
+    pub span: hil_time::DurationNs,
     /// Steps whose check overrides were not applied (index, kind).
     pub overrides_skipped: Vec<(usize, &'static str)>,
 }
@@ -91,15 +89,11 @@ pub fn check_log(path: &Path, scenario: &Scenario) -> Result<OfflineReport, Offl
 /// When each step ended (time, step index), in time order.
 type Timeline = Vec<(u64, usize)>;
 
-/// When each step ended, from the runner's step verdicts (`step N kind`), in time order.
+/// When each step ended, from the runner's step verdicts, in time order.
 fn step_timeline(verdicts: &[recorder::Verdict]) -> Timeline {
-    let mut ends: Vec<(u64, usize)> = verdicts
+    let mut ends: Timeline = verdicts
         .iter()
-        .filter_map(|v| {
-            let mut words = v.check.split_whitespace();
-            (words.next() == Some("step")).then_some(())?;
-            Some((v.t_ns, words.next()?.parse().ok()?))
-        })
+        .filter_map(|v| Some((v.t_ns, v.subject.step_index()?)))
         .collect();
     ends.sort_unstable();
     ends
@@ -119,84 +113,42 @@ fn direction(frame: &CanFrame) -> Direction {
     }
 }
 
-/// An emergency stop, or a disable of every drive.
-fn stops_the_machine(m: &can_protocol::messages::Messages) -> bool {
-    match m.name() {
-        "EStop" => m.signal("Active") == Some(1.0),
-        "DriveControl" => {
-            m.signal("Request") == Some(2.0)
-                && ["Servo", "Gear", "Stage"]
-                    .iter()
-                    .all(|s| m.signal(s) == Some(1.0))
-        }
-        _ => false,
-    }
-}
-
 /// Re-runs the checks on timestamped frames. With a `timeline` (step index and the time it
 /// ended, on the frames' clock) each frame is checked with the checks of the step it fell
-/// in; without one, with the whole-run checks.
+/// in; without one, with the whole-run checks. Frames with the same timestamp are one
+/// tick; the checks cover the log until the harness stopped the machine, as in a run.
 pub fn check_frames(
     frames: &[(u64, CanFrame)],
     scenario: &Scenario,
     timeline: Option<&[(u64, usize)]>,
 ) -> OfflineReport {
     let t0 = frames.first().map_or(0, |f| f.0);
-    let checks_at = |t: u64| {
+    let checks_at = |t: u64| -> &Checks {
         timeline
             .and_then(|tl| tl.iter().find(|(end, _)| *end >= t))
             .and_then(|(_, i)| scenario.steps.get(*i))
             .map_or(&scenario.checks, |s| &s.checks)
     };
-    let geometry = kin::default_geometry();
-    let mut monitor = Monitor::new(DurationNs::from_ms(200));
-    let mut measured = Observed {
-        tension_n: f64::NAN,
-        ..Observed::default()
-    };
-    let mut expected = crate::runner::expected_fault_codes(scenario);
-    let mut last_pose = ([[f64::NAN; 3]; 3], f64::NAN);
-    let mut i = 0;
+    let mut path = FramePath::new(scenario);
     let mut end = TimeNs(frames.last().map_or(0, |f| f.0) - t0);
-    // As in a live run, the checks cover the run until the harness stops the machine (an
-    // emergency stop or the final disable); what the springs do after that is the safe state.
-    let mut stopped = false;
-    while i < frames.len() && !stopped {
-        let t = frames[i].0;
+    for tick in frames.chunk_by(|a, b| a.0 == b.0) {
+        let t = tick[0].0;
         let checks = checks_at(t);
-        while i < frames.len() && frames[i].0 == t {
+        for &(_, frame) in tick {
             let tf = TimedFrame {
                 at: TimeNs(t - t0),
-                dir: direction(&frames[i].1),
-                frame: frames[i].1,
+                dir: direction(&frame),
+                frame,
             };
-            let decoded = decode(&tf.frame);
-            monitor.on_frame(&tf, &decoded, checks);
-            if let Ok(d) = &decoded {
-                if tf.dir == Direction::Tx && stops_the_machine(&d.message) {
-                    expected.extend(
-                        [Board::Servo, Board::Gear, Board::Stage].map(|b| (b, FaultCode::EStop)),
-                    );
-                    stopped = true;
-                    end = tf.at;
-                }
-                if tf.dir == Direction::Rx
-                    && let Some(ev) = measured.update(&d.message)
-                {
-                    let ok = expected.iter().any(|&(b, c)| b == ev.board && c == ev.code);
-                    monitor.on_fault(tf.at, ev, ok, checks);
-                }
-            }
-            i += 1;
+            path.on_frame(&tf, checks);
         }
-        let pose = (measured.theta_deg, measured.stage.position);
-        if pose != last_pose {
-            kin::update_clearances(&geometry, &mut measured);
-            last_pose = pose;
+        path.end_tick(TimeNs(t - t0), None, checks);
+        if let Some(stop) = path.stopped_at() {
+            end = stop;
+            break;
         }
-        monitor.on_sample(TimeNs(t - t0), &measured, None, checks);
     }
-    let (checks, counters) = monitor.finish(end, &scenario.checks, 0);
+    let (checks, counters) = path.finish(end, &scenario.checks, 0);
     let overrides_skipped = match timeline {
         Some(_) => Vec::new(),
         None => scenario
@@ -210,7 +162,7 @@ pub fn check_frames(
         checks,
         counters,
         frames: frames.len(),
-        span_ns: end.0,
+        span: end.since_start(),
         overrides_skipped,
     }
 }

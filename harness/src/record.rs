@@ -4,13 +4,13 @@
 
 use std::path::Path;
 
-use recorder::{BackgroundRecording, Pose, RecordingFiles, RecordingMeta, Verdict};
+use hil_time::TimeNs;
+use recorder::{BackgroundRecording, Pose, RecordingFiles, RecordingMeta, Subject, Verdict};
 use transport::{Direction, TimedFrame};
 use twin::model::HandGeometry;
-use twin::time::TimeNs;
 
 use crate::observe::Observed;
-use crate::runner::Sink;
+use crate::runner::{Judged, Sink};
 use crate::suite::Job;
 
 /// A [`Sink`] that records. Errors while recording are kept, not fatal to the run: the
@@ -71,12 +71,25 @@ impl Sink for Recorder {
         self.rec.pose(&pose);
     }
 
-    fn verdict(&mut self, t: TimeNs, check: &str, passed: bool, message: &str) {
+    fn verdict(&mut self, t: TimeNs, judged: Judged<'_>) {
+        let (subject, failure) = match judged {
+            Judged::Step(s) => (
+                Subject::Step {
+                    index: s.index,
+                    kind: s.kind.to_string(),
+                },
+                s.failure.clone(),
+            ),
+            Judged::Check(c) => (
+                Subject::Check(c.check.name().to_string()),
+                c.first.as_ref().map(ToString::to_string),
+            ),
+        };
         self.rec.verdict(Verdict {
             t_ns: t.0,
-            check: check.to_string(),
-            passed,
-            message: message.to_string(),
+            subject,
+            passed: failure.is_none(),
+            message: failure.unwrap_or_else(|| "ok".to_string()),
         });
     }
 }

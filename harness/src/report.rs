@@ -65,17 +65,6 @@ impl Summary {
     }
 }
 
-/// The five-letter verdict a run or an offline check prints.
-pub(crate) fn label(o: Outcome) -> &'static str {
-    match o {
-        Outcome::Passed => "PASS ",
-        Outcome::Failed => "FAIL ",
-        Outcome::ExpectedFailure => "XFAIL",
-        Outcome::UnexpectedPass => "XPASS",
-        Outcome::WrongFailure => "FAIL ",
-    }
-}
-
 /// Prints a verdict per scenario and per check, then the summary; returns the totals.
 pub fn print(
     jobs: &[Job],
@@ -88,7 +77,7 @@ pub fn print(
     for (job, r) in jobs.iter().zip(results) {
         match r {
             Ok(rep) => {
-                sim_s += rep.sim_ns as f64 * 1e-9;
+                sim_s += rep.sim.as_secs_f64();
                 if rep.outcome.ok() {
                     s.passed += 1;
                 } else {
@@ -97,9 +86,9 @@ pub fn print(
                 let _ = writeln!(
                     out,
                     "{} {:<28} {:>7.2} s sim  {}",
-                    label(rep.outcome),
+                    rep.outcome.label(),
                     rep.name,
-                    rep.sim_ns as f64 * 1e-9,
+                    rep.sim.as_secs_f64(),
                     rep.summary
                 );
                 // Like a test runner: details only where something failed (or had to).
@@ -112,15 +101,16 @@ pub fn print(
                             let _ = writeln!(
                                 out,
                                 "      {mark} {}{truth}: {} violation(s), first {v}",
-                                c.check, c.violations
+                                c.check.name(),
+                                c.violations
                             );
                         }
                         None => {
-                            let _ = writeln!(out, "      {mark} {}{truth}", c.check);
+                            let _ = writeln!(out, "      {mark} {}{truth}", c.check.name());
                         }
                     }
                 }
-                if let Some(step) = rep.steps.iter().find(|s| s.failure.is_some()) {
+                if let Some(step) = rep.failed_step() {
                     let _ = writeln!(
                         out,
                         "      ✗ step {} `{}` (line {}): {}",

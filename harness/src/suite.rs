@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use hil_time::DurationNs;
 use transport::Transport;
 use transport::inprocess::InProcessBus;
 use twin::Twin;
-use twin::time::DurationNs;
 
 use crate::runner::{self, NullSink, RunError, ScenarioReport};
 use crate::scenario::Scenario;
@@ -68,19 +68,19 @@ pub fn run_in_process(
     let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
     match out_dir {
         Some(dir) => {
-            let mut rec = crate::record::Recorder::create(dir, job, seed, &bus.describe(), "twin0")
-                .map_err(RunError::Record)?;
-            let report = runner::run(&job.scenario, seed, &mut bus, &mut rec);
+            let mut rec =
+                crate::record::Recorder::create(dir, job, seed, &bus.describe(), "twin0")?;
+            let report = runner::run_twin(&job.scenario, seed, &mut bus, &mut rec);
             // Finish the recording whatever the run did: it is most needed after a failure.
             let files = rec.finish();
             let mut report = report?;
             match files {
                 Ok(f) => report.recording = Some(f.mcap.display().to_string()),
-                Err(e) => return Err(RunError::Record(e)),
+                Err(e) => return Err(e.into()),
             }
             Ok(report)
         }
-        None => runner::run(&job.scenario, seed, &mut bus, &mut NullSink),
+        None => runner::run_twin(&job.scenario, seed, &mut bus, &mut NullSink),
     }
 }
 

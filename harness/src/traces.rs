@@ -94,11 +94,7 @@ fn read(path: &Path) -> Result<Traces, String> {
     // Step i starts when step i-1 ended; step 0 at the first frame.
     let mut ends: Vec<(u64, usize)> = verdicts
         .iter()
-        .filter_map(|v| {
-            let mut w = v.check.split_whitespace();
-            (w.next() == Some("step")).then_some(())?;
-            Some((v.t_ns, w.next()?.parse().ok()?))
-        })
+        .filter_map(|v| Some((v.t_ns, v.subject.step_index()?)))
         .collect();
     ends.sort_unstable_by_key(|e| e.1);
     let first = frames.first().map_or(0, |f| f.0);

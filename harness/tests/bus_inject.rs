@@ -11,10 +11,10 @@ use can_protocol::CanFrame;
 use harness::runner::{self, NullSink, Outcome};
 use harness::scenario;
 use harness::suite::{self, Job};
+use hil_time::{DurationNs, TimeNs};
 use transport::control::ControlSink;
 use transport::inprocess::InProcessBus;
 use transport::{BusStats, TimedFrame, Transport, TransportError};
-use twin::time::{DurationNs, TimeNs};
 
 fn tendon_break() -> Job {
     let path =
@@ -78,16 +78,12 @@ impl Transport for BehindControl {
         let bytes = std::mem::take(&mut *self.wire.lock().unwrap());
         let (tx, injections) = mpsc::channel();
         let mut errors = Vec::new();
-        self.lines += twin::cli::serve::read_control(&bytes[..], &tx, &mut errors);
+        self.lines += twin::injection::read_control(&bytes[..], &tx, &mut errors);
         assert!(errors.is_empty(), "{}", String::from_utf8_lossy(&errors));
-        let twin = self.bus.twin().unwrap();
         for i in injections.try_iter() {
-            twin.inject(&i);
+            self.bus.inject(&i)?;
         }
         self.bus.advance(until, rx)
-    }
-    fn is_virtual(&self) -> bool {
-        true
     }
     fn stats(&self) -> BusStats {
         self.bus.stats()
@@ -120,7 +116,7 @@ fn without_a_twin_the_inject_step_fails_and_says_why() {
         "{why}"
     );
     assert_eq!(
-        bus.bus.twin().unwrap().plant().faults().tendon_broken,
+        bus.bus.twin().plant().faults().tendon_broken,
         [false; 3],
         "nothing reached the twin"
     );
@@ -135,10 +131,7 @@ fn through_a_control_channel_the_verdict_is_the_in_process_one() {
     let mut bus = BehindControl::new(true);
     let report = runner::run(&job.scenario, seed, &mut bus, &mut NullSink).unwrap();
     assert_eq!(bus.lines, 1, "one injection, one line");
-    assert_eq!(
-        bus.bus.twin().unwrap().plant().faults().tendon_broken,
-        [true; 3]
-    );
+    assert_eq!(bus.bus.twin().plant().faults().tendon_broken, [true; 3]);
     assert_eq!(report.outcome, reference.outcome, "{}", report.summary);
     assert_eq!(report.summary, reference.summary);
     let kinds = |r: &runner::ScenarioReport| r.steps.iter().map(|s| s.kind).collect::<Vec<_>>();

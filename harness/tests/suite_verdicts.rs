@@ -43,9 +43,13 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
                     .iter()
                     .find(|c| c.failed())
                     .expect("a failed check");
-                assert_eq!(failed.check, ex.check.name(), "{name}");
+                assert_eq!(failed.check, ex.check, "{name}");
                 if let Some(sig) = ex.signal {
-                    assert_eq!(failed.first.as_ref().unwrap().signal, sig.name(), "{name}");
+                    assert_eq!(
+                        failed.first.as_ref().unwrap().signal,
+                        harness::checks::Quantity::Signal(sig),
+                        "{name}"
+                    );
                 }
                 assert!(
                     report.aborted.is_some(),
@@ -156,7 +160,7 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
                     o.failed(),
                     c.failed(),
                     "{name}.{ext} {}: live {:?} offline {:?}",
-                    c.check,
+                    c.check.name(),
                     c.first,
                     o.first
                 );
@@ -182,7 +186,7 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
 struct AsBench(transport::inprocess::InProcessBus);
 
 impl transport::Transport for AsBench {
-    fn now(&self) -> twin::time::TimeNs {
+    fn now(&self) -> hil_time::TimeNs {
         self.0.now()
     }
     fn send(&mut self, f: &can_protocol::CanFrame) -> Result<(), transport::TransportError> {
@@ -190,13 +194,10 @@ impl transport::Transport for AsBench {
     }
     fn advance(
         &mut self,
-        until: twin::time::TimeNs,
+        until: hil_time::TimeNs,
         rx: &mut Vec<transport::TimedFrame>,
     ) -> Result<(), transport::TransportError> {
         self.0.advance(until, rx)
-    }
-    fn is_virtual(&self) -> bool {
-        false
     }
     fn is_bench(&self) -> bool {
         true
@@ -235,7 +236,7 @@ fn on_a_real_bus_a_target_outside_the_envelope_is_refused_before_it_is_sent() {
     let twin = twin::Twin::new(twin::Config::default(), 1);
     let mut bus = AsBench(transport::inprocess::InProcessBus::new(
         twin,
-        twin::time::DurationNs::from_ms(1),
+        hil_time::DurationNs::from_ms(1),
     ));
     let mut sent = SentGearTargets::default();
     let report = harness::runner::run(&job.scenario, 1, &mut bus, &mut sent).unwrap();
@@ -266,18 +267,17 @@ impl harness::runner::Sink for PanicsLater {
 
 #[test]
 fn a_panic_during_a_run_still_sends_the_emergency_stop() {
-    use transport::Transport;
     let job = jobs()
         .into_iter()
         .find(|j| j.scenario.name == "full-cycle")
         .unwrap();
     let twin = twin::Twin::new(twin::Config::default(), 1);
-    let mut bus = transport::inprocess::InProcessBus::new(twin, twin::time::DurationNs::from_ms(1));
+    let mut bus = transport::inprocess::InProcessBus::new(twin, hil_time::DurationNs::from_ms(1));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         harness::runner::run(&job.scenario, 1, &mut bus, &mut PanicsLater(0))
     }));
     assert!(result.is_err(), "the panic propagates");
-    let twin = bus.twin().unwrap();
+    let twin = bus.twin();
     for b in [
         twin::boards::BoardId::Servo,
         twin::boards::BoardId::Gear,

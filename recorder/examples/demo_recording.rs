@@ -196,7 +196,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if ms == 1500 {
             rec.verdict(&Verdict {
                 t_ns,
-                check: "depth reached".into(),
+                subject: recorder::Subject::Check("depth reached".into()),
                 passed: true,
                 message: "depth 180.0 mm within 3 s".into(),
             })?;
@@ -204,7 +204,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if ms == 2500 {
             rec.verdict(&Verdict {
                 t_ns,
-                check: "stroke rate".into(),
+                subject: recorder::Subject::Check("stroke rate".into()),
                 passed: false,
                 message: "stroke rate 16.2 mm/s exceeds 15 mm/s (synthetic)".into(),
             })?;

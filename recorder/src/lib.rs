@@ -125,13 +125,62 @@ pub struct Pose {
     pub knuckles_mm: [[[f64; 3]; 4]; 3],
 }
 
+/// What a verdict is about: one step of the scenario, or one whole-run check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Subject {
+    /// Step `index` (0-based, as in `steps[3]`) of kind `kind` (`grasp`).
+    Step {
+        /// Index in the scenario's steps.
+        index: usize,
+        /// The step's key in the scenario file.
+        kind: String,
+    },
+    /// A whole-run check, by its name in scenario files (`joint_limits`).
+    Check(String),
+}
+
+impl Subject {
+    /// Reads back what [`Subject`]'s `Display` wrote: `step 3 grasp` or a check name.
+    pub fn parse(text: &str) -> Self {
+        let mut words = text.split(' ');
+        if let (Some("step"), Some(index), Some(kind), None) =
+            (words.next(), words.next(), words.next(), words.next())
+            && let Ok(index) = index.parse()
+        {
+            return Self::Step {
+                index,
+                kind: kind.to_string(),
+            };
+        }
+        Self::Check(text.to_string())
+    }
+
+    /// The step index, for a step's verdict.
+    pub fn step_index(&self) -> Option<usize> {
+        match self {
+            Self::Step { index, .. } => Some(*index),
+            Self::Check(_) => None,
+        }
+    }
+}
+
+/// How a subject is named in the MCAP (`/verdicts` `check`, `/log` `name`).
+impl std::fmt::Display for Subject {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Step { index, kind } => write!(f, "step {index} {kind}"),
+            Self::Check(name) => f.write_str(name),
+        }
+    }
+}
+
 /// The outcome of one check.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Verdict {
     /// When it was decided, ns.
     pub t_ns: u64,
-    /// Name of the check.
-    pub check: String,
+    /// What it is about.
+    pub subject: Subject,
     /// Whether it passed.
     pub passed: bool,
     /// What the check saw.
@@ -535,9 +584,10 @@ impl Recording {
             plot.verdict(v);
         }
         let timestamp = foxglove::Time::from_ns(v.t_ns);
+        let subject = v.subject.to_string();
         let verdict = foxglove::Verdict {
             timestamp,
-            check: &v.check,
+            check: &subject,
             passed: v.passed,
             message: &v.message,
         };
@@ -548,10 +598,10 @@ impl Recording {
             message: format!(
                 "{} {}: {}",
                 if v.passed { "PASS" } else { "FAIL" },
-                v.check,
+                subject,
                 v.message
             ),
-            name: &v.check,
+            name: &subject,
             file: "",
             line: 0,
         };

@@ -111,7 +111,7 @@ pub fn read_mcap_verdicts(path: &Path) -> Result<Vec<crate::Verdict>, RecordErro
         .into_iter()
         .map(|(t_ns, v)| crate::Verdict {
             t_ns,
-            check: v.check,
+            subject: crate::Subject::parse(&v.check),
             passed: v.passed,
             message: v.message,
         })

@@ -96,7 +96,7 @@ fn record(rec: &mut Recording, frames: &[(u64, bool, CanFrame)]) {
 fn synthetic_verdict(t_ns: u64, i: usize, k: usize) -> Verdict {
     Verdict {
         t_ns,
-        check: format!("check {i}.{k}"),
+        subject: recorder::Subject::Check(format!("check {i}.{k}")),
         passed: (i + k) % 2000 == 999,
         message: "synthetic".into(),
     }
@@ -341,7 +341,7 @@ fn verdicts_are_flushed_before_the_next_frame() {
     let back: Vec<String> = read_mcap_verdicts(&path)
         .unwrap()
         .into_iter()
-        .map(|v| v.check)
+        .map(|v| v.subject.to_string())
         .collect();
     assert_eq!(back, ["check 199.0", "check 199.1", "check 199.2"]);
     assert_eq!(read_mcap_frames(&path).unwrap()[..], frames[..200]);

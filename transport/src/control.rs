@@ -1,5 +1,5 @@
 //! The control channel of a twin on a real bus: fault injections as JSON lines, the way
-//! `twin serve --control-stdin` reads them (format: [`twin::cli::serve::control_line`]).
+//! `twin serve --control-stdin` reads them (format: [`twin::injection`]).
 //! A bus with real boards has no such channel: injecting there is an error, never a no-op.
 
 use std::io::Write;
@@ -48,11 +48,11 @@ impl ControlSink {
                 target: target.to_string(),
             });
         };
-        let mut line = twin::cli::serve::control_line(injection);
+        let mut line = twin::injection::control_line(injection);
         line.push('\n');
         sink.write_all(line.as_bytes())
             .and_then(|()| sink.flush())
-            .map_err(|source| TransportError::Io {
+            .map_err(|source| TransportError::Control {
                 context: format!(
                     "sending {} to the twin's control channel on {target} (has the twin exited?)",
                     line.trim_end()
@@ -127,7 +127,7 @@ mod tests {
         let got: Vec<_> = text
             .lines()
             .enumerate()
-            .map(|(n, l)| twin::cli::serve::parse_control_line(n + 1, l).unwrap())
+            .map(|(n, l)| twin::injection::parse_control_line(n + 1, l).unwrap())
             .collect();
         assert_eq!(got, sent.map(Some));
     }
@@ -136,7 +136,7 @@ mod tests {
     fn a_closed_channel_is_an_io_error_naming_the_twin() {
         let mut c = ControlSink::new(Box::new(Broken));
         match c.inject(&twin::Injection::GearStall, "vcan0") {
-            Err(e @ TransportError::Io { .. }) => {
+            Err(e @ TransportError::Control { .. }) => {
                 let msg = e.to_string();
                 assert!(msg.contains("\"gear_stall\""), "{msg}");
                 assert!(msg.contains("control channel on vcan0"), "{msg}");

@@ -1,8 +1,8 @@
 //! The twin in the same process, in deterministic virtual time.
 
 use can_protocol::CanFrame;
+use hil_time::{DurationNs, TimeNs};
 use twin::Twin;
-use twin::time::{DurationNs, TimeNs};
 
 use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
 
@@ -18,6 +18,13 @@ pub struct InProcessBus {
 }
 
 impl InProcessBus {
+    /// The twin on the other end: its physics is the ground truth no sensor on a bench
+    /// shows (true joint angles, tendon tension), for checks that want it. This is the
+    /// in-process target's own interface, not part of [`Transport`]: a real bus has none.
+    pub fn twin(&self) -> &Twin {
+        &self.twin
+    }
+
     /// A bus around `twin`, stepped every `tick` (1 ms matches the firmware's loop).
     pub fn new(twin: Twin, tick: DurationNs) -> Self {
         Self {
@@ -51,10 +58,6 @@ impl Transport for InProcessBus {
         Ok(())
     }
 
-    fn is_virtual(&self) -> bool {
-        true
-    }
-
     fn stats(&self) -> BusStats {
         BusStats::default()
     }
@@ -66,10 +69,6 @@ impl Transport for InProcessBus {
     fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
         self.twin.inject(injection);
         Ok(())
-    }
-
-    fn twin(&mut self) -> Option<&mut Twin> {
-        Some(&mut self.twin)
     }
 }
 

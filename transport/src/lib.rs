@@ -9,13 +9,20 @@
 //!   to a spawned twin's control channel ([`control::ControlSink`]).
 //!
 //! Time is the target's: virtual for the in-process bus, the OS clock for real buses.
+//! What only the in-process twin knows (its physics, the ground truth) is not part of the
+//! trait: [`inprocess::InProcessBus::twin`] gives it to whoever holds that bus.
+//!
+//! # A new transport
+//! One module here: a type that implements [`Transport`] (send, advance time while frames
+//! arrive, stats, describe, inject or [`TransportError::NoTwin`]). The harness's real-time
+//! path takes any `Transport`; only the parsing of its `--bus` address is added there.
 
 pub mod control;
 pub mod inprocess;
 pub mod socketcan;
 
 use can_protocol::CanFrame;
-use twin::time::TimeNs;
+use hil_time::TimeNs;
 
 /// A frame with the time it was seen on the bus.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,26 +47,10 @@ pub enum Direction {
 /// Why a transport failed. Each means the target or the bus, not the device under test.
 #[derive(Debug, thiserror::Error)]
 pub enum TransportError {
-    /// The interface does not exist.
-    #[error("interface {iface} not found: {hint}")]
-    NoInterface {
-        /// Interface name.
-        iface: String,
-        /// What to do.
-        hint: String,
-    },
-    /// The interface exists but is down.
-    #[error("interface {iface} is down: bring it up with `ip link set up {iface}`")]
-    InterfaceDown {
-        /// Interface name.
-        iface: String,
-    },
-    /// The controller went bus-off.
-    #[error("bus-off on {iface}: check termination, bitrate (500 kbit/s) and wiring")]
-    BusOff {
-        /// Interface name.
-        iface: String,
-    },
+    /// The SocketCAN socket failed: no interface, no CAN in the kernel, down, bus-off, or
+    /// another OS error (each says what to do).
+    #[error(transparent)]
+    Socket(#[from] can_socket::Error),
     /// The target stopped answering (or never did).
     #[error(
         "target silent on {iface}: no frame for {silent_ms} ms; is it powered, connected and at 500 kbit/s?"
@@ -79,9 +70,9 @@ pub enum TransportError {
         /// The target (as [`Transport::describe`] names it).
         target: String,
     },
-    /// Any other I/O failure.
+    /// The control channel to a spawned twin failed, or the twin could not be started.
     #[error("{context}: {source}")]
-    Io {
+    Control {
         /// What was being done.
         context: String,
         /// The OS error.
@@ -109,9 +100,6 @@ pub trait Transport {
     /// Lets time pass until `until`, appending every frame received meanwhile.
     fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError>;
 
-    /// Whether time is virtual (the in-process twin) rather than real.
-    fn is_virtual(&self) -> bool;
-
     /// Whether physical boards may be on the other end (a SocketCAN interface that is not
     /// `vcan*`/`vxcan*`): the bench safety envelope and confirmation apply.
     fn is_bench(&self) -> bool {
@@ -128,9 +116,29 @@ pub trait Transport {
     /// directly, a spawned `twin serve` through its control channel. A target without a
     /// twin gives [`TransportError::NoTwin`].
     fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError>;
+}
 
-    /// The in-process twin, when there is one (for ground-truth checks).
-    fn twin(&mut self) -> Option<&mut twin::Twin> {
-        None
+/// A boxed transport is a transport (the real-time path opens one by its `--bus` address).
+impl<T: Transport + ?Sized> Transport for Box<T> {
+    fn now(&self) -> TimeNs {
+        (**self).now()
+    }
+    fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
+        (**self).send(frame)
+    }
+    fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
+        (**self).advance(until, rx)
+    }
+    fn is_bench(&self) -> bool {
+        (**self).is_bench()
+    }
+    fn stats(&self) -> BusStats {
+        (**self).stats()
+    }
+    fn describe(&self) -> String {
+        (**self).describe()
+    }
+    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
+        (**self).inject(injection)
     }
 }

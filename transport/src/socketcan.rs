@@ -7,7 +7,7 @@ use can_socket::{CanBus, Counters, Payload, Received};
 
 /// Keeps a sending thread on one CPU so that `vcan` delivers its frames in order.
 pub use can_socket::PinnedThread;
-use twin::time::TimeNs;
+use hil_time::TimeNs;
 
 use crate::control::ControlSink;
 use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
@@ -31,13 +31,7 @@ pub struct SocketCanBus {
 impl SocketCanBus {
     /// Opens `iface`. Fails with what to do when it is missing, down, or the kernel has no CAN.
     pub fn open(iface: &str) -> Result<Self, TransportError> {
-        let bus = CanBus::open(iface).map_err(|e| match e {
-            can_socket::Error::NoCanSupport => TransportError::NoInterface {
-                iface: iface.to_string(),
-                hint: can_socket::NO_CAN_HINT.into(),
-            },
-            e => map_err(e),
-        })?;
+        let bus = CanBus::open(iface)?;
         Ok(Self {
             bus,
             rx: Vec::with_capacity(256),
@@ -45,11 +39,11 @@ impl SocketCanBus {
         })
     }
 
-    /// Sends fault injections to `sink`: the stdin of the `twin serve --control-stdin`
+    /// Sends fault injections to `control`: the stdin of the `twin serve --control-stdin`
     /// process on this bus (one JSON line per injection, flushed).
     #[must_use]
-    pub fn with_control(mut self, sink: Box<dyn std::io::Write + Send>) -> Self {
-        self.control = ControlSink::new(sink);
+    pub fn with_control(mut self, control: ControlSink) -> Self {
+        self.control = control;
         self
     }
 
@@ -64,23 +58,6 @@ impl SocketCanBus {
     }
 }
 
-/// The transport's view of a socket error.
-pub fn map_err(e: can_socket::Error) -> TransportError {
-    match e {
-        can_socket::Error::NoInterface { iface } => TransportError::NoInterface {
-            hint: can_socket::no_interface_hint(&iface),
-            iface,
-        },
-        can_socket::Error::NoCanSupport => TransportError::NoInterface {
-            iface: "(any)".into(),
-            hint: can_socket::NO_CAN_HINT.into(),
-        },
-        can_socket::Error::InterfaceDown { iface } => TransportError::InterfaceDown { iface },
-        can_socket::Error::BusOff { iface } => TransportError::BusOff { iface },
-        can_socket::Error::Io { context, source } => TransportError::Io { context, source },
-    }
-}
-
 fn to_ns(d: Duration) -> TimeNs {
     TimeNs(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
@@ -91,7 +68,7 @@ impl Transport for SocketCanBus {
     }
 
     fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
-        self.bus.send(frame).map_err(map_err)
+        Ok(self.bus.send(frame)?)
     }
 
     fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
@@ -105,11 +82,7 @@ impl Transport for SocketCanBus {
             }),
             Payload::Error { .. } => None,
         }));
-        result.map_err(map_err)
-    }
-
-    fn is_virtual(&self) -> bool {
-        false
+        Ok(result?)
     }
 
     fn is_bench(&self) -> bool {
@@ -146,11 +119,15 @@ mod tests {
             return;
         }
         match SocketCanBus::open("vcan0") {
-            Err(e @ TransportError::NoInterface { .. }) => {
+            Err(
+                e @ TransportError::Socket(
+                    can_socket::Error::NoCanSupport | can_socket::Error::NoInterface { .. },
+                ),
+            ) => {
                 let msg = e.to_string();
                 assert!(msg.contains("scripts/vcan-vm"), "{msg}");
             }
-            other => panic!("expected NoInterface, got {other:?}"),
+            other => panic!("expected no CAN or no interface, got {other:?}"),
         }
     }
 }

@@ -12,9 +12,9 @@ use std::time::{Duration, Instant};
 
 use can_protocol::CanFrame;
 use can_socket::{CanBus, Payload, Received};
+use hil_time::{DurationNs, TimeNs};
 use transport::socketcan::SocketCanBus;
 use transport::{Transport, TransportError};
-use twin::time::{DurationNs, TimeNs};
 
 const IFACE: &str = "vcan0";
 
@@ -67,7 +67,6 @@ fn frames_go_from_one_socket_to_another_in_order() {
         "timestamp in the future"
     );
     assert_eq!(b.stats().dropped_rx, 0);
-    assert!(!b.is_virtual());
     assert_eq!(b.describe(), IFACE);
 }
 
@@ -126,7 +125,7 @@ fn filters_pass_only_matching_ids() {
 #[test]
 fn missing_interface_says_how_to_create_it() {
     match SocketCanBus::open("vcan7") {
-        Err(e @ TransportError::NoInterface { .. }) => {
+        Err(e @ TransportError::Socket(can_socket::Error::NoInterface { .. })) => {
             let msg = e.to_string();
             assert!(msg.contains("ip link add dev vcan7 type vcan"), "{msg}");
         }
@@ -139,7 +138,7 @@ fn a_down_interface_is_reported_as_down_and_recovers() {
     ip(&["link", "add", "dev", "vcan5", "type", "vcan"]);
     let r = SocketCanBus::open("vcan5");
     assert!(
-        matches!(r, Err(TransportError::InterfaceDown { ref iface }) if iface == "vcan5"),
+        matches!(r, Err(TransportError::Socket(can_socket::Error::InterfaceDown { ref iface })) if iface == "vcan5"),
         "{r:?}"
     );
     ip(&["link", "set", "up", "vcan5"]);
@@ -149,7 +148,12 @@ fn a_down_interface_is_reported_as_down_and_recovers() {
     let r = bus.send(&frame(0x123, &[2]));
     ip(&["link", "delete", "vcan5"]);
     assert!(
-        matches!(r, Err(TransportError::InterfaceDown { .. })),
+        matches!(
+            r,
+            Err(TransportError::Socket(
+                can_socket::Error::InterfaceDown { .. }
+            ))
+        ),
         "{r:?}"
     );
 }
@@ -172,7 +176,7 @@ fn error_frames_are_received_counted_and_bus_off_ends_the_wait() {
     assert_eq!(out.len(), 2, "{out:?}");
     assert_eq!(rx.counters().error_frames, 2);
     assert_eq!(rx.counters().bus_off, 1);
-    let t = transport::socketcan::map_err(r.unwrap_err());
+    let t = TransportError::from(r.unwrap_err());
     assert!(t.to_string().contains("bus-off"), "{t}");
 }
 

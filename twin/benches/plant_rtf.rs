@@ -2,11 +2,11 @@
 //! release cycles: alone, with exact clearances every step, and with tracked clearances;
 //! ns per step and per clearance query.
 
+use hil_time::DurationNs;
 use std::hint::black_box;
 use std::time::Instant;
 use twin::model::geometry::segment_distance_array;
 use twin::model::{ClearanceTracker, DriveInput, HandGeometry, Plant, PlantInputs, TwinConfig};
-use twin::time::DurationNs;
 
 fn drive(target: f64, speed: f64, current: f64) -> DriveInput {
     DriveInput {

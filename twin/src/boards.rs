@@ -18,7 +18,7 @@ use can_protocol::e2e::{Freshness, Sequence};
 use serde::{Deserialize, Serialize};
 
 use crate::model::DriveInput;
-use crate::time::{DurationNs, TimeNs};
+use hil_time::{DurationNs, TimeNs};
 
 /// Firmware timing and thresholds. Values are choices (the paper has no electronics);
 /// each says why.

@@ -16,59 +16,12 @@ use serde::{Deserialize, Serialize};
 use crate::boards::{
     BoardId, BoardState, BoardsConfig, Drive, DriveReading, DriveRequest, FaultCode, in_dbc_range,
 };
+use crate::injection::{Injection, ScheduledFault};
 use crate::model::{self, Plant};
-use crate::time::{DurationNs, TimeNs};
+use hil_time::{DurationNs, TimeNs};
 
 /// Period of the boards' firmware loop (and of the plant's outer step).
 pub const FIRMWARE_TICK: DurationNs = DurationNs::from_ms(1);
-
-/// A fault the twin can be told to show (from a scenario or the configuration).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum Injection {
-    /// The servo's roller jams.
-    ServoStall,
-    /// The tendon gets this much longer (stretch, a slipped anchor).
-    TendonSlack {
-        /// Extra tendon length.
-        extra_mm: f64,
-    },
-    /// The tendon snaps: no tension at any stroke.
-    TendonBreak,
-    /// The gear train jams.
-    GearStall,
-    /// The stage axis jams.
-    StageStall,
-    /// Gaussian noise on every joint-angle reading.
-    SensorNoise {
-        /// Standard deviation.
-        std_deg: f64,
-    },
-    /// A constant offset on one joint-angle reading.
-    SensorOffset {
-        /// `middle`, `left` or `right`.
-        finger: Finger,
-        /// 1, 2 or 3 (θ1, θ2, θ3).
-        joint: u8,
-        /// Offset added to the reading.
-        offset_deg: f64,
-    },
-    /// A board stops sending and stops acting on the bus (power or firmware loss).
-    BoardSilent {
-        /// Which board.
-        board: BoardId,
-    },
-}
-
-/// A fault that starts at a given time of the run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ScheduledFault {
-    /// When it starts, from power-on.
-    pub at_ms: u64,
-    /// What happens.
-    pub fault: Injection,
-}
 
 /// Everything a twin is made from.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

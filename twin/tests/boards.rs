@@ -5,7 +5,7 @@ use can_protocol::codec;
 use can_protocol::e2e::{self, Sequencer};
 use can_protocol::messages::Messages;
 use can_protocol::{CanFrame, decode, encode};
-use twin::time::DurationNs;
+use hil_time::DurationNs;
 use twin::{Config, Injection, Twin};
 
 /// A minimal bus master for tests: heartbeat every 20 ms, commands every 10 ms.

@@ -1,8 +1,8 @@
 //! Dynamics: grasp and release, stops, energy over a 10-minute run, faults, drives,
 //! determinism.
 
+use hil_time::DurationNs;
 use twin::model::{DriveInput, Plant, PlantFaults, PlantInputs, PlantState, TwinConfig};
-use twin::time::DurationNs;
 
 const MS: DurationNs = DurationNs::from_ms(1);
 

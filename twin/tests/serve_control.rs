@@ -4,8 +4,8 @@ use std::sync::mpsc;
 
 use clap::Parser;
 use twin::boards::BoardId;
-use twin::cli::serve::{control_line, parse_control_line, read_control};
 use twin::cli::{Cli, Command};
+use twin::injection::{control_line, parse_control_line, read_control};
 use twin::{Finger, Injection};
 
 #[test]

@@ -3,16 +3,14 @@
 //!
 //! # Control channel
 //! With `--control-stdin`, stdin carries fault injections, one JSON [`Injection`] per line
-//! (serde's snake_case tagging: `"tendon_break"`, `{"tendon_slack":{"extra_mm":1.5}}`,
-//! `{"board_silent":{"board":"gear"}}`; see [`control_line`]). A thread reads them and hands
+//! (the format of [`crate::injection`]). A thread reads them and hands
 //! them to the loop through a channel, which applies each in the tick it arrived in. A
 //! malformed line is reported on stderr (with its line number) and ignored; EOF only means
 //! no more injections. This is how `harness run --bus … --spawn-twin` runs `inject` steps.
 
-use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
 use can_socket::{CanBus, Payload, Received};
@@ -20,8 +18,9 @@ use clap::Args;
 
 use super::CliError;
 use crate::boards::BoardId;
-use crate::time::DurationNs;
+use crate::injection::{control_line, read_control};
 use crate::{Injection, Twin};
+use hil_time::DurationNs;
 
 /// The firmware's loop period.
 const TICK: Duration = Duration::from_millis(1);
@@ -45,87 +44,6 @@ pub struct ServeArgs {
     /// `{"tendon_slack":{"extra_mm":1.5}}`), each applied in the tick it arrives in.
     #[arg(long)]
     pub control_stdin: bool,
-}
-
-/// What a control line must hold, for error messages.
-pub const CONTROL_LINE_FORMAT: &str = "one fault injection as JSON, e.g. \"tendon_break\", {\"tendon_slack\":{\"extra_mm\":1.5}} or {\"board_silent\":{\"board\":\"gear\"}}";
-
-/// A control line that is not an injection.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("control line {line}: {message}; each line must be {CONTROL_LINE_FORMAT}")]
-pub struct ControlLineError {
-    /// 1-based line number on the control channel.
-    pub line: usize,
-    /// What is wrong with it.
-    pub message: String,
-}
-
-/// The control-channel form of `injection`: one line of JSON (without the newline).
-pub fn control_line(injection: &Injection) -> String {
-    // An enum of plain fields always serialises; a non-finite number becomes `null`,
-    // which the twin then rejects with a clear message.
-    serde_json::to_string(injection).unwrap_or_default()
-}
-
-/// Parses line number `line` of the control channel: `Ok(None)` for a blank line.
-pub fn parse_control_line(line: usize, text: &str) -> Result<Option<Injection>, ControlLineError> {
-    let text = text.trim();
-    if text.is_empty() {
-        return Ok(None);
-    }
-    serde_json::from_str(text).map(Some).map_err(|e| {
-        // serde_json counts lines and columns within this one line: keep the column only.
-        let full = e.to_string();
-        let message = match full.rfind(" at line ") {
-            Some(i) if e.line() > 0 => format!("{} (column {})", &full[..i], e.column()),
-            _ => full,
-        };
-        ControlLineError { line, message }
-    })
-}
-
-/// Reads control lines from `input` until EOF (or until `tx`'s receiver is gone), sending
-/// each injection to `tx`; a malformed line is reported on `errors` and skipped. Returns
-/// the number of lines read.
-pub fn read_control(
-    mut input: impl BufRead,
-    tx: &Sender<Injection>,
-    errors: &mut dyn Write,
-) -> usize {
-    let mut buf = Vec::with_capacity(128);
-    let mut line = 0;
-    loop {
-        buf.clear();
-        match input.read_until(b'\n', &mut buf) {
-            Ok(0) => return line,
-            Ok(_) => {}
-            Err(e) => {
-                let _ = writeln!(
-                    errors,
-                    "twin serve: cannot read the control channel after line {line}: {e}; no more injections"
-                );
-                return line;
-            }
-        }
-        line += 1;
-        let parsed = std::str::from_utf8(&buf)
-            .map_err(|e| ControlLineError {
-                line,
-                message: format!("not UTF-8 ({e})"),
-            })
-            .and_then(|text| parse_control_line(line, text));
-        match parsed {
-            Ok(Some(injection)) => {
-                if tx.send(injection).is_err() {
-                    return line;
-                }
-            }
-            Ok(None) => {}
-            Err(e) => {
-                let _ = writeln!(errors, "twin serve: {e} (line ignored)");
-            }
-        }
-    }
 }
 
 /// Starts the thread that reads the control channel from stdin (fd 0, duplicated: the

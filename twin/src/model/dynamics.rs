@@ -36,7 +36,7 @@ use super::config::TwinConfig;
 use super::geometry::{Clearances, HandGeometry};
 use super::kinematics::HandKinematics;
 use super::tendon::TendonModel;
-use crate::time::{DurationNs, TimeNs};
+use hil_time::{DurationNs, TimeNs};
 use serde::Serialize;
 
 /// The command to one drive.

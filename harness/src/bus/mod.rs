@@ -1,0 +1,293 @@
+//! Scenarios on a real bus (`run --bus ADDRESS`): one at a time, in real time, against
+//! whatever answers there — `twin serve` (started per scenario with `--spawn-twin`) or real
+//! boards. The path takes any [`Transport`]: [`BusAddress`] parses `--bus` and opens it.
+
+mod spawned;
+mod watched;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use hil_time::DurationNs;
+use transport::control::ControlSink;
+use transport::socketcan::{PinnedThread, SocketCanBus};
+use transport::{Transport, TransportError};
+
+pub use self::spawned::TwinProcess;
+pub use self::watched::Watched;
+use crate::runner::{self, INTERRUPTED, NullSink, RunError, ScenarioReport, Sink};
+use crate::scenario::model::{Fault, StepKind};
+use crate::suite::Job;
+
+/// Set by the Ctrl-C handler (besides [`INTERRUPTED`]), so that a stop the harness raised
+/// itself for a silent target is not taken for the user's.
+pub static USER_INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Where a real-time run goes: the `--bus` address. A new transport is one variant here
+/// (its address parsed, opened as a [`Transport`]) and one module in `transport`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BusAddress {
+    /// A SocketCAN interface: `vcan0`, `can0`.
+    SocketCan {
+        /// Interface name.
+        iface: String,
+    },
+}
+
+impl std::str::FromStr for BusAddress {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let valid = !s.is_empty()
+            && s.len() < 16
+            && s.bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b"_-.".contains(&b));
+        if valid {
+            Ok(Self::SocketCan { iface: s.into() })
+        } else {
+            Err(format!(
+                "{s:?} is not a SocketCAN interface name (1 to 15 letters, digits, `_`, `-`, `.`; e.g. vcan0, can0)"
+            ))
+        }
+    }
+}
+
+impl std::fmt::Display for BusAddress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::SocketCan { iface } => f.write_str(iface),
+        }
+    }
+}
+
+impl BusAddress {
+    /// Whether physical boards may be listening (not a virtual bus): the harness asks
+    /// before enabling drives there.
+    pub fn may_carry_boards(&self) -> bool {
+        match self {
+            Self::SocketCan { iface } => !iface.starts_with("vcan"),
+        }
+    }
+
+    /// Opens the transport; fault injections go to `control` (a spawned twin's stdin).
+    pub fn open(&self, control: Option<ControlSink>) -> Result<Box<dyn Transport>, TransportError> {
+        match self {
+            Self::SocketCan { iface } => {
+                let mut bus = SocketCanBus::open(iface)?;
+                if let Some(control) = control {
+                    bus = bus.with_control(control);
+                }
+                Ok(Box::new(bus))
+            }
+        }
+    }
+
+    /// The arguments that make `twin serve` answer on this bus.
+    pub(crate) fn serve_args(&self) -> Vec<String> {
+        match self {
+            Self::SocketCan { iface } => vec!["--bus".into(), iface.clone()],
+        }
+    }
+
+    /// Holds the run's thread (the one that sends) on one CPU for the scenario, where the
+    /// bus needs it: vcan keeps a sender's frames in order only within one CPU's backlog
+    /// ([`PinnedThread`]); pinned after the recorder's writer thread is started, so that
+    /// the writer stays free to run on the other CPUs. Best effort: a thread that cannot
+    /// be pinned runs unpinned, with a warning.
+    fn pin_sender(&self) -> Option<PinnedThread> {
+        match self {
+            Self::SocketCan { .. } => PinnedThread::here()
+                .map_err(|e| eprintln!("warning: {e}; frames on vcan may arrive out of order"))
+                .ok(),
+        }
+    }
+}
+
+/// How a real-bus run is set up.
+#[derive(Debug, Clone)]
+pub struct BusOptions {
+    /// Where the target is.
+    pub bus: BusAddress,
+    /// Start `twin serve` (found next to this binary) for each scenario, stop it after.
+    pub spawn_twin: Option<PathBuf>,
+    /// The spawned twin's configuration file.
+    pub twin_config: Option<PathBuf>,
+    /// The target counts as silent after this long without a frame.
+    pub silence: Duration,
+    /// How long to wait for the target's first frame before a scenario starts.
+    pub first_frame: Duration,
+}
+
+/// Why a scenario is not run on a real bus, if it is not. With a spawned twin
+/// (`--spawn-twin`) every scenario runs: its injections go to the twin's control channel.
+/// Without one (real boards, or a twin started by someone else) scenarios that inject a
+/// twin fault are skipped.
+pub fn skip_reason(job: &Job, twin_spawned: bool) -> Option<String> {
+    if twin_spawned {
+        return None;
+    }
+    job.scenario.steps.iter().find_map(|s| match s.kind {
+        // The harness stops its own heartbeat: that works on any bus.
+        StepKind::Inject {
+            fault: Fault::HeartbeatStop,
+        } => None,
+        StepKind::Inject { .. } => Some(format!(
+            "skipped: needs a twin (fault injection, `inject` at line {}): run with --spawn-twin or in-process",
+            s.line
+        )),
+        _ => None,
+    })
+}
+
+/// The `twin` binary next to the running `harness` binary.
+pub fn twin_next_to_me() -> Result<PathBuf, String> {
+    let exe =
+        std::env::current_exe().map_err(|e| format!("cannot find the harness binary: {e}"))?;
+    let twin = exe.with_file_name("twin");
+    if twin.is_file() {
+        Ok(twin)
+    } else {
+        Err(format!(
+            "--spawn-twin: no `twin` binary at {} (build it: cargo build -p twin, same profile)",
+            twin.display()
+        ))
+    }
+}
+
+/// Waits up to `limit` for any frame from the target.
+fn wait_for_target(bus: &mut dyn Transport, limit: Duration) -> Result<(), TransportError> {
+    let give_up = bus.now() + DurationNs(u64::try_from(limit.as_nanos()).unwrap_or(u64::MAX));
+    let mut rx = Vec::new();
+    while bus.now() < give_up {
+        let step = (bus.now() + DurationNs::from_ms(10)).min(give_up);
+        bus.advance(step, &mut rx)?;
+        if !rx.is_empty() {
+            return Ok(());
+        }
+    }
+    Err(TransportError::TargetSilent {
+        iface: bus.describe(),
+        silent_ms: u64::try_from(limit.as_millis()).unwrap_or(u64::MAX),
+    })
+}
+
+/// Runs one scenario on the bus: (starts the twin,) waits for the target, runs, records.
+pub fn run_on_bus(
+    job: &Job,
+    seed: u64,
+    out_dir: Option<&Path>,
+    opts: &BusOptions,
+) -> Result<ScenarioReport, RunError> {
+    let mut twin = match &opts.spawn_twin {
+        Some(path) => Some(TwinProcess::spawn(
+            path,
+            &opts.bus,
+            seed,
+            opts.twin_config.as_deref(),
+        )?),
+        None => None,
+    };
+    let control = twin.as_mut().and_then(TwinProcess::take_control);
+    let mut bus = opts.bus.open(control)?;
+    wait_for_target(&mut *bus, opts.first_frame)?;
+    let mut watched = Watched::new(bus, opts.silence);
+    let result = run_watched(job, seed, out_dir, &mut watched, &opts.bus);
+    if let Some(t) = twin.as_mut() {
+        t.stop();
+    }
+    match watched.silent_ms() {
+        Some(silent_ms) => {
+            if !USER_INTERRUPTED.load(Ordering::Relaxed) {
+                INTERRUPTED.store(false, Ordering::Relaxed);
+            }
+            Err(RunError::Transport(TransportError::TargetSilent {
+                iface: opts.bus.to_string(),
+                silent_ms,
+            }))
+        }
+        None => result,
+    }
+}
+
+/// The run itself, recorded unless `out_dir` is `None`; the recording is finished
+/// whatever the run did (it is most needed after a failure).
+fn run_watched(
+    job: &Job,
+    seed: u64,
+    out_dir: Option<&Path>,
+    watched: &mut Watched<Box<dyn Transport>>,
+    bus: &BusAddress,
+) -> Result<ScenarioReport, RunError> {
+    let Some(dir) = out_dir else {
+        let _pinned = bus.pin_sender();
+        return runner::run(&job.scenario, seed, watched, &mut NullSink);
+    };
+    let mut rec =
+        crate::record::Recorder::create(dir, job, seed, &watched.describe(), &bus.to_string())?;
+    let pinned = bus.pin_sender();
+    let report = runner::run(&job.scenario, seed, watched, &mut rec as &mut dyn Sink);
+    drop(pinned);
+    let files = rec.finish();
+    let mut report = report?;
+    report.recording = Some(files?.mcap.display().to_string());
+    Ok(report)
+}
+
+/// Whether an error means the bus or target is gone (so the rest of the suite is not run).
+pub fn target_gone(e: &RunError) -> bool {
+    matches!(e, RunError::Transport(_))
+}
+
+/// Asks on the terminal before drives are enabled on a bus that may carry real boards.
+/// `Ok(())` to go ahead; `Err(message)` to refuse (exit code 2).
+pub fn confirm_bench(bus: &BusAddress, yes: bool) -> Result<(), String> {
+    use std::io::{BufRead, IsTerminal, Write};
+    if yes || !bus.may_carry_boards() {
+        return Ok(());
+    }
+    let iface = bus.to_string();
+    if !std::io::stdin().is_terminal() {
+        return Err(format!(
+            "{iface} may carry real boards: the scenarios enable the drives. Refusing without a terminal to confirm on; pass --yes once the E-stop is wired and within reach (docs/vcan.md)"
+        ));
+    }
+    eprint!(
+        "About to ENABLE THE DRIVES of the boards on {iface}. Is the E-stop wired and within reach, and the gripper clear? Type `yes` to go on: "
+    );
+    let _ = std::io::stderr().flush();
+    let mut line = String::new();
+    let _ = std::io::stdin().lock().read_line(&mut line);
+    if line.trim() == "yes" {
+        Ok(())
+    } else {
+        Err("not confirmed: nothing was sent".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(rel: &str) -> Job {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios")
+            .join(rel);
+        Job {
+            scenario: crate::scenario::load(&path).unwrap(),
+            path,
+        }
+    }
+
+    #[test]
+    fn injection_scenarios_are_skipped_only_without_a_spawned_twin() {
+        let tendon = job("negative/tendon-break.yaml");
+        let why = skip_reason(&tendon, false).expect("skipped on real boards");
+        assert!(why.contains("`inject` at line 20"), "{why}");
+        assert!(why.contains("--spawn-twin"), "{why}");
+        assert_eq!(skip_reason(&tendon, true), None);
+        // The harness's own fault (its heartbeat) runs on any bus.
+        let heartbeat = job("negative/heartbeat-loss.yaml");
+        assert_eq!(skip_reason(&heartbeat, false), None);
+        assert_eq!(skip_reason(&job("full-cycle.yaml"), false), None);
+    }
+}

@@ -1,0 +1,200 @@
+//! The `harness` command line. `main` only calls [`main`].
+//!
+//! Every command returns `Ok(exit code)` for what it found (all passed, a check failed,
+//! interrupted) or a [`CliError`] for what kept it from finding out; [`CliError::exit_code`]
+//! is the one place that maps errors to exit codes.
+
+mod run;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::exit;
+use crate::scenario::{self, ScenarioError};
+use crate::suite::Job;
+
+/// HIL test harness for the three-finger tendon-driven gripper.
+#[derive(Debug, Parser)]
+#[command(name = "harness", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run scenarios (files or folders) against the in-process twin, or a real bus (`--bus`).
+    Run(run::RunArgs),
+    /// Compare a whole-bus `candump -L` log with the harness's own candump logs, frame
+    /// for frame (IDs, data, order per direction).
+    CompareLog(crate::compare::CompareArgs),
+    /// Compare the joint-angle and stroke traces of recordings (e.g. a `--bus` run) with
+    /// reference recordings of the same scenarios (e.g. the in-process run), step by step.
+    CompareTraces(crate::traces::TraceArgs),
+    /// Print a candump log decoded, one frame a line (or why a frame is rejected).
+    DecodeLog(crate::compare::DecodeArgs),
+    /// Print `ID#DATA` (for `cansend`) with a valid counter and CRC over any payload.
+    Seal(crate::compare::SealArgs),
+    /// Re-run a scenario's whole-run checks offline on a recorded candump log or MCAP file
+    /// (this harness's recordings, or `candump -L` logs from a bench).
+    Check {
+        /// The log: `*.mcap`, or a candump log (`(ts) iface ID#DATA` lines).
+        log: PathBuf,
+        /// The scenario whose checks apply.
+        #[arg(long)]
+        scenario: PathBuf,
+    },
+    /// Validate scenario files without running them.
+    Validate {
+        /// Scenario files or folders.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+    },
+    /// Print the JSON Schema (draft-07) of scenario files, for editors.
+    Schema,
+}
+
+/// Why a command could not do its job (as opposed to finding a failure).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A scenario file is invalid (already printed with its source, as miette renders it).
+    #[error("{count} invalid scenario file(s); nothing was run")]
+    Scenarios {
+        /// How many files were invalid.
+        count: usize,
+    },
+    /// One scenario file is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A log or recording could not be read.
+    #[error(transparent)]
+    Read(#[from] recorder::RecordError),
+    /// An offline check could not run on its log.
+    #[error(transparent)]
+    Offline(#[from] crate::offline::OfflineError),
+    /// The command line asks for something that cannot be done.
+    #[error("{0}")]
+    Usage(String),
+    /// The target is unavailable (no interface, no `twin` binary, a silent target).
+    #[error("{0}")]
+    Target(String),
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Target(_) => exit::TARGET_UNAVAILABLE,
+            Self::Scenarios { .. }
+            | Self::Scenario(_)
+            | Self::Read(_)
+            | Self::Offline(_)
+            | Self::Usage(_) => exit::INVALID,
+        }
+    }
+
+    /// Prints the error on stderr: scenario errors with their source snippet.
+    fn print(self) {
+        match self {
+            Self::Scenario(e) => eprintln!("{:?}", miette::Report::new(e)),
+            e => eprintln!("error: {e}"),
+        }
+    }
+}
+
+/// Parses the command line and runs it.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Validate { paths } => validate(&paths),
+        Command::Check { log, scenario } => check(&log, &scenario),
+        Command::CompareLog(args) => crate::compare::main(&args),
+        Command::DecodeLog(args) => crate::compare::decode_log(&args),
+        Command::CompareTraces(args) => Ok(crate::traces::main(&args)),
+        Command::Seal(args) => crate::compare::seal(&args),
+        Command::Schema => {
+            println!("{}", scenario::schema_json());
+            Ok(exit::OK)
+        }
+    };
+    ExitCode::from(result.unwrap_or_else(|e| {
+        let code = e.exit_code();
+        e.print();
+        code
+    }))
+}
+
+fn check(log: &Path, scenario_path: &Path) -> Result<u8, CliError> {
+    let scenario = scenario::load(scenario_path)?;
+    let report = crate::offline::check_log(log, &scenario)?;
+    let (outcome, summary) = report.outcome(&scenario);
+    println!(
+        "{} {}: {} frames over {:.3} s against scenario `{}`: {summary}",
+        outcome.label().trim_end(),
+        log.display(),
+        report.frames,
+        report.span.as_secs_f64(),
+        scenario.name
+    );
+    for c in report.checks.iter().filter(|c| c.enabled) {
+        match &c.first {
+            Some(v) => println!(
+                "      ✗ {}: {} violation(s), first {v}",
+                c.check.name(),
+                c.violations
+            ),
+            None => println!("      ✓ {}", c.check.name()),
+        }
+    }
+    if !report.overrides_skipped.is_empty() {
+        let steps: Vec<String> = report
+            .overrides_skipped
+            .iter()
+            .map(|(i, k)| format!("{i} ({k})"))
+            .collect();
+        println!(
+            "note: a log has no step timeline, so the check overrides of steps {} were not applied",
+            steps.join(", ")
+        );
+    }
+    Ok(if outcome.ok() {
+        exit::OK
+    } else {
+        exit::CHECK_FAILED
+    })
+}
+
+/// Discovers and loads every scenario under `paths`; every invalid file is printed.
+fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
+    let mut jobs = Vec::new();
+    let mut bad = 0;
+    for path in scenario::discover(paths)? {
+        match scenario::load(&path) {
+            Ok(scenario) => jobs.push(Job { path, scenario }),
+            Err(e) => {
+                bad += 1;
+                eprintln!("{:?}", miette::Report::new(e));
+            }
+        }
+    }
+    if bad > 0 {
+        return Err(CliError::Scenarios { count: bad });
+    }
+    Ok(jobs)
+}
+
+fn validate(paths: &[PathBuf]) -> Result<u8, CliError> {
+    let jobs = load_all(paths)?;
+    for j in &jobs {
+        println!(
+            "ok  {}  ({} steps)",
+            j.path.display(),
+            j.scenario.steps.len()
+        );
+    }
+    println!("{} scenario(s) valid", jobs.len());
+    Ok(exit::OK)
+}

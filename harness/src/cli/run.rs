@@ -1,0 +1,213 @@
+//! `harness run`: the suite in-process (all cores, virtual time) or on a real bus (one
+//! scenario at a time, real time), then the terminal report, JUnit and the exit code.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use super::{CliError, load_all};
+use crate::bus::{self, BusAddress};
+use crate::exit;
+use crate::report;
+use crate::runner::{RunError, ScenarioReport};
+use crate::suite::{self, Job, Partition};
+
+#[derive(Debug, clap::Args)]
+pub(super) struct RunArgs {
+    /// Scenario files or folders (searched recursively for *.yaml).
+    #[arg(default_value = "scenarios")]
+    paths: Vec<PathBuf>,
+    /// Seed for scenarios that do not set their own.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write a JUnit XML report here.
+    #[arg(long)]
+    junit: Option<PathBuf>,
+    /// Folder for recordings (one set per scenario).
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Do not record.
+    #[arg(long)]
+    no_record: bool,
+    /// Run only shard M of N (1-based), e.g. `--partition 2/3`.
+    #[arg(long)]
+    partition: Option<Partition>,
+    /// Worker threads (default: all cores; always 1 with --bus).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run in real time on this SocketCAN interface (`vcan0`, `can0`) against whatever
+    /// answers there, one scenario at a time. Scenarios that inject faults are skipped.
+    #[arg(long, value_name = "IFACE")]
+    bus: Option<BusAddress>,
+    /// With --bus: start `twin serve` (the `twin` binary next to this one) for each
+    /// scenario, with the scenario's seed, and stop it afterwards.
+    #[arg(long, requires = "bus")]
+    spawn_twin: bool,
+    /// With --spawn-twin: the twin's configuration file (`twin serve --config FILE`).
+    #[arg(long, requires = "spawn_twin", value_name = "FILE")]
+    twin_config: Option<PathBuf>,
+    /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
+    #[arg(long, requires = "bus")]
+    yes: bool,
+    /// With --bus: the target counts as silent (exit 3) after this long without a frame.
+    #[arg(long, default_value_t = 200, value_name = "MS")]
+    silence_ms: u64,
+    /// With --bus: how long to wait for the target's first frame (default 2 s, 10 s with
+    /// --spawn-twin).
+    #[arg(long, value_name = "S")]
+    first_frame_s: Option<f64>,
+}
+
+type Results = Vec<Result<ScenarioReport, RunError>>;
+
+pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
+    let mut jobs = load_all(&args.paths)?;
+    if let Some(p) = args.partition {
+        jobs = jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| p.contains(*i))
+            .map(|(_, j)| j)
+            .collect();
+    }
+    if jobs.is_empty() {
+        return Err(CliError::Usage(format!(
+            "no scenarios found in {:?}",
+            args.paths
+        )));
+    }
+    // Ctrl-C (and SIGTERM): the running scenarios send the E-stop, finish their recordings
+    // and report; the exit code is then 130.
+    if let Err(e) = ctrlc::set_handler(|| {
+        bus::USER_INTERRUPTED.store(true, Ordering::Relaxed);
+        crate::runner::INTERRUPTED.store(true, Ordering::Relaxed);
+    }) {
+        eprintln!("warning: no Ctrl-C handler ({e}): an interrupt will not send the E-stop");
+    }
+    match args.bus.clone() {
+        Some(address) => run_bus(&args, address, jobs),
+        None => Ok(run_in_process(&args, &jobs)),
+    }
+}
+
+fn run_in_process(args: &RunArgs, jobs: &[Job]) -> u8 {
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let out_dir = (!args.no_record).then_some(args.out.as_path());
+    let progress = report::Progress::new(jobs.len() as u64, std::io::stderr().is_terminal());
+    let start = std::time::Instant::now();
+    let results = suite::run_all(
+        jobs,
+        threads,
+        |job| suite::run_in_process(job, suite::seed_of(job, args.seed), out_dir),
+        |job, r| progress.finished(job, r),
+    );
+    progress.clear();
+    let wall_s = start.elapsed().as_secs_f64();
+    let summary = report::print(jobs, &results, wall_s, &mut std::io::stdout());
+    finish(args, jobs, &results, summary)
+}
+
+fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, CliError> {
+    let spawn_twin = args
+        .spawn_twin
+        .then(bus::twin_next_to_me)
+        .transpose()
+        .map_err(CliError::Target)?;
+    let default_first_frame_s = if spawn_twin.is_some() { 10.0 } else { 2.0 };
+    Ok(bus::BusOptions {
+        bus: address,
+        first_frame: Duration::from_secs_f64(
+            args.first_frame_s.unwrap_or(default_first_frame_s).max(0.0),
+        ),
+        spawn_twin,
+        twin_config: args.twin_config.clone(),
+        silence: Duration::from_millis(args.silence_ms),
+    })
+}
+
+fn run_bus(args: &RunArgs, address: BusAddress, jobs: Vec<Job>) -> Result<u8, CliError> {
+    bus::confirm_bench(&address, args.yes).map_err(CliError::Usage)?;
+    let opts = bus_options(args, address)?;
+    let spawned = opts.spawn_twin.is_some();
+    let (skipped, jobs): (Vec<Job>, Vec<Job>) = jobs
+        .into_iter()
+        .partition(|j| bus::skip_reason(j, spawned).is_some());
+    for j in &skipped {
+        println!(
+            "SKIP  {:<28} {}",
+            j.scenario.name,
+            bus::skip_reason(j, spawned).unwrap_or_default()
+        );
+    }
+    let start = std::time::Instant::now();
+    let results = run_one_by_one(args, &opts, &jobs);
+    let ran = &jobs[..results.len()];
+    let summary = report::print(
+        ran,
+        &results,
+        start.elapsed().as_secs_f64(),
+        &mut std::io::stdout(),
+    );
+    if !skipped.is_empty() {
+        println!(
+            "{} skipped on {} (fault injection needs a twin: run them with --spawn-twin or without --bus)",
+            skipped.len(),
+            opts.bus
+        );
+    }
+    Ok(finish(args, ran, &results, summary))
+}
+
+/// The scenarios in order, until the user interrupts or the target is gone.
+fn run_one_by_one(args: &RunArgs, opts: &bus::BusOptions, jobs: &[Job]) -> Results {
+    let out_dir = (!args.no_record).then_some(args.out.as_path());
+    let progress = report::Progress::new(jobs.len() as u64, std::io::stderr().is_terminal());
+    let mut results = Vec::with_capacity(jobs.len());
+    for job in jobs {
+        if bus::USER_INTERRUPTED.load(Ordering::Relaxed) {
+            break;
+        }
+        let r = bus::run_on_bus(job, suite::seed_of(job, args.seed), out_dir, opts);
+        progress.finished(job, &r);
+        let gone = r
+            .as_ref()
+            .err()
+            .filter(|e| bus::target_gone(e))
+            .map(ToString::to_string);
+        results.push(r);
+        if let Some(e) = gone {
+            let left = jobs.len() - results.len();
+            if left > 0 {
+                eprintln!("error: {e}; the remaining {left} scenario(s) were not run");
+            }
+            break;
+        }
+    }
+    progress.clear();
+    results
+}
+
+/// Writes the JUnit report (if asked for) and picks the exit code.
+fn finish(
+    args: &RunArgs,
+    jobs: &[Job],
+    results: &[Result<ScenarioReport, RunError>],
+    summary: report::Summary,
+) -> u8 {
+    if let Some(path) = &args.junit
+        && let Err(e) = report::write_junit(path, jobs, results)
+    {
+        eprintln!(
+            "error: failed to write JUnit report {}: {e}",
+            path.display()
+        );
+    }
+    if bus::USER_INTERRUPTED.load(Ordering::Relaxed) {
+        exit::INTERRUPTED
+    } else {
+        summary.exit_code()
+    }
+}

@@ -1,0 +1,388 @@
+//! The steps: one function per step kind, each given the same small context, called once
+//! per tick until it is done or has failed. [`tick`] only dispatches.
+
+use can_protocol::CanFrame;
+use hil_time::{DurationNs, TimeNs};
+use transport::TransportError;
+
+use super::master::{Drives, HEARTBEAT_PERIOD, Master, Setpoint, request, source};
+use crate::kin;
+use crate::observe::{DriveStatus, FaultEvent, Observed, state};
+use crate::scenario::model::{Checks, Condition, GraspTarget, Signal, SignalCondition, StepKind};
+use crate::scenario::raw::{Board, FaultCode};
+
+/// How far a `grasp until` reels at most: past full bend (9.35 mm), inside the reel travel.
+const GRASP_UNTIL_REEL_MM: f64 = 12.0;
+/// Position tolerances for "arrived".
+const STROKE_TOL_MM: f64 = 0.1;
+const ANGLE_TOL_DEG: f64 = 0.5;
+const DEPTH_TOL_MM: f64 = 0.5;
+
+/// Where a step stands after a tick.
+#[derive(Debug)]
+pub(crate) enum Progress {
+    Running,
+    Done,
+    Failed(String),
+}
+
+/// What a step remembers between ticks.
+#[derive(Debug)]
+pub(crate) struct StepState {
+    pub start: TimeNs,
+    /// Set on the step's first tick (its deadline, or its end for a timed step).
+    pub deadline: Option<TimeNs>,
+    frozen: bool,
+    next_resend: TimeNs,
+}
+
+impl StepState {
+    pub fn new(start: TimeNs) -> Self {
+        Self {
+            start,
+            deadline: None,
+            frozen: false,
+            next_resend: start,
+        }
+    }
+}
+
+/// Everything a step may look at or act on in one tick.
+pub(crate) struct StepCtx<'a> {
+    pub now: TimeNs,
+    pub st: &'a mut StepState,
+    pub master: &'a mut Master,
+    /// The measured state at the end of the last tick.
+    pub obs: &'a Observed,
+    /// Every fault event seen so far.
+    pub faults: &'a [(TimeNs, FaultEvent)],
+    /// The checks in force during this step.
+    pub checks: &'a Checks,
+    /// Frames to send in this tick, besides the master's cyclic ones.
+    pub tx: &'a mut Vec<CanFrame>,
+    /// Starts a fault in the twin behind the transport.
+    pub inject: &'a mut dyn FnMut(&twin::Injection) -> Result<(), TransportError>,
+}
+
+impl StepCtx<'_> {
+    fn first(&self) -> bool {
+        self.st.deadline.is_none()
+    }
+
+    fn late(&self) -> bool {
+        self.st.deadline.is_some_and(|d| self.now > d)
+    }
+
+    /// Sets the deadline `within` after the start, once.
+    fn deadline(&mut self, within_ns: u64) {
+        if self.first() {
+            self.st.deadline = Some(self.st.start + DurationNs(within_ns));
+        }
+    }
+}
+
+/// One tick of the step `kind`.
+pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
+    match *kind {
+        StepKind::Enable {
+            servo,
+            gear,
+            stage,
+            within_ns,
+        } => enable(cx, Drives { servo, gear, stage }, within_ns),
+        StepKind::Insert {
+            depth_mm,
+            speed_mm_s,
+            within_ns,
+        }
+        | StepKind::Retract {
+            depth_mm,
+            speed_mm_s,
+            within_ns,
+        } => stage_to(cx, depth_mm, speed_mm_s, within_ns),
+        StepKind::Rotate {
+            theta1_deg,
+            speed_deg_s,
+            within_ns,
+        } => rotate(cx, theta1_deg, speed_deg_s, within_ns),
+        StepKind::Grasp {
+            target: GraspTarget::Stroke { stroke_mm },
+            speed_mm_s,
+            within_ns,
+        } => reel_to(cx, Reel::Grasp(stroke_mm), speed_mm_s, within_ns),
+        StepKind::Grasp {
+            target: GraspTarget::Until(until),
+            speed_mm_s,
+            within_ns,
+        } => grasp_until(cx, until, speed_mm_s, within_ns),
+        StepKind::Release {
+            speed_mm_s,
+            within_ns,
+        } => reel_to(cx, Reel::Release, speed_mm_s, within_ns),
+        StepKind::Expect { expect, within_ns } => expect_within(cx, expect, within_ns),
+        StepKind::Hold { hold, for_ns } => hold_for(cx, hold, for_ns),
+        StepKind::Wait { for_ns } => wait(cx, for_ns),
+        StepKind::EStop => {
+            cx.tx.extend(cx.master.estop(source::OPERATOR));
+            Progress::Done
+        }
+        StepKind::Inject { fault } => inject(cx, fault),
+        StepKind::ExpectFault {
+            board,
+            code,
+            within_ns,
+        } => expect_fault(cx, board, code, within_ns),
+    }
+}
+
+fn enable(cx: &mut StepCtx, drives: Drives, within_ns: u64) -> Progress {
+    if cx.first() {
+        cx.deadline(within_ns);
+        // Hold where each drive is: enabling never moves anything.
+        cx.master.servo = hold_at(cx.obs.servo.position.max(0.0));
+        cx.master.gear = hold_at(cx.obs.gear.position);
+        cx.master.stage = hold_at(cx.obs.stage.position.max(0.0));
+    }
+    let obs = cx.obs;
+    let wanted = [
+        (drives.servo, &obs.servo),
+        (drives.gear, &obs.gear),
+        (drives.stage, &obs.stage),
+    ];
+    if wanted.iter().all(|(w, s)| !*w || s.state == state::ENABLED) {
+        return Progress::Done;
+    }
+    // Requests are resent every 20 ms until the boards report enabled (one may be lost, or
+    // a board still booting). A board left in E-stop or fault by an earlier run is
+    // released and reset first: `enable` is the operator's reset.
+    if cx.now >= cx.st.next_resend {
+        cx.st.next_resend = cx.now + HEARTBEAT_PERIOD;
+        let stuck = wanted
+            .iter()
+            .any(|(w, s)| *w && matches!(s.state, state::FAULT | state::ESTOP));
+        if stuck {
+            cx.tx.extend(cx.master.release_and_reset(drives));
+        } else {
+            cx.tx
+                .extend(cx.master.drive_control(request::ENABLE, drives));
+        }
+    }
+    if cx.late() {
+        return Progress::Failed(format!(
+            "drives not enabled within {}: {}",
+            DurationNs(within_ns),
+            states(&wanted)
+        ));
+    }
+    Progress::Running
+}
+
+fn hold_at(target: f64) -> Setpoint {
+    Setpoint { target, speed: 0.0 }
+}
+
+/// `servo=disabled, gear=enabled` for the drives asked for.
+fn states(wanted: &[(bool, &DriveStatus); 3]) -> String {
+    let names: Vec<String> = wanted
+        .iter()
+        .zip(["servo", "gear", "stage"])
+        .filter(|((w, _), _)| *w)
+        .map(|((_, s), n)| format!("{n}={}", state::name(s.state)))
+        .collect();
+    names.join(", ")
+}
+
+/// A motion: on the first tick the setpoint goes out; without a deadline (`no_wait`) the
+/// step is done at once, else when the drive has arrived, or failed past the deadline.
+fn motion(
+    cx: &mut StepCtx,
+    within_ns: Option<u64>,
+    set: impl FnOnce(&mut Master),
+    arrived: bool,
+    describe: impl FnOnce() -> String,
+) -> Progress {
+    if cx.first() {
+        set(cx.master);
+        match within_ns {
+            Some(ns) => cx.deadline(ns),
+            None => return Progress::Done,
+        }
+    }
+    if arrived {
+        Progress::Done
+    } else if cx.late() {
+        let took = cx
+            .st
+            .deadline
+            .map_or(DurationNs::ZERO, |d| d.since(cx.st.start));
+        Progress::Failed(format!("deadline of {took} missed: {}", describe()))
+    } else {
+        Progress::Running
+    }
+}
+
+fn stage_to(cx: &mut StepCtx, depth_mm: f64, speed_mm_s: f64, within_ns: Option<u64>) -> Progress {
+    let at = cx.obs.stage.position;
+    let set = |m: &mut Master| m.stage = setpoint(depth_mm, speed_mm_s);
+    let arrived = (at - depth_mm).abs() <= DEPTH_TOL_MM;
+    motion(cx, within_ns, set, arrived, || {
+        format!("stage at {at:.2} mm, target {depth_mm} mm")
+    })
+}
+
+fn rotate(cx: &mut StepCtx, theta1_deg: f64, speed_deg_s: f64, within_ns: Option<u64>) -> Progress {
+    let at = cx.obs.gear.position;
+    let set = |m: &mut Master| m.gear = setpoint(theta1_deg, speed_deg_s);
+    let arrived = (at - theta1_deg).abs() <= ANGLE_TOL_DEG;
+    motion(cx, within_ns, set, arrived, || {
+        format!("θ1 at {at:.2}°, target {theta1_deg}°")
+    })
+}
+
+/// Where the tendon goes.
+#[derive(Clone, Copy)]
+enum Reel {
+    /// In to a stroke.
+    Grasp(f64),
+    /// Out to rest, 0 mm ("arrived" is twice as loose, and one-sided: the springs settle
+    /// the last tenth of a millimetre slowly).
+    Release,
+}
+
+fn reel_to(cx: &mut StepCtx, reel: Reel, speed_mm_s: f64, within_ns: Option<u64>) -> Progress {
+    let at = cx.obs.servo.position;
+    let (stroke_mm, arrived) = match reel {
+        Reel::Grasp(s) => (s, (at - s).abs() <= STROKE_TOL_MM),
+        Reel::Release => (0.0, at <= STROKE_TOL_MM * 2.0),
+    };
+    let set = |m: &mut Master| m.servo = setpoint(stroke_mm, speed_mm_s);
+    motion(cx, within_ns, set, arrived, || {
+        format!("stroke at {at:.3} mm, target {stroke_mm} mm")
+    })
+}
+
+fn setpoint(target: f64, speed: f64) -> Setpoint {
+    Setpoint { target, speed }
+}
+
+/// Bound on a `grasp until` without `within_s`: 1.5× the time at the commanded speed + 1 s.
+fn until_deadline(distance: f64, speed: f64) -> DurationNs {
+    DurationNs::from_secs_f64(distance.abs() / speed.max(1e-6) * 1.5 + 1.0)
+}
+
+fn grasp_until(
+    cx: &mut StepCtx,
+    until: SignalCondition,
+    speed_mm_s: f64,
+    within_ns: Option<u64>,
+) -> Progress {
+    if cx.first() {
+        // Reel towards full travel, never past the stroke bound in force; stop where the
+        // condition first holds. `no_wait` makes no sense for "until": wait, bounded.
+        let reel_to = GRASP_UNTIL_REEL_MM.min(cx.checks.stroke.range_mm.hi);
+        cx.master.servo = setpoint(reel_to, speed_mm_s);
+        let within = within_ns.map_or_else(
+            || until_deadline(GRASP_UNTIL_REEL_MM, speed_mm_s),
+            DurationNs,
+        );
+        cx.st.deadline = Some(cx.st.start + within);
+    }
+    let v = cx.obs.get(until.signal);
+    if !cx.st.frozen && until.condition.holds(v) {
+        cx.st.frozen = true;
+        cx.master.servo.target = cx.obs.servo.position;
+        return Progress::Done;
+    }
+    if cx.late() {
+        return Progress::Failed(format!(
+            "{} = {v:.3} never reached {}",
+            until.signal.name(),
+            until.condition
+        ));
+    }
+    Progress::Running
+}
+
+fn expect_within(cx: &mut StepCtx, expect: SignalCondition, within_ns: u64) -> Progress {
+    cx.deadline(within_ns);
+    let (signal, condition): (Signal, Condition) = (expect.signal, expect.condition);
+    let v = cx.obs.get(signal);
+    if condition.holds(v) {
+        return Progress::Done;
+    }
+    if cx.late() {
+        return Progress::Failed(format!(
+            "{} = {v:.3}, expected {condition} within {}",
+            signal.name(),
+            DurationNs(within_ns)
+        ));
+    }
+    Progress::Running
+}
+
+fn hold_for(cx: &mut StepCtx, hold: SignalCondition, for_ns: u64) -> Progress {
+    cx.deadline(for_ns);
+    let elapsed = cx.now.since(cx.st.start);
+    let v = cx.obs.get(hold.signal);
+    if !hold.condition.holds(v) {
+        return Progress::Failed(format!(
+            "{} = {v:.3} left {} after {elapsed}",
+            hold.signal.name(),
+            hold.condition
+        ));
+    }
+    done_after(elapsed, for_ns)
+}
+
+fn wait(cx: &mut StepCtx, for_ns: u64) -> Progress {
+    cx.deadline(for_ns);
+    done_after(cx.now.since(cx.st.start), for_ns)
+}
+
+fn done_after(elapsed: DurationNs, for_ns: u64) -> Progress {
+    if elapsed >= DurationNs(for_ns) {
+        Progress::Done
+    } else {
+        Progress::Running
+    }
+}
+
+fn inject(cx: &mut StepCtx, fault: crate::scenario::model::Fault) -> Progress {
+    match kin::injection(fault) {
+        // The harness's own fault: it stops sending its heartbeat.
+        None => {
+            cx.master.heartbeat_on = false;
+            Progress::Done
+        }
+        // The twin's: in-process directly, a spawned twin through its control channel;
+        // real boards cannot be told to fail (the step fails with why).
+        Some(injection) => match (cx.inject)(&injection) {
+            Ok(()) => Progress::Done,
+            Err(e) => Progress::Failed(e.to_string()),
+        },
+    }
+}
+
+fn expect_fault(cx: &mut StepCtx, board: Board, code: FaultCode, within_ns: u64) -> Progress {
+    cx.deadline(within_ns);
+    // Faults raised since the previous step started count: injection and its effect can
+    // land in the same tick.
+    let window_start = TimeNs(cx.st.start.0.saturating_sub(within_ns));
+    let seen = cx
+        .faults
+        .iter()
+        .any(|(t, e)| *t >= window_start && e.active && e.board == board && e.code == code);
+    if seen {
+        return Progress::Done;
+    }
+    if cx.late() {
+        return Progress::Failed(
+            format!(
+                "no {board:?} {code:?} fault within {}",
+                DurationNs(within_ns)
+            )
+            .to_lowercase(),
+        );
+    }
+    Progress::Running
+}

@@ -1,0 +1,143 @@
+//! The faults the twin can be told to show, and the control-channel format that carries
+//! them to a running `twin serve --control-stdin`: one JSON [`Injection`] per line
+//! (serde's snake_case tagging: `"tendon_break"`, `{"tendon_slack":{"extra_mm":1.5}}`,
+//! `{"board_silent":{"board":"gear"}}`). The harness writes these lines
+//! ([`control_line`]); the twin reads them ([`read_control`]). Pure: a reader and a
+//! channel, no socket, no clock.
+
+use std::io::{BufRead, Write};
+use std::sync::mpsc::Sender;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Finger;
+use crate::boards::BoardId;
+
+/// A fault the twin can be told to show (from a scenario or the configuration).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Injection {
+    /// The servo's roller jams.
+    ServoStall,
+    /// The tendon gets this much longer (stretch, a slipped anchor).
+    TendonSlack {
+        /// Extra tendon length.
+        extra_mm: f64,
+    },
+    /// The tendon snaps: no tension at any stroke.
+    TendonBreak,
+    /// The gear train jams.
+    GearStall,
+    /// The stage axis jams.
+    StageStall,
+    /// Gaussian noise on every joint-angle reading.
+    SensorNoise {
+        /// Standard deviation.
+        std_deg: f64,
+    },
+    /// A constant offset on one joint-angle reading.
+    SensorOffset {
+        /// `middle`, `left` or `right`.
+        finger: Finger,
+        /// 1, 2 or 3 (θ1, θ2, θ3).
+        joint: u8,
+        /// Offset added to the reading.
+        offset_deg: f64,
+    },
+    /// A board stops sending and stops acting on the bus (power or firmware loss).
+    BoardSilent {
+        /// Which board.
+        board: BoardId,
+    },
+}
+
+/// A fault that starts at a given time of the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduledFault {
+    /// When it starts, from power-on.
+    pub at_ms: u64,
+    /// What happens.
+    pub fault: Injection,
+}
+
+/// What a control line must hold, for error messages.
+pub const CONTROL_LINE_FORMAT: &str = "one fault injection as JSON, e.g. \"tendon_break\", {\"tendon_slack\":{\"extra_mm\":1.5}} or {\"board_silent\":{\"board\":\"gear\"}}";
+
+/// A control line that is not an injection.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("control line {line}: {message}; each line must be {CONTROL_LINE_FORMAT}")]
+pub struct ControlLineError {
+    /// 1-based line number on the control channel.
+    pub line: usize,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// The control-channel form of `injection`: one line of JSON (without the newline).
+pub fn control_line(injection: &Injection) -> String {
+    // An enum of plain fields always serialises; a non-finite number becomes `null`,
+    // which the twin then rejects with a clear message.
+    serde_json::to_string(injection).unwrap_or_default()
+}
+
+/// Parses line number `line` of the control channel: `Ok(None)` for a blank line.
+pub fn parse_control_line(line: usize, text: &str) -> Result<Option<Injection>, ControlLineError> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    serde_json::from_str(text).map(Some).map_err(|e| {
+        // serde_json counts lines and columns within this one line: keep the column only.
+        let full = e.to_string();
+        let message = match full.rfind(" at line ") {
+            Some(i) if e.line() > 0 => format!("{} (column {})", &full[..i], e.column()),
+            _ => full,
+        };
+        ControlLineError { line, message }
+    })
+}
+
+/// Reads control lines from `input` until EOF (or until `tx`'s receiver is gone), sending
+/// each injection to `tx`; a malformed line is reported on `errors` and skipped. Returns
+/// the number of lines read.
+pub fn read_control(
+    mut input: impl BufRead,
+    tx: &Sender<Injection>,
+    errors: &mut dyn Write,
+) -> usize {
+    let mut buf = Vec::with_capacity(128);
+    let mut line = 0;
+    loop {
+        buf.clear();
+        match input.read_until(b'\n', &mut buf) {
+            Ok(0) => return line,
+            Ok(_) => {}
+            Err(e) => {
+                let _ = writeln!(
+                    errors,
+                    "twin serve: cannot read the control channel after line {line}: {e}; no more injections"
+                );
+                return line;
+            }
+        }
+        line += 1;
+        let parsed = std::str::from_utf8(&buf)
+            .map_err(|e| ControlLineError {
+                line,
+                message: format!("not UTF-8 ({e})"),
+            })
+            .and_then(|text| parse_control_line(line, text));
+        match parsed {
+            Ok(Some(injection)) => {
+                if tx.send(injection).is_err() {
+                    return line;
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                let _ = writeln!(errors, "twin serve: {e} (line ignored)");
+            }
+        }
+    }
+}
