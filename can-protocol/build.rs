@@ -1,16 +1,27 @@
 //! Generates the codec from `effector.dbc`, the protocol's single source of truth.
 //!
-//! Two files land in `OUT_DIR`:
+//! These files land in `OUT_DIR`:
 //! - `messages.rs`: one typed struct per message (dbc-codegen), with range-checked
 //!   constructors, value-table enums and `embedded_can::Frame` impls;
 //! - `catalog.rs`: a static, allocation-free description of every message and signal
 //!   (ID, sender, cycle time, bit layout, scale, range, unit, value names) for code that
-//!   works on signals by name: recorders, docs, the harness's bus checks.
+//!   works on signals by name: recorders, docs, the harness's bus checks;
+//! - `dispatch.rs`: ID, name and raw signal access on `Messages` by catalog index;
+//! - `vocab.rs`: one enum per named value table (`VAL_TABLE_`) and one struct of physical
+//!   values per message, for code that builds frames with names checked by the compiler;
+//! - `message_table.md`: the protocol's table for the crate docs and the README.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use can_dbc::{AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, ValueType};
+use can_dbc::{AttributeValue, ByteOrder, Dbc, Message, MessageId, Signal, ValueType};
+
+#[path = "build/tables.rs"]
+mod tables;
+#[path = "build/vocab.rs"]
+mod vocab;
+
+use tables::{Table, num};
 
 const DBC_PATH: &str = "effector.dbc";
 
@@ -29,9 +40,16 @@ fn main() {
         .expect("dbc-codegen accepts effector.dbc");
 
     let dbc = Dbc::try_from(text.as_str()).expect("effector.dbc parses");
-    std::fs::write(out.join("catalog.rs"), catalog(&dbc)).expect("OUT_DIR is writable");
-    std::fs::write(out.join("message_table.md"), message_table(&dbc)).expect("OUT_DIR is writable");
-    std::fs::write(out.join("dispatch.rs"), dispatch(&dbc)).expect("OUT_DIR is writable");
+    let tables = tables::named_tables(&dbc).unwrap_or_else(|e| panic!("effector.dbc: {e}"));
+    let files = [
+        ("catalog.rs", catalog(&dbc, &tables)),
+        ("message_table.md", message_table(&dbc)),
+        ("dispatch.rs", dispatch(&dbc)),
+        ("vocab.rs", vocab::vocab(&dbc, &tables)),
+    ];
+    for (name, content) in files {
+        std::fs::write(out.join(name), content).expect("OUT_DIR is writable");
+    }
 }
 
 /// `impl Messages`: ID, name, payload and raw signal access by catalog index, over the
@@ -188,14 +206,6 @@ fn message_table(dbc: &Dbc) -> String {
     s
 }
 
-fn num(v: &NumericValue) -> f64 {
-    match v {
-        NumericValue::Uint(u) => *u as f64,
-        NumericValue::Int(i) => *i as f64,
-        NumericValue::Double(d) => *d,
-    }
-}
-
 fn attr_u32(dbc: &Dbc, id: MessageId, name: &str) -> u32 {
     match dbc.resolved_message_attribute(id, name) {
         Some(AttributeValue::Uint(u)) => *u as u32,
@@ -205,7 +215,7 @@ fn attr_u32(dbc: &Dbc, id: MessageId, name: &str) -> u32 {
     }
 }
 
-fn catalog(dbc: &Dbc) -> String {
+fn catalog(dbc: &Dbc, tables: &[Table]) -> String {
     let mut s = String::new();
     let bitrate = match dbc
         .attribute_values_database
@@ -245,38 +255,45 @@ fn catalog(dbc: &Dbc) -> String {
         )
         .unwrap();
         for sig in &m.signals {
-            assert!(
-                matches!(sig.byte_order, ByteOrder::LittleEndian),
-                "{}.{}: the protocol uses Intel byte order only",
-                m.name,
-                sig.name
-            );
-            let signed = matches!(sig.value_type, ValueType::Signed);
-            let values: Vec<String> = match dbc.value_descriptions_for_signal(id, &sig.name) {
-                Some(vs) => vs
-                    .iter()
-                    .map(|v| format!("({}, {:?})", v.id, v.description))
-                    .collect(),
-                None => Vec::new(),
-            };
-            let sc = dbc.signal_comment(id, &sig.name).unwrap_or("");
-            writeln!(
-                s,
-                "        SignalSpec {{ name: {:?}, start_bit: {}, size_bits: {}, signed: {signed}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, unit: {:?}, comment: {sc:?}, values: &[{}] }},",
-                sig.name,
-                sig.start_bit,
-                sig.size,
-                sig.factor,
-                sig.offset,
-                num(&sig.min),
-                num(&sig.max),
-                sig.unit,
-                values.join(", ")
-            )
-            .unwrap();
+            s.push_str(&signal_spec(dbc, m, sig, tables));
         }
         writeln!(s, "    ] }},").unwrap();
     }
     writeln!(s, "];").unwrap();
     s
+}
+
+/// One `SignalSpec` line of the catalog.
+fn signal_spec(dbc: &Dbc, m: &Message, sig: &Signal, tables: &[Table]) -> String {
+    assert!(
+        matches!(sig.byte_order, ByteOrder::LittleEndian),
+        "{}.{}: the protocol uses Intel byte order only",
+        m.name,
+        sig.name
+    );
+    let signed = matches!(sig.value_type, ValueType::Signed);
+    let values: Vec<String> = match dbc.value_descriptions_for_signal(m.id, &sig.name) {
+        Some(vs) => vs
+            .iter()
+            .map(|v| format!("({}, {:?})", v.id, v.description))
+            .collect(),
+        None => Vec::new(),
+    };
+    let table = match tables.iter().find(|t| t.is_used_by(&m.name, &sig.name)) {
+        Some(t) => format!("Some({:?})", t.name),
+        None => "None".to_string(),
+    };
+    let sc = dbc.signal_comment(m.id, &sig.name).unwrap_or("");
+    format!(
+        "        SignalSpec {{ name: {:?}, start_bit: {}, size_bits: {}, signed: {signed}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, unit: {:?}, comment: {sc:?}, values: &[{}], table: {table} }},\n",
+        sig.name,
+        sig.start_bit,
+        sig.size,
+        sig.factor,
+        sig.offset,
+        num(&sig.min),
+        num(&sig.max),
+        sig.unit,
+        values.join(", ")
+    )
 }

@@ -47,6 +47,9 @@ pub struct SignalSpec {
     pub comment: &'static str,
     /// Value table: raw value and its name.
     pub values: &'static [(i64, &'static str)],
+    /// The named value table (`VAL_TABLE_`) `values` is, e.g. `Some("FaultCode")`: the
+    /// [`crate::vocab`] enum of that name ([`crate::vocab::ValueTable::TABLE`]).
+    pub table: Option<&'static str>,
 }
 
 include!(concat!(env!("OUT_DIR"), "/catalog.rs"));
@@ -120,6 +123,13 @@ impl SignalSpec {
         let raw = libm_round((value - self.offset) / self.factor);
         let (lo, hi) = self.raw_bounds();
         Ok((raw as i64).clamp(lo, hi))
+    }
+
+    /// `value` clamped into the DBC range `[min, max]`, as an ADC saturates; NaN becomes
+    /// the value nearest 0 in the range (as Rust's saturating `as` casts make NaN 0).
+    pub fn saturate(&self, value: f64) -> f64 {
+        let value = if value.is_nan() { 0.0 } else { value };
+        value.clamp(self.min, self.max)
     }
 
     /// Smallest and largest raw value the bit field holds.

@@ -136,6 +136,15 @@ pub fn build(
     spec: &MessageSpec,
     mut values: impl FnMut(&SignalSpec) -> Option<f64>,
 ) -> Result<Messages, OutOfRange> {
+    build_indexed(spec, |_, s| values(s))
+}
+
+/// [`build`] with each signal's index in `spec.signals` too: the one place physical
+/// values become raw ones, for [`build`] and the typed builders of [`crate::vocab`].
+pub(crate) fn build_indexed(
+    spec: &MessageSpec,
+    mut values: impl FnMut(usize, &SignalSpec) -> Option<f64>,
+) -> Result<Messages, OutOfRange> {
     let sid = StandardId::new(spec.id).ok_or(OutOfRange {
         signal: spec.name,
         value: f64::from(spec.id),
@@ -146,7 +155,7 @@ pub fn build(
             value: f64::from(spec.id),
         })?;
     for (i, s) in spec.signals.iter().enumerate() {
-        if let Some(v) = values(s) {
+        if let Some(v) = values(i, s) {
             let raw = s.raw_from_physical(v)?;
             message.set_raw_signal(i, raw);
         }

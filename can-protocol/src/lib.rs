@@ -2,13 +2,18 @@
 //! The CAN protocol of the effector's controller boards.
 //!
 //! `effector.dbc` (next to this crate's `Cargo.toml`) is the single source of truth: the
-//! build script generates [`messages`] (one typed struct per message, by `dbc-codegen`)
-//! and [`catalog`] (a static description of every message and signal) from it, so the
-//! code cannot drift from the DBC. Everything here is `#![no_std]`, allocation-free and
-//! I/O-free, so controller firmware can share it with the twin and the harness.
+//! build script generates [`messages`] (one typed struct per message, by `dbc-codegen`),
+//! [`catalog`] (a static description of every message and signal) and [`vocab`] (typed
+//! value tables and builders) from it, so the code cannot drift from the DBC. Everything
+//! here is `#![no_std]`, allocation-free and I/O-free, so controller firmware can share it
+//! with the twin and the harness.
 //!
 //! # Layout
 //! - [`messages`]: generated typed messages and the [`messages::Messages`] dispatcher.
+//! - [`vocab`]: the DBC's named value tables as enums ([`vocab::FaultCode`],
+//!   [`vocab::BoardState`], …, all [`vocab::ValueTable`]) and one struct of physical values
+//!   per message ([`vocab::ServoStatusValues`], …) that builds it, range-checked or
+//!   saturating: a renamed signal or value is a compile error, not a run-time one.
 //! - [`catalog`]: message/signal specs by ID and name, generic signal decoding, bus load.
 //! - [`e2e`]: end-to-end protection: rolling counter and CRC-8, freshness tracking.
 //! - [`codec`]: whole frames: [`codec::encode`] seals a message into any
@@ -27,6 +32,7 @@ pub mod catalog;
 pub mod codec;
 pub mod e2e;
 mod frame;
+pub mod vocab;
 
 pub use codec::{DecodeError, EncodeError, decode, encode};
 pub use frame::CanFrame;
