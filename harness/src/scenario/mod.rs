@@ -5,8 +5,19 @@
 //!   tagged, locations kept); their JSON Schema is what editors use ([`schema_json`]).
 //! - [`model`]: the validated [`Scenario`] the runner plays: durations in nanoseconds, signals
 //!   parsed, check defaults filled in and merged per step, bounds checked against the machine.
+//!   `model` only re-exports the modules that hold it, each named for its role:
+//!   - `vocab`: fingers, joints, signals (with did-you-mean), ranges, conditions, the physical
+//!     limits;
+//!   - `params`: the check parameters and their defaults ([`Checks`]);
+//!   - `steps`: the step model ([`StepKind`], [`Step`], [`Scenario`], [`STEP_KINDS`]);
+//!   - `validate` (a folder) builds it from the raw types: numbers and durations, check
+//!     overrides, conditions, one function per step kind, faults, the scenario as a whole;
+//!     each mistake is an issue with a location and a key path.
 //! - this module: [`load`] / [`load_str`] turn text into a [`Scenario`] or a [`ScenarioError`]
 //!   that names the file, line, column and key path; [`discover`] finds scenario files.
+//!
+//! Beside them, [`error`] holds [`ScenarioError`], and `tree` turns the location of a serde
+//! error into a key path and words its hint.
 //!
 //! A scenario in brief:
 //!
@@ -22,8 +33,12 @@
 
 pub mod error;
 pub mod model;
+mod params;
 pub mod raw;
+mod steps;
 mod tree;
+mod validate;
+mod vocab;
 
 use std::path::{Path, PathBuf};
 
@@ -48,7 +63,7 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// Validate scenario `text`; `name` is the file name errors report.
 pub fn load_str(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
     let raw = parse_raw(name, text)?;
-    let mut scenario = model::validate(&raw, name)
+    let mut scenario = validate::validate(&raw, name)
         .map_err(|i| ScenarioError::new(i.kind, name, text, i.loc, i.path, i.message, i.help))?;
     scenario.text = text.to_owned();
     Ok(scenario)

@@ -2,9 +2,14 @@
 //!
 //! Nothing here is checked beyond its shape: every mapping denies unknown keys, steps are an
 //! externally tagged enum (`- grasp: { … }`) and values that later validation must point at are
-//! wrapped in [`Sp`], which keeps their line and column. [`super::model`] turns these into the
-//! validated [`super::Scenario`]. Doc comments on these types are the descriptions in the JSON
-//! Schema that editors show, so they are written for the person typing the YAML.
+//! wrapped in [`Sp`], which keeps their line and column. Validation (`super::validate`) turns
+//! these into the validated [`super::Scenario`]. Doc comments on these types are the
+//! descriptions in the JSON Schema that editors show, so they are written for the person typing
+//! the YAML.
+//!
+//! The keys that the motion steps share (`within_s`, `no_wait`, `checks`) and those that
+//! `expect` and `hold` share (the condition keys) are declared once, by the `motion_step!` and
+//! `condition_step!` macros below: serde's `flatten` does not work with `deny_unknown_fields`.
 
 use std::borrow::Cow;
 
@@ -301,6 +306,85 @@ pub enum RawStep {
     ExpectFault(RawExpectFault),
 }
 
+/// Declares a motion step (`insert`, `rotate`, `grasp`, `release`, `retract`): the struct as
+/// written, with the derives every step has, followed by the keys every motion step ends with,
+/// `within_s`, `no_wait` and `checks`. Doc comments stay on the fields: they are the schema's
+/// descriptions, and the fields keep their order, which is the order of the keys that serde
+/// lists in "expected one of".
+macro_rules! motion_step {
+    (
+        $(#[$attr:meta])*
+        pub struct $name:ident {
+            $($(#[$field_attr:meta])* pub $field:ident: $ty:ty,)*
+        }
+    ) => {
+        $(#[$attr])*
+        #[derive(Debug, Clone, Deserialize, JsonSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            $($(#[$field_attr])* pub $field: $ty,)*
+            /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
+            pub within_s: Option<Sp<f64>>,
+            /// Start the motion and go straight on to the next step (to act while it is still
+            /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
+            pub no_wait: Option<Sp<bool>>,
+            /// Check overrides for this step.
+            pub checks: Option<RawChecks>,
+        }
+    };
+}
+
+/// Declares a condition step (`expect`, `hold`): the struct as written, with the derives every
+/// step has, followed by the condition keys `value`, `tolerance`, `below`, `above`, `between`
+/// and then `checks`, and a `condition_keys()` that borrows them as [`ConditionKeys`]. What
+/// `below`, `above` and `between` mean depends on the step ("passes once" or "must stay"), so
+/// their doc comments, which are the schema's descriptions, are given in `conditions { … }`.
+macro_rules! condition_step {
+    (
+        $(#[$attr:meta])*
+        pub struct $name:ident {
+            $($(#[$field_attr:meta])* pub $field:ident: $ty:ty,)*
+        }
+        conditions {
+            $(#[$below_attr:meta])* below,
+            $(#[$above_attr:meta])* above,
+            $(#[$between_attr:meta])* between,
+        }
+    ) => {
+        $(#[$attr])*
+        #[derive(Debug, Clone, Deserialize, JsonSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            $($(#[$field_attr])* pub $field: $ty,)*
+            /// Target value; needs `tolerance`.
+            pub value: Option<Sp<f64>>,
+            /// Allowed distance from `value` (> 0).
+            pub tolerance: Option<Sp<f64>>,
+            $(#[$below_attr])*
+            pub below: Option<Sp<f64>>,
+            $(#[$above_attr])*
+            pub above: Option<Sp<f64>>,
+            $(#[$between_attr])*
+            pub between: Option<Sp<[f64; 2]>>,
+            /// Check overrides for this step.
+            pub checks: Option<RawChecks>,
+        }
+
+        impl $name {
+            /// The condition keys, for the validator.
+            pub(crate) fn condition_keys(&self) -> ConditionKeys<'_> {
+                ConditionKeys {
+                    value: self.value.as_ref(),
+                    tolerance: self.tolerance.as_ref(),
+                    below: self.below.as_ref(),
+                    above: self.above.as_ref(),
+                    between: self.between.as_ref(),
+                }
+            }
+        }
+    };
+}
+
 /// `enable` step.
 #[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -317,57 +401,36 @@ pub struct RawEnable {
     pub checks: Option<RawChecks>,
 }
 
-/// `insert` step.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawInsert {
-    /// Target depth past the vent, mm (the viscera top is at 180).
-    pub depth_mm: Sp<f64>,
-    /// Stage speed, mm/s (default 120).
-    pub speed_mm_s: Option<Sp<f64>>,
-    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
-    pub within_s: Option<Sp<f64>>,
-    /// Start the motion and go straight on to the next step (to act while it is still
-    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
-    pub no_wait: Option<Sp<bool>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+motion_step! {
+    /// `insert` step.
+    pub struct RawInsert {
+        /// Target depth past the vent, mm (the viscera top is at 180).
+        pub depth_mm: Sp<f64>,
+        /// Stage speed, mm/s (default 120).
+        pub speed_mm_s: Option<Sp<f64>>,
+    }
 }
 
-/// `rotate` step.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawRotate {
-    /// Target theta1 of the side fingers, degrees (left turns to +theta1, right to -theta1).
-    pub theta1_deg: Sp<f64>,
-    /// Rotation speed, degrees/s (default 90).
-    pub speed_deg_s: Option<Sp<f64>>,
-    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
-    pub within_s: Option<Sp<f64>>,
-    /// Start the motion and go straight on to the next step (to act while it is still
-    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
-    pub no_wait: Option<Sp<bool>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+motion_step! {
+    /// `rotate` step.
+    pub struct RawRotate {
+        /// Target theta1 of the side fingers, degrees (left turns to +theta1, right to -theta1).
+        pub theta1_deg: Sp<f64>,
+        /// Rotation speed, degrees/s (default 90).
+        pub speed_deg_s: Option<Sp<f64>>,
+    }
 }
 
-/// `grasp` step: give exactly one of `stroke_mm` and `until`.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawGrasp {
-    /// Target tendon stroke, mm (0 = rest, about 9.4 = full bend).
-    pub stroke_mm: Option<Sp<f64>>,
-    /// Reel in until this condition holds.
-    pub until: Option<Sp<RawUntil>>,
-    /// Reel speed, mm/s (default 15).
-    pub speed_mm_s: Option<Sp<f64>>,
-    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
-    pub within_s: Option<Sp<f64>>,
-    /// Start the motion and go straight on to the next step (to act while it is still
-    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
-    pub no_wait: Option<Sp<bool>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+motion_step! {
+    /// `grasp` step: give exactly one of `stroke_mm` and `until`.
+    pub struct RawGrasp {
+        /// Target tendon stroke, mm (0 = rest, about 9.4 = full bend).
+        pub stroke_mm: Option<Sp<f64>>,
+        /// Reel in until this condition holds.
+        pub until: Option<Sp<RawUntil>>,
+        /// Reel speed, mm/s (default 15).
+        pub speed_mm_s: Option<Sp<f64>>,
+    }
 }
 
 /// A threshold on a signal: give exactly one of `below` and `above`.
@@ -382,80 +445,86 @@ pub struct RawUntil {
     pub above: Option<Sp<f64>>,
 }
 
-/// `release` step.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawRelease {
-    /// Unreel speed, mm/s (default 20).
-    pub speed_mm_s: Option<Sp<f64>>,
-    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
-    pub within_s: Option<Sp<f64>>,
-    /// Start the motion and go straight on to the next step (to act while it is still
-    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
-    pub no_wait: Option<Sp<bool>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+impl RawUntil {
+    /// The condition keys, for the validator: only `below` and `above` exist here.
+    pub(crate) fn condition_keys(&self) -> ConditionKeys<'_> {
+        ConditionKeys {
+            below: self.below.as_ref(),
+            above: self.above.as_ref(),
+            ..ConditionKeys::default()
+        }
+    }
 }
 
-/// `retract` step.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawRetract {
-    /// Depth to retract to, mm (default 0, clear of the carcass).
-    pub depth_mm: Option<Sp<f64>>,
-    /// Stage speed, mm/s (default 120).
-    pub speed_mm_s: Option<Sp<f64>>,
-    /// Deadline for the motion to finish, seconds. Required unless `no_wait: true`.
-    pub within_s: Option<Sp<f64>>,
-    /// Start the motion and go straight on to the next step (to act while it is still
-    /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
-    pub no_wait: Option<Sp<bool>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+/// The condition keys of an `expect` or `hold` step or a grasp's `until`, borrowed: the
+/// validator takes them as one, and wants exactly one of `value` (with `tolerance`), `below`,
+/// `above` and `between`.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ConditionKeys<'a> {
+    /// `value`.
+    pub value: Option<&'a Sp<f64>>,
+    /// `tolerance`.
+    pub tolerance: Option<&'a Sp<f64>>,
+    /// `below`.
+    pub below: Option<&'a Sp<f64>>,
+    /// `above`.
+    pub above: Option<&'a Sp<f64>>,
+    /// `between`.
+    pub between: Option<&'a Sp<[f64; 2]>>,
 }
 
-/// `expect` step: give exactly one of `value` (with `tolerance`), `below`, `above`, `between`.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawExpect {
-    /// The signal watched.
-    pub signal: Sp<SignalName>,
-    /// Deadline, seconds.
-    pub within_s: Sp<f64>,
-    /// Target value; needs `tolerance`.
-    pub value: Option<Sp<f64>>,
-    /// Allowed distance from `value` (> 0).
-    pub tolerance: Option<Sp<f64>>,
-    /// Passes once the signal is at or below this.
-    pub below: Option<Sp<f64>>,
-    /// Passes once the signal is at or above this.
-    pub above: Option<Sp<f64>>,
-    /// Passes once the signal is inside `[lo, hi]`.
-    pub between: Option<Sp<[f64; 2]>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+motion_step! {
+    /// `release` step.
+    pub struct RawRelease {
+        /// Unreel speed, mm/s (default 20).
+        pub speed_mm_s: Option<Sp<f64>>,
+    }
 }
 
-/// `hold` step: give exactly one of `value` (with `tolerance`), `below`, `above`, `between`.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawHold {
-    /// How long the condition must hold, seconds.
-    pub for_s: Sp<f64>,
-    /// The signal watched.
-    pub signal: Sp<SignalName>,
-    /// Target value; needs `tolerance`.
-    pub value: Option<Sp<f64>>,
-    /// Allowed distance from `value` (> 0).
-    pub tolerance: Option<Sp<f64>>,
-    /// The signal must stay at or below this.
-    pub below: Option<Sp<f64>>,
-    /// The signal must stay at or above this.
-    pub above: Option<Sp<f64>>,
-    /// The signal must stay inside `[lo, hi]`.
-    pub between: Option<Sp<[f64; 2]>>,
-    /// Check overrides for this step.
-    pub checks: Option<RawChecks>,
+motion_step! {
+    /// `retract` step.
+    pub struct RawRetract {
+        /// Depth to retract to, mm (default 0, clear of the carcass).
+        pub depth_mm: Option<Sp<f64>>,
+        /// Stage speed, mm/s (default 120).
+        pub speed_mm_s: Option<Sp<f64>>,
+    }
+}
+
+condition_step! {
+    /// `expect` step: give exactly one of `value` (with `tolerance`), `below`, `above`, `between`.
+    pub struct RawExpect {
+        /// The signal watched.
+        pub signal: Sp<SignalName>,
+        /// Deadline, seconds.
+        pub within_s: Sp<f64>,
+    }
+    conditions {
+        /// Passes once the signal is at or below this.
+        below,
+        /// Passes once the signal is at or above this.
+        above,
+        /// Passes once the signal is inside `[lo, hi]`.
+        between,
+    }
+}
+
+condition_step! {
+    /// `hold` step: give exactly one of `value` (with `tolerance`), `below`, `above`, `between`.
+    pub struct RawHold {
+        /// How long the condition must hold, seconds.
+        pub for_s: Sp<f64>,
+        /// The signal watched.
+        pub signal: Sp<SignalName>,
+    }
+    conditions {
+        /// The signal must stay at or below this.
+        below,
+        /// The signal must stay at or above this.
+        above,
+        /// The signal must stay inside `[lo, hi]`.
+        between,
+    }
 }
 
 /// `wait` step.

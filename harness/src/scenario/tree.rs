@@ -172,12 +172,11 @@ fn list(words: &[&str]) -> String {
         .join(", ")
 }
 
+/// What [`classify`] tells of an error: its kind, key path, message and hint.
+type Classified = (ErrorKind, String, String, Option<String>);
+
 /// Kind, key path and hint for a serde error at `loc` with `message`.
-pub(crate) fn classify(
-    root: &Sp<Node>,
-    loc: Location,
-    message: &str,
-) -> (ErrorKind, String, String, Option<String>) {
+pub(crate) fn classify(root: &Sp<Node>, loc: Location, message: &str) -> Classified {
     if let Node::Scalar(_) = root.value {
         return (
             ErrorKind::MissingKey,
@@ -189,37 +188,13 @@ pub(crate) fn classify(
             ),
         );
     }
-    let mut path = path_to(root, loc);
+    let path = path_to(root, loc);
     let words = backticked(message);
-    let is_step = |path: &[(Seg, bool)]| {
-        matches!(path, [(Seg::Key(k), _), (Seg::Index(_), _), ..] if k == "steps")
-            && path.len() <= 3
-    };
     if message.starts_with("unknown field") {
-        let (unknown, allowed) = words.split_first().map_or(("", &[][..]), |(u, a)| (*u, a));
-        let mut hint = String::new();
-        if let Some(s) = did_you_mean(unknown, allowed.iter().copied()) {
-            hint.push_str(&format!("did you mean `{s}`? "));
-        }
-        hint.push_str(&format!("allowed keys here: {}", list(allowed)));
-        let message = format!("unknown key `{unknown}`");
-        return (ErrorKind::UnknownKey, render(&path), message, Some(hint));
+        return unknown_field(&path, &words);
     }
     if message.starts_with("unknown variant") {
-        let (unknown, allowed) = words.split_first().map_or(("", &[][..]), |(u, a)| (*u, a));
-        let step = is_step(&path) && allowed.contains(&"expect_fault");
-        let mut hint = String::new();
-        if let Some(s) = did_you_mean(unknown, allowed.iter().copied()) {
-            hint.push_str(&format!("did you mean `{s}`? "));
-        }
-        if step {
-            hint.push_str(&format!("step kinds are: {}", STEP_KINDS.join(", ")));
-            let message = format!("unknown step kind `{unknown}`");
-            return (ErrorKind::UnknownStep, render(&path), message, Some(hint));
-        }
-        hint.push_str(&format!("allowed values: {}", list(allowed)));
-        let message = format!("unknown value `{unknown}`");
-        return (ErrorKind::WrongType, render(&path), message, Some(hint));
+        return unknown_variant(&path, &words);
     }
     if let Some(rest) = message.strip_prefix("duplicate mapping key: ") {
         let key = rest.split(',').next().unwrap_or(rest);
@@ -231,18 +206,66 @@ pub(crate) fn classify(
         );
     }
     if message.starts_with("missing field") {
-        while path.last().is_some_and(|(_, is_map)| !is_map) {
-            path.pop();
-        }
-        let field = words.first().copied().unwrap_or("?");
-        return (
-            ErrorKind::MissingKey,
-            render(&path),
-            format!("missing key `{field}`"),
-            Some(format!("add `{field}: …` here")),
-        );
+        return missing_field(path, &words);
     }
-    let step_shape = is_step(&path) && (message.contains("enum") || message.contains("variant"));
+    wrong_type(&path, message)
+}
+
+/// Whether `path` is a step or a step's kind (`steps[3]`, `steps[3].grasp`).
+fn is_step(path: &[(Seg, bool)]) -> bool {
+    matches!(path, [(Seg::Key(k), _), (Seg::Index(_), _), ..] if k == "steps") && path.len() <= 3
+}
+
+/// "did you mean `x`? " for `unknown` among `allowed`, or nothing.
+fn suggestion(unknown: &str, allowed: &[&str]) -> String {
+    match did_you_mean(unknown, allowed.iter().copied()) {
+        Some(s) => format!("did you mean `{s}`? "),
+        None => String::new(),
+    }
+}
+
+/// `words` are the unknown key, then the allowed ones.
+fn unknown_field(path: &[(Seg, bool)], words: &[&str]) -> Classified {
+    let (unknown, allowed) = words.split_first().map_or(("", &[][..]), |(u, a)| (*u, a));
+    let mut hint = suggestion(unknown, allowed);
+    hint.push_str(&format!("allowed keys here: {}", list(allowed)));
+    let message = format!("unknown key `{unknown}`");
+    (ErrorKind::UnknownKey, render(path), message, Some(hint))
+}
+
+/// `words` are the unknown value, then the allowed ones; a step kind is told apart.
+fn unknown_variant(path: &[(Seg, bool)], words: &[&str]) -> Classified {
+    let (unknown, allowed) = words.split_first().map_or(("", &[][..]), |(u, a)| (*u, a));
+    let step = is_step(path) && allowed.contains(&"expect_fault");
+    let mut hint = suggestion(unknown, allowed);
+    if step {
+        hint.push_str(&format!("step kinds are: {}", STEP_KINDS.join(", ")));
+        let message = format!("unknown step kind `{unknown}`");
+        return (ErrorKind::UnknownStep, render(path), message, Some(hint));
+    }
+    hint.push_str(&format!("allowed values: {}", list(allowed)));
+    let message = format!("unknown value `{unknown}`");
+    (ErrorKind::WrongType, render(path), message, Some(hint))
+}
+
+/// The key path is that of the mapping missing the key, the first of `words`.
+fn missing_field(mut path: Vec<(Seg, bool)>, words: &[&str]) -> Classified {
+    while path.last().is_some_and(|(_, is_map)| !is_map) {
+        path.pop();
+    }
+    let field = words.first().copied().unwrap_or("?");
+    (
+        ErrorKind::MissingKey,
+        render(&path),
+        format!("missing key `{field}`"),
+        Some(format!("add `{field}: …` here")),
+    )
+}
+
+/// A value of the wrong type (or a step that is not a one-key mapping), with a hint of what
+/// to write instead.
+fn wrong_type(path: &[(Seg, bool)], message: &str) -> Classified {
+    let step_shape = is_step(path) && (message.contains("enum") || message.contains("variant"));
     let hint = if step_shape {
         format!(
             "write each step as a one-key mapping such as `- wait: {{ for_s: 0.5 }}`; step kinds are: {}",
@@ -268,5 +291,5 @@ pub(crate) fn classify(
     } else {
         message.to_owned()
     };
-    (ErrorKind::WrongType, render(&path), message, Some(hint))
+    (ErrorKind::WrongType, render(path), message, Some(hint))
 }

@@ -1,0 +1,256 @@
+//! The parameters of the whole-run checks, with their defaults: joint limits, stroke,
+//! interference, cycle time, bus health and board faults, gathered in [`Checks`].
+
+use super::raw::{Board, CheckName, FaultCode};
+use super::vocab::{Finger, Joint, Range};
+
+/// Joint limit check parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointLimits {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Slack beyond a limit before it counts, degrees.
+    pub tolerance_deg: f64,
+    /// Ranges indexed `[finger][joint]` in [`Finger::ALL`] / [`Joint::ALL`] order; the
+    /// middle finger's theta1 entry is unused.
+    pub ranges: [[Range; 3]; 3],
+}
+
+impl JointLimits {
+    /// The range of one joint.
+    pub fn range(&self, finger: Finger, joint: Joint) -> Range {
+        self.ranges[finger as usize][joint as usize]
+    }
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        let table1 = Joint::ALL.map(Joint::table1_deg);
+        Self {
+            enabled: true,
+            tolerance_deg: 0.5,
+            ranges: [table1; 3],
+        }
+    }
+}
+
+/// Stroke check parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrokeCheck {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Allowed stroke, mm.
+    pub range_mm: Range,
+    /// Highest stroke rate, mm/s.
+    pub max_rate_mm_s: f64,
+}
+
+impl Default for StrokeCheck {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            range_mm: Range { lo: -0.5, hi: 9.5 },
+            max_rate_mm_s: 40.0,
+        }
+    }
+}
+
+/// Interference check parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interference {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Smallest distance between knuckles of different fingers, mm.
+    pub min_finger_clearance_mm: f64,
+    /// Smallest distance between a finger and the carcass, mm.
+    pub min_carcass_clearance_mm: f64,
+}
+
+impl Default for Interference {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_finger_clearance_mm: 0.5,
+            min_carcass_clearance_mm: 0.0,
+        }
+    }
+}
+
+/// Cycle time check parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleTime {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Allowed deviation from the DBC cycle time, percent.
+    pub tolerance_pct: f64,
+}
+
+impl Default for CycleTime {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            tolerance_pct: 50.0,
+        }
+    }
+}
+
+/// Bus health check parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BusHealth {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Error frames allowed.
+    pub max_error_frames: u32,
+    /// Unknown ids allowed.
+    pub max_unknown_ids: u32,
+    /// Counter gaps allowed.
+    pub max_counter_gaps: u32,
+    /// CRC failures allowed.
+    pub max_crc_failures: u32,
+    /// Highest bus load, percent.
+    pub max_load_pct: f64,
+}
+
+impl Default for BusHealth {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            max_error_frames: 0,
+            max_unknown_ids: 0,
+            max_counter_gaps: 0,
+            max_crc_failures: 0,
+            max_load_pct: 50.0,
+        }
+    }
+}
+
+/// A board fault pattern.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FaultMatch {
+    /// The board, or any board.
+    pub board: Option<Board>,
+    /// The code.
+    pub code: FaultCode,
+}
+
+impl FaultMatch {
+    /// Whether a fault `code` reported by `board` matches.
+    pub fn matches(self, board: Board, code: FaultCode) -> bool {
+        self.code == code && self.board.is_none_or(|b| b == board)
+    }
+}
+
+/// Board fault check parameters.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Faults {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Faults that do not fail the run.
+    pub allowed: Vec<FaultMatch>,
+}
+
+/// Every check's parameters, defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checks {
+    /// Joint limits.
+    pub joint_limits: JointLimits,
+    /// Stroke.
+    pub stroke: StrokeCheck,
+    /// Interference.
+    pub interference: Interference,
+    /// Cycle time.
+    pub cycle_time: CycleTime,
+    /// Bus health.
+    pub bus_health: BusHealth,
+    /// Board faults.
+    pub faults: Faults,
+}
+
+impl Default for Checks {
+    fn default() -> Self {
+        Self {
+            joint_limits: JointLimits::default(),
+            stroke: StrokeCheck::default(),
+            interference: Interference::default(),
+            cycle_time: CycleTime::default(),
+            bus_health: BusHealth::default(),
+            faults: Faults {
+                enabled: true,
+                allowed: Vec::new(),
+            },
+        }
+    }
+}
+
+impl Checks {
+    /// Whether the named check runs (`Step` always does).
+    pub fn is_enabled(&self, check: CheckName) -> bool {
+        match check {
+            CheckName::JointLimits => self.joint_limits.enabled,
+            CheckName::Stroke => self.stroke.enabled,
+            CheckName::Interference => self.interference.enabled,
+            CheckName::CycleTime => self.cycle_time.enabled,
+            CheckName::BusHealth => self.bus_health.enabled,
+            CheckName::Faults => self.faults.enabled,
+            CheckName::Step => true,
+        }
+    }
+}
+
+impl CheckName {
+    /// The name used in scenario files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            CheckName::JointLimits => "joint_limits",
+            CheckName::Stroke => "stroke",
+            CheckName::Interference => "interference",
+            CheckName::CycleTime => "cycle_time",
+            CheckName::BusHealth => "bus_health",
+            CheckName::Faults => "faults",
+            CheckName::Step => "step",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_joint_limits_are_table_1() {
+        let j = JointLimits::default();
+        assert_eq!(
+            j.range(Finger::Left, Joint::Theta1),
+            Range {
+                lo: -90.0,
+                hi: 90.0
+            }
+        );
+        assert_eq!(
+            j.range(Finger::Middle, Joint::Theta2),
+            Range {
+                lo: 86.0,
+                hi: 100.0
+            }
+        );
+        assert_eq!(
+            j.range(Finger::Right, Joint::Theta3),
+            Range { lo: -37.0, hi: 0.0 }
+        );
+    }
+
+    #[test]
+    fn fault_matches_any_board_when_none_is_given() {
+        let any = FaultMatch {
+            board: None,
+            code: FaultCode::Stall,
+        };
+        assert!(any.matches(Board::Gear, FaultCode::Stall));
+        assert!(!any.matches(Board::Gear, FaultCode::Limit));
+        let servo = FaultMatch {
+            board: Some(Board::Servo),
+            code: FaultCode::Stall,
+        };
+        assert!(!servo.matches(Board::Gear, FaultCode::Stall));
+    }
+}

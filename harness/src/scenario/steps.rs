@@ -1,0 +1,266 @@
+//! The step model the runner plays: what each step does ([`StepKind`], with its grasp target
+//! or injected fault), the validated [`Step`] and [`Scenario`], the failure a negative scenario
+//! must produce, and the step kinds as written in files.
+//!
+//! Durations are plain `u64` nanoseconds (`*_ns` fields) so this module needs nothing from the
+//! twin; `twin::time::DurationNs(ns)` wraps them without conversion.
+
+use super::params::Checks;
+use super::raw::{Board, CarcassPreset, CheckName, FaultCode};
+use super::vocab::{Finger, Joint, Signal, SignalCondition};
+
+/// Default whole-run deadline, seconds.
+pub const DEFAULT_TIMEOUT_S: f64 = 30.0;
+
+/// How far a grasp reels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GraspTarget {
+    /// To a tendon stroke, mm.
+    Stroke {
+        /// Target stroke, mm.
+        stroke_mm: f64,
+    },
+    /// Until a condition holds (`Below` or `Above` only).
+    Until(SignalCondition),
+}
+
+/// A fault to inject into the twin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    /// The tendon servo stalls.
+    ServoStall,
+    /// The tendon gains slack.
+    TendonSlack {
+        /// Extra length, mm (> 0).
+        extra_mm: f64,
+    },
+    /// The tendon breaks.
+    TendonBreak,
+    /// The rotation motor stalls.
+    GearStall,
+    /// The stage stalls.
+    StageStall,
+    /// Joint sensors get Gaussian noise.
+    SensorNoise {
+        /// Standard deviation, degrees (> 0).
+        std_deg: f64,
+    },
+    /// One joint sensor reads with an offset.
+    SensorOffset {
+        /// The finger.
+        finger: Finger,
+        /// The joint.
+        joint: Joint,
+        /// Offset, degrees.
+        offset_deg: f64,
+    },
+    /// A board stops sending.
+    BoardSilent {
+        /// The board.
+        board: Board,
+    },
+    /// The harness stops its own heartbeat.
+    HeartbeatStop,
+}
+
+/// What a step does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepKind {
+    /// Enable drives.
+    Enable {
+        /// Tendon servo.
+        servo: bool,
+        /// Rotation motor.
+        gear: bool,
+        /// Stage.
+        stage: bool,
+        /// Deadline for the boards to report enabled.
+        within_ns: u64,
+    },
+    /// Stage in to a depth.
+    Insert {
+        /// Depth, mm.
+        depth_mm: f64,
+        /// Speed, mm/s.
+        speed_mm_s: f64,
+        /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
+        within_ns: Option<u64>,
+    },
+    /// Side fingers to theta1 (left +, right −).
+    Rotate {
+        /// Target theta1, degrees.
+        theta1_deg: f64,
+        /// Speed, degrees/s.
+        speed_deg_s: f64,
+        /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
+        within_ns: Option<u64>,
+    },
+    /// Reel the tendon in.
+    Grasp {
+        /// How far.
+        target: GraspTarget,
+        /// Speed, mm/s.
+        speed_mm_s: f64,
+        /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
+        within_ns: Option<u64>,
+    },
+    /// Let the tendon out to rest.
+    Release {
+        /// Speed, mm/s.
+        speed_mm_s: f64,
+        /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
+        within_ns: Option<u64>,
+    },
+    /// Stage back out.
+    Retract {
+        /// Target depth, mm.
+        depth_mm: f64,
+        /// Speed, mm/s.
+        speed_mm_s: f64,
+        /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
+        within_ns: Option<u64>,
+    },
+    /// A signal must satisfy a condition before the deadline.
+    Expect {
+        /// Signal and condition.
+        expect: SignalCondition,
+        /// Deadline.
+        within_ns: u64,
+    },
+    /// A signal must satisfy a condition throughout.
+    Hold {
+        /// Signal and condition.
+        hold: SignalCondition,
+        /// Duration.
+        for_ns: u64,
+    },
+    /// Do nothing.
+    Wait {
+        /// Duration.
+        for_ns: u64,
+    },
+    /// Emergency stop.
+    EStop,
+    /// Inject a fault (twin only).
+    Inject {
+        /// The fault.
+        fault: Fault,
+    },
+    /// A board must report a fault before the deadline.
+    ExpectFault {
+        /// Board.
+        board: Board,
+        /// Code.
+        code: FaultCode,
+        /// Deadline.
+        within_ns: u64,
+    },
+}
+
+impl StepKind {
+    /// The step's key in scenario files.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            StepKind::Enable { .. } => "enable",
+            StepKind::Insert { .. } => "insert",
+            StepKind::Rotate { .. } => "rotate",
+            StepKind::Grasp { .. } => "grasp",
+            StepKind::Release { .. } => "release",
+            StepKind::Retract { .. } => "retract",
+            StepKind::Expect { .. } => "expect",
+            StepKind::Hold { .. } => "hold",
+            StepKind::Wait { .. } => "wait",
+            StepKind::EStop => "estop",
+            StepKind::Inject { .. } => "inject",
+            StepKind::ExpectFault { .. } => "expect_fault",
+        }
+    }
+
+    /// The step's deadline or duration, if it has one.
+    pub const fn duration_ns(&self) -> Option<u64> {
+        match *self {
+            StepKind::Insert { within_ns, .. }
+            | StepKind::Rotate { within_ns, .. }
+            | StepKind::Grasp { within_ns, .. }
+            | StepKind::Release { within_ns, .. }
+            | StepKind::Retract { within_ns, .. } => within_ns,
+            StepKind::Enable { within_ns, .. }
+            | StepKind::Expect { within_ns, .. }
+            | StepKind::ExpectFault { within_ns, .. } => Some(within_ns),
+            StepKind::Hold { for_ns, .. } | StepKind::Wait { for_ns } => Some(for_ns),
+            StepKind::EStop | StepKind::Inject { .. } => None,
+        }
+    }
+}
+
+/// One validated step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Index in `steps` (0-based, as in key paths `steps[3]`).
+    pub index: usize,
+    /// Line of the step in the file (1-based), for reports.
+    pub line: u64,
+    /// What it does.
+    pub kind: StepKind,
+    /// Checks in force during this step: the whole-run checks with the step's overrides.
+    pub checks: Checks,
+}
+
+/// The failure a negative scenario must produce.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExpectedFailure {
+    /// The check that must fail.
+    pub check: CheckName,
+    /// The signal the violation must name, if given.
+    pub signal: Option<Signal>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// What it proves.
+    pub description: String,
+    /// The file it was loaded from (or the name given to `load_str`).
+    pub source: String,
+    /// The YAML text it was loaded from (recorded with every run).
+    pub text: String,
+    /// Carcass preset.
+    pub carcass: CarcassPreset,
+    /// Twin seed, if the file fixes one.
+    pub seed: Option<u64>,
+    /// Whole-run deadline.
+    pub timeout_ns: u64,
+    /// Whole-run checks.
+    pub checks: Checks,
+    /// Steps, in order (never empty).
+    pub steps: Vec<Step>,
+    /// For a negative scenario, the failure it must produce.
+    pub expected_failure: Option<ExpectedFailure>,
+}
+
+impl Scenario {
+    /// Whether a step injects a fault, so the scenario needs a twin target.
+    pub fn needs_twin(&self) -> bool {
+        self.steps
+            .iter()
+            .any(|s| matches!(s.kind, StepKind::Inject { .. }))
+    }
+}
+
+/// Step kinds, as written in scenario files.
+pub const STEP_KINDS: [&str; 12] = [
+    "enable",
+    "insert",
+    "rotate",
+    "grasp",
+    "release",
+    "retract",
+    "expect",
+    "hold",
+    "wait",
+    "estop",
+    "inject",
+    "expect_fault",
+];

@@ -1,0 +1,139 @@
+//! The fault an `inject` step names: each fault takes its own parameters and no others.
+
+use serde_saphyr::Location;
+
+use super::values::{bounded, positive, signal};
+use super::{Issue, V, invalid, join};
+use crate::scenario::raw::{FaultKind, RawInject, Sp};
+use crate::scenario::steps::Fault;
+use crate::scenario::vocab::{Signal, limits};
+
+/// The fault of the `inject` step at key path `p`.
+pub(super) fn inject(s: &RawInject, p: &str) -> V<Fault> {
+    let kind = s.fault.value;
+    let name = name(kind);
+    let wanted = parameters(kind);
+    let needs = if wanted.is_empty() {
+        format!("`{name}` takes no parameters")
+    } else {
+        format!(
+            "`{name}` takes {}",
+            wanted
+                .iter()
+                .map(|w| format!("`{w}`"))
+                .collect::<Vec<_>>()
+                .join(" and ")
+        )
+    };
+    let present: [(&str, Option<Location>); 5] = [
+        ("extra_mm", s.extra_mm.as_ref().map(|v| v.loc)),
+        ("std_deg", s.std_deg.as_ref().map(|v| v.loc)),
+        ("joint", s.joint.as_ref().map(|v| v.loc)),
+        ("offset_deg", s.offset_deg.as_ref().map(|v| v.loc)),
+        ("board", s.board.as_ref().map(|v| v.loc)),
+    ];
+    for (key, loc) in present {
+        if let Some(loc) = loc
+            && !wanted.contains(&key)
+        {
+            let message = format!("`{key}` does not apply to fault `{name}`");
+            return Err(invalid(loc, &join(p, key), message, &needs));
+        }
+    }
+    let missing = |key: &str| {
+        invalid(
+            s.fault.loc,
+            &join(p, "fault"),
+            format!("fault `{name}` needs `{key}`"),
+            &needs,
+        )
+    };
+    fault(s, p, missing)
+}
+
+/// The name of a fault as written in scenario files.
+fn name(kind: FaultKind) -> &'static str {
+    match kind {
+        FaultKind::ServoStall => "servo_stall",
+        FaultKind::TendonSlack => "tendon_slack",
+        FaultKind::TendonBreak => "tendon_break",
+        FaultKind::GearStall => "gear_stall",
+        FaultKind::StageStall => "stage_stall",
+        FaultKind::SensorNoise => "sensor_noise",
+        FaultKind::SensorOffset => "sensor_offset",
+        FaultKind::BoardSilent => "board_silent",
+        FaultKind::HeartbeatStop => "heartbeat_stop",
+    }
+}
+
+/// The parameters a fault takes.
+fn parameters(kind: FaultKind) -> &'static [&'static str] {
+    match kind {
+        FaultKind::TendonSlack => &["extra_mm"],
+        FaultKind::SensorNoise => &["std_deg"],
+        FaultKind::SensorOffset => &["joint", "offset_deg"],
+        FaultKind::BoardSilent => &["board"],
+        _ => &[],
+    }
+}
+
+/// The fault with its parameters checked; `missing(key)` is the issue of a parameter not given.
+fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
+    // A parameter that must be given, in `(0, max]`.
+    let positive_param = |v: &Option<Sp<f64>>, key: &str, max: f64, hint: &str| {
+        let v = v.as_ref().ok_or_else(|| missing(key))?;
+        positive(v, &join(p, key), max, hint)
+    };
+    Ok(match s.fault.value {
+        FaultKind::ServoStall => Fault::ServoStall,
+        FaultKind::TendonBreak => Fault::TendonBreak,
+        FaultKind::GearStall => Fault::GearStall,
+        FaultKind::StageStall => Fault::StageStall,
+        FaultKind::HeartbeatStop => Fault::HeartbeatStop,
+        FaultKind::TendonSlack => Fault::TendonSlack {
+            extra_mm: positive_param(
+                &s.extra_mm,
+                "extra_mm",
+                50.0,
+                "extra tendon length in mm, in (0, 50]",
+            )?,
+        },
+        FaultKind::SensorNoise => Fault::SensorNoise {
+            std_deg: positive_param(
+                &s.std_deg,
+                "std_deg",
+                90.0,
+                "a standard deviation in degrees, in (0, 90]",
+            )?,
+        },
+        FaultKind::SensorOffset => sensor_offset(s, p, &missing)?,
+        FaultKind::BoardSilent => Fault::BoardSilent {
+            board: s.board.as_ref().ok_or_else(|| missing("board"))?.value,
+        },
+    })
+}
+
+/// `sensor_offset`: a joint (a joint-angle signal) and an offset within ±180 degrees.
+fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<Fault> {
+    let j = s.joint.as_ref().ok_or_else(|| missing("joint"))?;
+    let o = s.offset_deg.as_ref().ok_or_else(|| missing("offset_deg"))?;
+    let Signal::Theta { finger, joint } = signal(j, &join(p, "joint"))? else {
+        return Err(invalid(
+            j.loc,
+            &join(p, "joint"),
+            format!("`{}` is not a joint angle", j.value.0),
+            "name a joint signal such as `left.theta2_deg`",
+        ));
+    };
+    Ok(Fault::SensorOffset {
+        finger,
+        joint,
+        offset_deg: bounded(
+            o,
+            &join(p, "offset_deg"),
+            -limits::MAX_JOINT_DEG,
+            limits::MAX_JOINT_DEG,
+            "an offset in degrees within ±180",
+        )?,
+    })
+}

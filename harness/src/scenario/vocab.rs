@@ -1,0 +1,451 @@
+//! The vocabulary scenarios are written in: fingers, joints and the signals a step or check
+//! can watch (with the did-you-mean that suggests a name for a typo), ranges, conditions on a
+//! signal, and the machine's physical [`limits`].
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Physical envelope of the machine, used to reject impossible commands with a hint.
+pub mod limits {
+    /// Tendon stroke from rest to full bend by eq. 3 of the paper, mm.
+    pub const FULL_BEND_STROKE_MM: f64 = 9.4;
+    /// Largest tendon stroke a command may ask for, mm (full bend plus margin for
+    /// over-stroke tests; beyond this the roller cannot reel).
+    pub const MAX_STROKE_MM: f64 = 15.0;
+    /// Smallest stroke a command may ask for, mm (eq. 3 lengthens slightly near rest).
+    pub const MIN_STROKE_MM: f64 = -1.0;
+    /// Stage travel, mm.
+    pub const MAX_DEPTH_MM: f64 = 250.0;
+    /// Fastest stage speed, mm/s.
+    pub const MAX_STAGE_SPEED_MM_S: f64 = 500.0;
+    /// Fastest tendon speed, mm/s.
+    pub const MAX_SERVO_SPEED_MM_S: f64 = 100.0;
+    /// Fastest rotation, degrees/s.
+    pub const MAX_GEAR_SPEED_DEG_S: f64 = 720.0;
+    /// Largest theta1 the gears can be commanded to, degrees.
+    pub const MAX_THETA1_DEG: f64 = 180.0;
+    /// Largest magnitude of any joint angle or joint-limit bound, degrees.
+    pub const MAX_JOINT_DEG: f64 = 180.0;
+    /// Largest overlap with soft tissue a scenario may allow, mm (the cavity is 73 mm wide).
+    pub const MAX_TISSUE_OVERLAP_MM: f64 = 50.0;
+    /// Largest clearance a scenario may demand, mm.
+    pub const MAX_CLEARANCE_MM: f64 = 100.0;
+}
+
+/// A finger.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Finger {
+    /// The fixed middle finger (no theta1).
+    Middle,
+    /// The left side finger.
+    Left,
+    /// The right side finger.
+    Right,
+}
+
+impl Finger {
+    /// All fingers, in report order.
+    pub const ALL: [Finger; 3] = [Finger::Middle, Finger::Left, Finger::Right];
+
+    /// Name as used in signal names.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Finger::Middle => "middle",
+            Finger::Left => "left",
+            Finger::Right => "right",
+        }
+    }
+}
+
+/// A joint of a finger (D-H numbering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Joint {
+    /// Rotation about the base axis.
+    Theta1,
+    /// Middle knuckle.
+    Theta2,
+    /// Distal knuckle.
+    Theta3,
+}
+
+impl Joint {
+    /// All joints.
+    pub const ALL: [Joint; 3] = [Joint::Theta1, Joint::Theta2, Joint::Theta3];
+
+    /// Name as used in signal names (with the unit).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Joint::Theta1 => "theta1_deg",
+            Joint::Theta2 => "theta2_deg",
+            Joint::Theta3 => "theta3_deg",
+        }
+    }
+
+    /// Table 1 range, degrees.
+    pub const fn table1_deg(self) -> Range {
+        match self {
+            Joint::Theta1 => Range {
+                lo: -90.0,
+                hi: 90.0,
+            },
+            Joint::Theta2 => Range {
+                lo: 86.0,
+                hi: 100.0,
+            },
+            Joint::Theta3 => Range { lo: -37.0, hi: 0.0 },
+        }
+    }
+}
+
+/// A signal a step or check can watch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Signal {
+    /// A joint angle, degrees (the middle finger has no theta1).
+    Theta {
+        /// The finger.
+        finger: Finger,
+        /// The joint.
+        joint: Joint,
+    },
+    /// Tendon stroke, mm (0 = rest, positive = reeled in).
+    StrokeMm,
+    /// Tendon tension, N (twin ground truth only).
+    TensionN,
+    /// Tendon servo speed, mm/s.
+    ServoSpeedMmS,
+    /// Tendon servo current, A.
+    ServoCurrentA,
+    /// Rotation gear angle, degrees.
+    GearAngleDeg,
+    /// Rotation gear speed, degrees/s.
+    GearSpeedDegS,
+    /// Rotation motor current, A.
+    GearCurrentA,
+    /// Insertion depth past the vent, mm.
+    StageDepthMm,
+    /// Stage speed, mm/s.
+    StageSpeedMmS,
+    /// Stage motor current, A.
+    StageCurrentA,
+    /// Smallest distance between knuckles of different fingers, mm.
+    FingerClearanceMm,
+    /// Smallest distance between a finger and the carcass, mm.
+    CarcassClearanceMm,
+}
+
+impl Signal {
+    /// Every signal, in a stable order.
+    pub const ALL: [Signal; 20] = [
+        Signal::Theta {
+            finger: Finger::Middle,
+            joint: Joint::Theta2,
+        },
+        Signal::Theta {
+            finger: Finger::Middle,
+            joint: Joint::Theta3,
+        },
+        Signal::Theta {
+            finger: Finger::Left,
+            joint: Joint::Theta1,
+        },
+        Signal::Theta {
+            finger: Finger::Left,
+            joint: Joint::Theta2,
+        },
+        Signal::Theta {
+            finger: Finger::Left,
+            joint: Joint::Theta3,
+        },
+        Signal::Theta {
+            finger: Finger::Right,
+            joint: Joint::Theta1,
+        },
+        Signal::Theta {
+            finger: Finger::Right,
+            joint: Joint::Theta2,
+        },
+        Signal::Theta {
+            finger: Finger::Right,
+            joint: Joint::Theta3,
+        },
+        Signal::StrokeMm,
+        Signal::TensionN,
+        Signal::ServoSpeedMmS,
+        Signal::ServoCurrentA,
+        Signal::GearAngleDeg,
+        Signal::GearSpeedDegS,
+        Signal::GearCurrentA,
+        Signal::StageDepthMm,
+        Signal::StageSpeedMmS,
+        Signal::StageCurrentA,
+        Signal::FingerClearanceMm,
+        Signal::CarcassClearanceMm,
+    ];
+
+    /// The name used in scenario files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Signal::Theta { finger, joint } => match (finger, joint) {
+                (Finger::Middle, Joint::Theta1) => "middle.theta1_deg",
+                (Finger::Middle, Joint::Theta2) => "middle.theta2_deg",
+                (Finger::Middle, Joint::Theta3) => "middle.theta3_deg",
+                (Finger::Left, Joint::Theta1) => "left.theta1_deg",
+                (Finger::Left, Joint::Theta2) => "left.theta2_deg",
+                (Finger::Left, Joint::Theta3) => "left.theta3_deg",
+                (Finger::Right, Joint::Theta1) => "right.theta1_deg",
+                (Finger::Right, Joint::Theta2) => "right.theta2_deg",
+                (Finger::Right, Joint::Theta3) => "right.theta3_deg",
+            },
+            Signal::StrokeMm => "stroke_mm",
+            Signal::TensionN => "tension_n",
+            Signal::ServoSpeedMmS => "servo.speed_mm_s",
+            Signal::ServoCurrentA => "servo.current_a",
+            Signal::GearAngleDeg => "gear.angle_deg",
+            Signal::GearSpeedDegS => "gear.speed_deg_s",
+            Signal::GearCurrentA => "gear.current_a",
+            Signal::StageDepthMm => "stage.depth_mm",
+            Signal::StageSpeedMmS => "stage.speed_mm_s",
+            Signal::StageCurrentA => "stage.current_a",
+            Signal::FingerClearanceMm => "clearance.finger_mm",
+            Signal::CarcassClearanceMm => "clearance.carcass_mm",
+        }
+    }
+
+    /// Whether only the twin can provide this signal (no sensor on the real machine).
+    pub const fn twin_only(self) -> bool {
+        matches!(
+            self,
+            Signal::TensionN | Signal::FingerClearanceMm | Signal::CarcassClearanceMm
+        )
+    }
+
+    /// The physically meaningful range of this signal, for checking thresholds in files.
+    pub(crate) const fn plausible(self) -> Range {
+        match self {
+            Signal::Theta { .. } | Signal::GearAngleDeg => Range {
+                lo: -limits::MAX_JOINT_DEG,
+                hi: limits::MAX_JOINT_DEG,
+            },
+            Signal::StrokeMm => Range {
+                lo: -limits::MAX_STROKE_MM,
+                hi: limits::MAX_STROKE_MM,
+            },
+            Signal::StageDepthMm => Range {
+                lo: -limits::MAX_DEPTH_MM,
+                hi: limits::MAX_DEPTH_MM,
+            },
+            _ => Range {
+                lo: f64::MIN,
+                hi: f64::MAX,
+            },
+        }
+    }
+}
+
+impl fmt::Display for Signal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a signal name was not accepted; `Display` says what to write instead.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnknownSignal {
+    /// The nearest valid name, if one is close.
+    pub suggestion: Option<&'static str>,
+    /// The middle finger was given a theta1.
+    pub middle_theta1: bool,
+}
+
+impl fmt::Display for UnknownSignal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.middle_theta1 {
+            write!(f, "the middle finger is fixed and has no theta1; ")?;
+        }
+        if let Some(s) = self.suggestion {
+            write!(f, "did you mean `{s}`? ")?;
+        }
+        write!(f, "signals are: {}", signal_list())
+    }
+}
+
+fn signal_list() -> String {
+    Signal::ALL
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl FromStr for Signal {
+    type Err = UnknownSignal;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if let Some(sig) = Signal::ALL.iter().find(|sig| sig.name() == s) {
+            return Ok(*sig);
+        }
+        let middle_theta1 = s == "middle.theta1_deg";
+        let suggestion = if middle_theta1 {
+            None
+        } else {
+            did_you_mean(s, Signal::ALL.iter().map(|sig| sig.name()))
+        };
+        Err(UnknownSignal {
+            suggestion,
+            middle_theta1,
+        })
+    }
+}
+
+/// The candidate closest to `word`, if it is close enough to be a typo: a candidate that
+/// starts with `word` (a name without its unit, `stroke` for `stroke_mm`), else the nearest by
+/// edit distance within a third of the word's length.
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let candidates: Vec<&'a str> = candidates.into_iter().collect();
+    if word.len() >= 3
+        && let Some(c) = candidates
+            .iter()
+            .filter(|c| c.starts_with(word))
+            .min_by_key(|c| c.len())
+    {
+        return Some(c);
+    }
+    let budget = (word.chars().count() / 3).max(2);
+    candidates
+        .into_iter()
+        .map(|c| (levenshtein(word, c), c))
+        .filter(|(d, _)| *d <= budget)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = Vec::with_capacity(b.len() + 1);
+        cur.push(i + 1);
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// A closed interval `[lo, hi]`, `lo < hi`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+impl Range {
+    /// Whether `x` is inside, bounds included.
+    pub fn contains(self, x: f64) -> bool {
+        self.lo <= x && x <= self.hi
+    }
+}
+
+/// A condition on a signal value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Condition {
+    /// `|x - value| <= tolerance`.
+    Near {
+        /// Target.
+        value: f64,
+        /// Allowed distance, > 0.
+        tolerance: f64,
+    },
+    /// `x <= value`.
+    Below(f64),
+    /// `x >= value`.
+    Above(f64),
+    /// `lo <= x <= hi`.
+    Between(Range),
+}
+
+impl Condition {
+    /// Whether `x` satisfies the condition.
+    pub fn holds(self, x: f64) -> bool {
+        match self {
+            Condition::Near { value, tolerance } => (x - value).abs() <= tolerance,
+            Condition::Below(v) => x <= v,
+            Condition::Above(v) => x >= v,
+            Condition::Between(r) => r.contains(x),
+        }
+    }
+}
+
+impl fmt::Display for Condition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Condition::Near { value, tolerance } => write!(f, "{value} ± {tolerance}"),
+            Condition::Below(v) => write!(f, "≤ {v}"),
+            Condition::Above(v) => write!(f, "≥ {v}"),
+            Condition::Between(r) => write!(f, "in [{}, {}]", r.lo, r.hi),
+        }
+    }
+}
+
+/// A signal and a condition on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignalCondition {
+    /// The signal.
+    pub signal: Signal,
+    /// The condition.
+    pub condition: Condition,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_signal_name_parses_back() {
+        for s in Signal::ALL {
+            assert_eq!(s.name().parse::<Signal>(), Ok(s));
+        }
+    }
+
+    #[test]
+    fn near_misses_get_a_suggestion_and_far_ones_do_not() {
+        let e = "stroke".parse::<Signal>().unwrap_err();
+        assert_eq!(e.suggestion, Some("stroke_mm"));
+        let e = "right.theta2".parse::<Signal>().unwrap_err();
+        assert_eq!(e.suggestion, Some("right.theta2_deg"));
+        let e = "banana".parse::<Signal>().unwrap_err();
+        assert_eq!(e.suggestion, None);
+        let e = "middle.theta1_deg".parse::<Signal>().unwrap_err();
+        assert!(e.middle_theta1);
+        assert!(e.to_string().contains("no theta1"));
+    }
+
+    #[test]
+    fn conditions_include_their_bounds() {
+        assert!(
+            Condition::Near {
+                value: 60.0,
+                tolerance: 1.0
+            }
+            .holds(61.0)
+        );
+        assert!(
+            !Condition::Near {
+                value: 60.0,
+                tolerance: 1.0
+            }
+            .holds(61.1)
+        );
+        assert!(Condition::Below(-30.0).holds(-30.0));
+        assert!(Condition::Above(7.0).holds(7.5));
+        assert!(Condition::Between(Range { lo: 7.0, hi: 8.0 }).holds(8.0));
+        assert!(!Condition::Between(Range { lo: 7.0, hi: 8.0 }).holds(8.01));
+    }
+}
