@@ -111,6 +111,7 @@ fn table_enum(t: &Table) -> String {
     );
     writeln!(s, "pub enum {name} {{").unwrap();
     let (mut all, mut from_raw, mut names) = (String::new(), String::new(), String::new());
+    let mut name_list = String::new();
     for (raw, v) in &t.values {
         writeln!(
             s,
@@ -120,6 +121,7 @@ fn table_enum(t: &Table) -> String {
         writeln!(all, "        Self::{v},").unwrap();
         writeln!(from_raw, "            {raw} => Some(Self::{v}),").unwrap();
         writeln!(names, "            Self::{v} => {v:?},").unwrap();
+        write!(name_list, "{v:?}, ").unwrap();
     }
     write!(
         s,
@@ -129,6 +131,7 @@ impl ValueTable for {name} {{
     const TABLE: &'static str = {name:?};
     const ALL: &'static [Self] = &[
 {all}    ];
+    const NAMES: &'static [&'static str] = &[{name_list}];
 
     fn raw(self) -> u8 {{
         self as u8

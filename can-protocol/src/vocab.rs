@@ -60,6 +60,8 @@ pub trait ValueTable:
     const TABLE: &'static str;
     /// Every named value, in raw order.
     const ALL: &'static [Self];
+    /// Their names, in the same order (for "expected one of …" messages).
+    const NAMES: &'static [&'static str];
 
     /// The raw value on the bus.
     fn raw(self) -> u8;

@@ -128,6 +128,8 @@ fn check_table<T: ValueTable>(values: &[(i64, String)]) {
         .map(|v| (i64::from(v.raw()), v.name().to_string()))
         .collect();
     assert_eq!(ours, values, "{}: values or their order", T::TABLE);
+    let names: Vec<&str> = values.iter().map(|(_, n)| n.as_str()).collect();
+    assert_eq!(T::NAMES, names, "{}: NAMES", T::TABLE);
     for &v in T::ALL {
         assert_eq!(T::from_raw(v.raw()), Some(v), "{}::{v:?}", T::TABLE);
         assert_eq!(T::from_name(v.name()), Some(v), "{}::{v:?}", T::TABLE);

@@ -11,8 +11,9 @@ use hil_time::{DurationNs, TimeNs};
 use transport::{Direction, TimedFrame};
 
 use crate::observe::{FaultEvent, Observed};
+use crate::scenario::model::{BoardId, FaultCode};
 use crate::scenario::model::{Checks, Finger, Joint, Signal};
-use crate::scenario::raw::{Board, CheckName, FaultCode};
+use crate::scenario::raw::CheckName;
 
 /// What a violation is about: a scenario signal, or something the bus showed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,7 +38,7 @@ pub enum Quantity {
     /// A board fault nobody expected.
     Fault {
         /// The board.
-        board: Board,
+        board: BoardId,
         /// The fault.
         code: FaultCode,
     },

@@ -25,8 +25,8 @@ use twin::model::HandGeometry;
 use crate::checks::{BusCounters, CheckOutcome, Monitor};
 use crate::kin;
 use crate::observe::{FaultEvent, Observed};
+use crate::scenario::model::{BoardId, FaultCode};
 use crate::scenario::model::{Checks, Scenario, StepKind};
-use crate::scenario::raw::{Board, FaultCode};
 
 /// Cycle-time checks start once the boards have booted.
 const WARMUP: hil_time::DurationNs = hil_time::DurationNs::from_ms(200);
@@ -47,7 +47,7 @@ pub struct FramePath {
     monitor: Monitor,
     geometry: HandGeometry,
     last_pose: ([[f64; 3]; 3], f64),
-    expected: Vec<(Board, FaultCode)>,
+    expected: Vec<(BoardId, FaultCode)>,
     faults: Vec<(TimeNs, FaultEvent)>,
     stopped_at: Option<TimeNs>,
 }
@@ -80,7 +80,8 @@ impl FramePath {
                     self.stopped_at = Some(tf.at);
                     // The boards' `EStop` events are the expected answer to the stop.
                     self.expected.extend(
-                        [Board::Servo, Board::Gear, Board::Stage].map(|b| (b, FaultCode::EStop)),
+                        [BoardId::Servo, BoardId::Gear, BoardId::Stage]
+                            .map(|b| (b, FaultCode::EStop)),
                     );
                 }
                 None
@@ -147,7 +148,7 @@ impl FramePath {
 }
 
 /// The faults a scenario's `expect_fault` steps wait for: not unexpected when they come.
-pub fn expected_fault_codes(scenario: &Scenario) -> Vec<(Board, FaultCode)> {
+pub fn expected_fault_codes(scenario: &Scenario) -> Vec<(BoardId, FaultCode)> {
     scenario
         .steps
         .iter()

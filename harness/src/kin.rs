@@ -2,12 +2,10 @@
 //! checked from what the bus says (the same code runs against real boards), and from the
 //! twin's ground truth when the target is the twin.
 
+use twin::Twin;
 use twin::model::{ClearanceTracker, HandGeometry, TwinConfig};
-use twin::{Finger as TwinFinger, Injection, Twin};
 
 use crate::observe::Observed;
-use crate::scenario::model::{Fault, Finger, Joint};
-use crate::scenario::raw::Board;
 
 /// Clearances from a pose: finger–finger and the nearer of vent rim and cavity wall.
 pub fn clearances_mm(
@@ -70,47 +68,4 @@ fn carcass_mm(vent_mm: Option<f64>, cavity_mm: Option<f64>) -> f64 {
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => f64::INFINITY,
     }
-}
-
-fn finger(f: Finger) -> TwinFinger {
-    match f {
-        Finger::Middle => TwinFinger::Middle,
-        Finger::Left => TwinFinger::Left,
-        Finger::Right => TwinFinger::Right,
-    }
-}
-
-/// A scenario fault as the twin's injection; `None` for `HeartbeatStop`, which the harness
-/// does itself (it stops sending its heartbeat).
-pub fn injection(fault: Fault) -> Option<Injection> {
-    Some(match fault {
-        Fault::ServoStall => Injection::ServoStall,
-        Fault::TendonSlack { extra_mm } => Injection::TendonSlack { extra_mm },
-        Fault::TendonBreak => Injection::TendonBreak,
-        Fault::GearStall => Injection::GearStall,
-        Fault::StageStall => Injection::StageStall,
-        Fault::SensorNoise { std_deg } => Injection::SensorNoise { std_deg },
-        Fault::SensorOffset {
-            finger: f,
-            joint,
-            offset_deg,
-        } => Injection::SensorOffset {
-            finger: finger(f),
-            joint: match joint {
-                Joint::Theta1 => 1,
-                Joint::Theta2 => 2,
-                Joint::Theta3 => 3,
-            },
-            offset_deg,
-        },
-        Fault::BoardSilent { board } => Injection::BoardSilent {
-            board: match board {
-                Board::Servo => twin::boards::BoardId::Servo,
-                Board::Gear => twin::boards::BoardId::Gear,
-                Board::Stage => twin::boards::BoardId::Stage,
-                Board::Sensor => twin::boards::BoardId::Sensor,
-            },
-        },
-        Fault::HeartbeatStop => return None,
-    })
 }

@@ -3,9 +3,10 @@
 //! boards.
 
 use can_protocol::messages::Messages;
+use can_protocol::vocab::{BoardState, ValueTable};
 
+use crate::scenario::model::{BoardId, FaultCode};
 use crate::scenario::model::{Finger, Joint, Signal};
-use crate::scenario::raw::{Board, FaultCode};
 
 /// State of a drive board as reported in its status frames.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -16,43 +17,17 @@ pub struct DriveStatus {
     pub speed: f64,
     /// Current.
     pub current_a: f64,
-    /// Raw `State` (0 Boot, 1 Disabled, 2 Enabled, 3 Fault, 4 EStop).
+    /// Raw `State`, as on the bus ([`DriveStatus::board_state`] reads it).
     pub state: u8,
     /// Whether a status frame has been seen.
     pub seen: bool,
-}
-
-/// DBC `State` values.
-pub mod state {
-    /// Booting.
-    pub const BOOT: u8 = 0;
-    /// Drive off.
-    pub const DISABLED: u8 = 1;
-    /// Drive on.
-    pub const ENABLED: u8 = 2;
-    /// Faulted.
-    pub const FAULT: u8 = 3;
-    /// Emergency-stopped.
-    pub const ESTOP: u8 = 4;
-
-    /// The DBC's name of a state, lower case, for reports.
-    pub fn name(s: u8) -> &'static str {
-        match s {
-            BOOT => "boot",
-            DISABLED => "disabled",
-            ENABLED => "enabled",
-            FAULT => "fault",
-            ESTOP => "estop",
-            _ => "unknown",
-        }
-    }
 }
 
 /// A fault event seen on the bus.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FaultEvent {
     /// From which board.
-    pub board: Board,
+    pub board: BoardId,
     /// Which fault.
     pub code: FaultCode,
     /// Raised (true) or cleared.
@@ -129,16 +104,16 @@ impl Observed {
                 );
             }
             Messages::ServoFault(m) => {
-                return Some(event(Board::Servo, m.code_raw_val(), m.active()));
+                return Some(event(BoardId::Servo, m.code_raw_val(), m.active()));
             }
             Messages::GearFault(m) => {
-                return Some(event(Board::Gear, m.code_raw_val(), m.active()));
+                return Some(event(BoardId::Gear, m.code_raw_val(), m.active()));
             }
             Messages::StageFault(m) => {
-                return Some(event(Board::Stage, m.code_raw_val(), m.active()));
+                return Some(event(BoardId::Stage, m.code_raw_val(), m.active()));
             }
             Messages::SensorFault(m) => {
-                return Some(event(Board::Sensor, m.code_raw_val(), m.active()));
+                return Some(event(BoardId::Sensor, m.code_raw_val(), m.active()));
             }
             _ => {}
         }
@@ -167,13 +142,28 @@ impl Observed {
     }
 
     /// The drive status of a board (`None` for the sensor board).
-    pub fn drive(&self, board: Board) -> Option<&DriveStatus> {
+    pub fn drive(&self, board: BoardId) -> Option<&DriveStatus> {
         match board {
-            Board::Servo => Some(&self.servo),
-            Board::Gear => Some(&self.gear),
-            Board::Stage => Some(&self.stage),
-            Board::Sensor => None,
+            BoardId::Servo => Some(&self.servo),
+            BoardId::Gear => Some(&self.gear),
+            BoardId::Stage => Some(&self.stage),
+            BoardId::Sensor => None,
         }
+    }
+}
+
+impl DriveStatus {
+    /// The state, if the DBC names the raw value.
+    pub fn board_state(&self) -> Option<BoardState> {
+        BoardState::from_raw(self.state)
+    }
+
+    /// The state's name in lower case (`enabled`), `unknown` for a value the DBC does not
+    /// name, for reports.
+    pub fn state_name(&self) -> String {
+        self.board_state()
+            .map_or("unknown", BoardState::name)
+            .to_lowercase()
     }
 }
 
@@ -187,10 +177,11 @@ fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
     }
 }
 
-fn event(board: Board, code: u8, active: bool) -> FaultEvent {
+/// A fault event; a code the DBC does not name reads as `None`.
+fn event(board: BoardId, code: u8, active: bool) -> FaultEvent {
     FaultEvent {
         board,
-        code: fault_code(code),
+        code: FaultCode::from_raw(code).unwrap_or(FaultCode::None),
         active,
     }
 }
@@ -210,22 +201,5 @@ pub fn joint_index(j: Joint) -> usize {
         Joint::Theta1 => 0,
         Joint::Theta2 => 1,
         Joint::Theta3 => 2,
-    }
-}
-
-/// The DBC's fault value table.
-pub fn fault_code(raw: u8) -> FaultCode {
-    match raw {
-        1 => FaultCode::Stall,
-        2 => FaultCode::Overcurrent,
-        3 => FaultCode::Watchdog,
-        4 => FaultCode::CommandInvalid,
-        5 => FaultCode::CommandStale,
-        6 => FaultCode::EStop,
-        7 => FaultCode::TendonSlack,
-        8 => FaultCode::TendonBreak,
-        9 => FaultCode::Limit,
-        10 => FaultCode::SensorRange,
-        _ => FaultCode::None,
     }
 }

@@ -285,7 +285,7 @@ fn a_panic_during_a_run_still_sends_the_emergency_stop() {
     ] {
         assert_eq!(
             twin.drive_state(b),
-            Some(twin::boards::BoardState::EStop),
+            Some(can_protocol::vocab::BoardState::EStop),
             "{b:?}"
         );
     }

@@ -15,6 +15,7 @@
 
 use can_protocol::catalog::MessageSpec;
 use can_protocol::e2e::{Freshness, Sequence};
+use can_protocol::vocab::{BoardState, DriveRequest, FaultCode, ValueTable};
 use serde::{Deserialize, Serialize};
 
 use crate::model::DriveInput;
@@ -94,52 +95,14 @@ impl BoardId {
         BoardId::Stage,
         BoardId::Sensor,
     ];
-}
+    /// Their names ([`BoardId::name`]), in the same order.
+    pub const NAMES: [&'static str; 4] = ["servo", "gear", "stage", "sensor"];
 
-/// Board state, as in the DBC's `State` value table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum BoardState {
-    /// Starting up.
-    Boot = 0,
-    /// Running, drive off.
-    Disabled = 1,
-    /// Drive on, following commands.
-    Enabled = 2,
-    /// Drive off after a fault; needs `FaultReset`.
-    Fault = 3,
-    /// Drive off after an emergency stop; needs release and `FaultReset`.
-    EStop = 4,
+    /// Its name in files and the control channel (`servo`), as serde writes it.
+    pub const fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
 }
-
-/// Fault codes, as in the DBC's `Code` value table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[expect(missing_docs, reason = "names are the DBC's value table")]
-pub enum FaultCode {
-    None = 0,
-    Stall = 1,
-    Overcurrent = 2,
-    Watchdog = 3,
-    CommandInvalid = 4,
-    CommandStale = 5,
-    EStop = 6,
-    TendonSlack = 7,
-    TendonBreak = 8,
-    Limit = 9,
-    SensorRange = 10,
-}
-
-const ALL_CODES: [FaultCode; 10] = [
-    FaultCode::Stall,
-    FaultCode::Overcurrent,
-    FaultCode::Watchdog,
-    FaultCode::CommandInvalid,
-    FaultCode::CommandStale,
-    FaultCode::EStop,
-    FaultCode::TendonSlack,
-    FaultCode::TendonBreak,
-    FaultCode::Limit,
-    FaultCode::SensorRange,
-];
 
 /// Fault bits of a status frame (`FaultStall` = bit 0 … `FaultEStop` = bit 5). Bit 4 is
 /// `FaultTendon` on the servo and `FaultLimit` on the other drives.
@@ -178,7 +141,7 @@ pub struct Drive {
     pub state: BoardState,
     /// Latched fault bits (see [`fault_bit`]).
     pub faults: u8,
-    /// Fault codes raised and not yet cleared, one bit per [`FaultCode`] value: a status
+    /// Fault codes raised and not yet cleared, one bit per `FaultCode` value: a status
     /// bit can stand for two codes (`FaultTendon`: slack, then break), each is reported.
     active_codes: u16,
     /// Follows commands while enabled.
@@ -214,7 +177,7 @@ impl Drive {
     }
 
     fn report(&mut self, code: FaultCode) {
-        let mask = 1u16 << (code as u16);
+        let mask = 1u16 << code.raw();
         if self.active_codes & mask == 0 {
             self.active_codes |= mask;
             self.events.push((code, true));
@@ -306,8 +269,8 @@ impl Drive {
     }
 
     fn clear_faults(&mut self) {
-        for code in ALL_CODES {
-            if self.active_codes & (1u16 << (code as u16)) != 0 {
+        for &code in FaultCode::ALL {
+            if self.active_codes & (1u16 << code.raw()) != 0 {
                 self.events.push((code, false));
             }
         }
@@ -400,31 +363,6 @@ impl Drive {
             BoardId::Servo => 0.2,
             BoardId::Gear => 1.0,
             _ => 1.0,
-        }
-    }
-}
-
-/// `DriveControl.Request`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DriveRequest {
-    /// No change.
-    None,
-    /// Power the drive.
-    Enable,
-    /// Unpower the drive.
-    Disable,
-    /// Clear faults.
-    FaultReset,
-}
-
-impl DriveRequest {
-    /// From the raw DBC value.
-    pub fn from_raw(raw: i64) -> Self {
-        match raw {
-            1 => Self::Enable,
-            2 => Self::Disable,
-            3 => Self::FaultReset,
-            _ => Self::None,
         }
     }
 }

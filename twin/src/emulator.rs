@@ -4,18 +4,23 @@
 //! send on what `step` returns. Same config, seed and inputs give bit-identical frames.
 
 use can_protocol::catalog::{self, MessageSpec};
-use can_protocol::codec::{self, DecodeError};
+use can_protocol::codec::DecodeError;
 use can_protocol::e2e::{Freshness, Sequencer};
 use can_protocol::messages::Messages;
+use can_protocol::vocab::{
+    BoardState, DriveRequest, FaultCode, GearCommandValues, GearFaultValues, GearHeartbeatValues,
+    GearStatusValues, JointAnglesLeftValues, JointAnglesMiddleValues, JointAnglesRightValues,
+    MessageValues, SensorFaultValues, SensorHeartbeatValues, ServoCommandValues, ServoFaultValues,
+    ServoHeartbeatValues, ServoStatusValues, StageCommandValues, StageFaultValues,
+    StageHeartbeatValues, StageStatusValues, ValueTable,
+};
 use can_protocol::{CanFrame, decode, encode};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::boards::{
-    BoardId, BoardState, BoardsConfig, Drive, DriveReading, DriveRequest, FaultCode, in_dbc_range,
-};
+use crate::boards::{BoardId, BoardsConfig, Drive, DriveReading, fault_bit, in_dbc_range};
 use crate::injection::{Injection, ScheduledFault};
 use crate::model::{self, Plant};
 use hil_time::{DurationNs, TimeNs};
@@ -41,9 +46,45 @@ struct Sensor {
     offset_deg: [[f64; 3]; 3],
 }
 
+/// What a cyclic frame of the boards reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Report {
+    /// A drive's status (`ServoStatus`, …).
+    Status(BoardId),
+    /// A board's heartbeat (`ServoHeartbeat`, …, `SensorHeartbeat`).
+    Heartbeat(BoardId),
+    /// A finger's joint angles (`JointAnglesMiddle`, …).
+    Joints(Finger),
+}
+
+/// Every cyclic message the boards send, with its DBC entry (test: exactly the DBC's
+/// cyclic messages not sent by the harness).
+fn reports() -> [(Report, &'static MessageSpec); 10] {
+    use BoardId::{Gear, Sensor, Servo, Stage};
+    [
+        (Report::Status(Servo), ServoStatusValues::spec()),
+        (Report::Status(Gear), GearStatusValues::spec()),
+        (Report::Status(Stage), StageStatusValues::spec()),
+        (
+            Report::Joints(Finger::Middle),
+            JointAnglesMiddleValues::spec(),
+        ),
+        (Report::Joints(Finger::Left), JointAnglesLeftValues::spec()),
+        (
+            Report::Joints(Finger::Right),
+            JointAnglesRightValues::spec(),
+        ),
+        (Report::Heartbeat(Servo), ServoHeartbeatValues::spec()),
+        (Report::Heartbeat(Gear), GearHeartbeatValues::spec()),
+        (Report::Heartbeat(Stage), StageHeartbeatValues::spec()),
+        (Report::Heartbeat(Sensor), SensorHeartbeatValues::spec()),
+    ]
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Cyclic {
-    spec: &'static MessageSpec,
+    report: Report,
+    period: DurationNs,
     next_due: TimeNs,
 }
 
@@ -73,12 +114,18 @@ impl Twin {
     /// A freshly powered twin: boards booting, fingers at rest, stage at depth 0.
     pub fn new(cfg: Config, seed: u64) -> Self {
         let plant = Plant::new(&cfg.model);
-        let cyclic = catalog::MESSAGES
-            .iter()
-            .filter(|m| m.is_cyclic() && m.sender != "Harness")
-            .map(|spec| Cyclic {
-                spec,
-                next_due: TimeNs(DurationNs::from_ms(u64::from(spec.cycle_time_ms)).0),
+        // In DBC order, as the frames of one tick go out.
+        let mut reports = reports();
+        reports.sort_by_key(|(_, spec)| spec.id);
+        let cyclic = reports
+            .into_iter()
+            .map(|(report, spec)| {
+                let period = DurationNs::from_ms(u64::from(spec.cycle_time_ms));
+                Cyclic {
+                    report,
+                    period,
+                    next_due: TimeNs::at(period),
+                }
             })
             .collect();
         let mut pending_faults = cfg.faults.clone();
@@ -226,7 +273,8 @@ impl Twin {
                 }
             }
             Messages::DriveControl(m) => {
-                let request = DriveRequest::from_raw(i64::from(m.request_raw_val()));
+                let request =
+                    DriveRequest::from_raw(m.request_raw_val()).unwrap_or(DriveRequest::None);
                 for (b, addressed) in [
                     (BoardId::Servo, m.servo()),
                     (BoardId::Gear, m.gear()),
@@ -333,138 +381,172 @@ impl Twin {
         for i in 0..self.cyclic.len() {
             if self.cyclic[i].next_due <= self.now {
                 let c = &mut self.cyclic[i];
-                c.next_due += DurationNs::from_ms(u64::from(c.spec.cycle_time_ms));
-                let spec = c.spec;
-                self.emit_cyclic(spec);
+                c.next_due += c.period;
+                let report = c.report;
+                if let Some(message) = self.report(report) {
+                    self.emit(&message);
+                }
             }
-        }
-    }
-
-    fn board_of(sender: &str) -> BoardId {
-        match sender {
-            "ServoBoard" => BoardId::Servo,
-            "GearBoard" => BoardId::Gear,
-            "StageBoard" => BoardId::Stage,
-            _ => BoardId::Sensor,
         }
     }
 
     fn emit_fault(&mut self, board: BoardId, code: FaultCode, active: bool) {
-        let name = match board {
-            BoardId::Servo => "ServoFault",
-            BoardId::Gear => "GearFault",
-            BoardId::Stage => "StageFault",
-            BoardId::Sensor => "SensorFault",
+        let message = match board {
+            BoardId::Servo => ServoFaultValues { code, active }.build_saturating(),
+            BoardId::Gear => GearFaultValues { code, active }.build_saturating(),
+            BoardId::Stage => StageFaultValues { code, active }.build_saturating(),
+            BoardId::Sensor => SensorFaultValues { code, active }.build_saturating(),
         };
-        let values = [
-            ("Code", code as u8 as f64),
-            ("Active", f64::from(u8::from(active))),
-        ];
-        self.emit(name, &values);
+        self.emit(&message);
     }
 
-    fn emit_cyclic(&mut self, spec: &'static MessageSpec) {
-        let board = Self::board_of(spec.sender);
+    /// The message a cyclic report carries now; `None` from a silent board. Values outside
+    /// the DBC range saturate, as an ADC would.
+    fn report(&mut self, report: Report) -> Option<Messages> {
+        let board = match report {
+            Report::Status(b) | Report::Heartbeat(b) => b,
+            Report::Joints(_) => BoardId::Sensor,
+        };
         if self.silent[board as usize] {
-            return;
+            return None;
         }
-        let uptime_ms = self.now.0 as f64 / 1e6;
-        let state = |d: &Drive| f64::from(d.state as u8);
-        let bits = |d: &Drive, i: u8| f64::from(d.faults >> i & 1);
-        let mut values: [(&str, f64); 12] = [("", 0.0); 12];
-        let mut n = 0;
-        let mut push = |k: &'static str, v: f64| {
-            values[n] = (k, v);
-            n += 1;
-        };
-        let drive = match board {
-            BoardId::Servo => Some(&self.servo),
-            BoardId::Gear => Some(&self.gear),
-            BoardId::Stage => Some(&self.stage),
-            BoardId::Sensor => None,
-        };
-        match (spec.name, drive) {
-            ("ServoStatus" | "GearStatus" | "StageStatus", Some(d)) => {
-                let r = self.reading(board);
-                let (pos, speed) = match board {
-                    BoardId::Servo => ("Stroke_mm", "Speed_mm_s"),
-                    BoardId::Gear => ("Angle_deg", "Speed_deg_s"),
-                    _ => ("Depth_mm", "Speed_mm_s"),
-                };
-                push(pos, r.position);
-                push(speed, r.speed);
-                push("Current_A", r.current_a);
-                for (i, s) in spec
-                    .signals
-                    .iter()
-                    .filter(|s| s.name.starts_with("Fault"))
-                    .enumerate()
-                {
-                    push(s.name, bits(d, i as u8));
-                }
-                push("State", state(d));
-            }
-            ("ServoHeartbeat" | "GearHeartbeat" | "StageHeartbeat", Some(d)) => {
-                push("State", state(d));
-                push("Uptime_ms", uptime_ms);
-            }
-            ("SensorHeartbeat", _) => {
-                let booted = self.now >= TimeNs(DurationNs::from_ms(self.cfg.boards.boot_ms).0);
-                push(
-                    "State",
-                    if booted {
-                        BoardState::Enabled as u8 as f64
-                    } else {
-                        0.0
-                    },
-                );
-                push("Uptime_ms", uptime_ms);
-            }
-            ("JointAnglesMiddle" | "JointAnglesLeft" | "JointAnglesRight", _) => {
-                let finger = match spec.name {
-                    "JointAnglesMiddle" => Finger::Middle,
-                    "JointAnglesLeft" => Finger::Left,
-                    _ => Finger::Right,
-                };
-                let theta = self.plant.state().fingers[finger.index()].theta_deg;
-                let noise = Normal::new(0.0, self.sensor.noise_std_deg.max(0.0)).ok();
-                let first = if finger == Finger::Middle { 1 } else { 0 };
-                for (j, name) in ["Theta1_deg", "Theta2_deg", "Theta3_deg"]
-                    .into_iter()
-                    .enumerate()
-                    .skip(first)
-                {
-                    let n = match noise {
-                        Some(d) if self.sensor.noise_std_deg > 0.0 => d.sample(&mut self.rng),
-                        _ => 0.0,
-                    };
-                    push(
-                        name,
-                        theta[j] + self.sensor.offset_deg[finger.index()][j] + n,
-                    );
-                }
-            }
-            _ => return,
+        match report {
+            Report::Status(b) => self.status(b),
+            Report::Heartbeat(b) => Some(self.heartbeat(b)),
+            Report::Joints(f) => Some(self.joint_angles(f)),
         }
-        let values = values;
-        self.emit(spec.name, &values[..n]);
     }
 
-    /// Seals and queues a frame; values outside the DBC range saturate, as an ADC would.
-    fn emit(&mut self, name: &str, values: &[(&str, f64)]) {
-        let Some(spec) = catalog::message_by_name(name) else {
-            return;
-        };
-        let built = codec::build(spec, |s| {
-            values
-                .iter()
-                .find(|(k, _)| *k == s.name)
-                .map(|(_, v)| v.clamp(s.min, s.max))
-        });
-        let Ok(message) = built else { return };
-        let index = message.index();
-        let counter = self.sequencers[index].next_counter();
-        if let Ok(frame) = encode::<CanFrame>(&message, counter) {
+    fn status(&self, board: BoardId) -> Option<Messages> {
+        let r = self.reading(board);
+        let bit = |d: &Drive, b: u8| d.faults & b != 0;
+        Some(match board {
+            BoardId::Servo => {
+                let d = &self.servo;
+                ServoStatusValues {
+                    stroke_mm: r.position,
+                    speed_mm_s: r.speed,
+                    current_a: r.current_a,
+                    fault_stall: bit(d, fault_bit::STALL),
+                    fault_overcurrent: bit(d, fault_bit::OVERCURRENT),
+                    fault_watchdog: bit(d, fault_bit::WATCHDOG),
+                    fault_command: bit(d, fault_bit::COMMAND),
+                    fault_tendon: bit(d, fault_bit::TENDON_OR_LIMIT),
+                    fault_e_stop: bit(d, fault_bit::ESTOP),
+                    state: d.state,
+                }
+                .build_saturating()
+            }
+            BoardId::Gear => {
+                let d = &self.gear;
+                GearStatusValues {
+                    angle_deg: r.position,
+                    speed_deg_s: r.speed,
+                    current_a: r.current_a,
+                    fault_stall: bit(d, fault_bit::STALL),
+                    fault_overcurrent: bit(d, fault_bit::OVERCURRENT),
+                    fault_watchdog: bit(d, fault_bit::WATCHDOG),
+                    fault_command: bit(d, fault_bit::COMMAND),
+                    fault_limit: bit(d, fault_bit::TENDON_OR_LIMIT),
+                    fault_e_stop: bit(d, fault_bit::ESTOP),
+                    state: d.state,
+                }
+                .build_saturating()
+            }
+            BoardId::Stage => {
+                let d = &self.stage;
+                StageStatusValues {
+                    depth_mm: r.position,
+                    speed_mm_s: r.speed,
+                    current_a: r.current_a,
+                    fault_stall: bit(d, fault_bit::STALL),
+                    fault_overcurrent: bit(d, fault_bit::OVERCURRENT),
+                    fault_watchdog: bit(d, fault_bit::WATCHDOG),
+                    fault_command: bit(d, fault_bit::COMMAND),
+                    fault_limit: bit(d, fault_bit::TENDON_OR_LIMIT),
+                    fault_e_stop: bit(d, fault_bit::ESTOP),
+                    state: d.state,
+                }
+                .build_saturating()
+            }
+            BoardId::Sensor => return None,
+        })
+    }
+
+    fn heartbeat(&self, board: BoardId) -> Messages {
+        let uptime_ms = self.now.0 as f64 / 1e6;
+        match board {
+            BoardId::Servo => ServoHeartbeatValues {
+                state: self.servo.state,
+                uptime_ms,
+            }
+            .build_saturating(),
+            BoardId::Gear => GearHeartbeatValues {
+                state: self.gear.state,
+                uptime_ms,
+            }
+            .build_saturating(),
+            BoardId::Stage => StageHeartbeatValues {
+                state: self.stage.state,
+                uptime_ms,
+            }
+            .build_saturating(),
+            BoardId::Sensor => {
+                let booted = self.now >= TimeNs::at(DurationNs::from_ms(self.cfg.boards.boot_ms));
+                SensorHeartbeatValues {
+                    state: if booted {
+                        BoardState::Enabled
+                    } else {
+                        BoardState::Boot
+                    },
+                    uptime_ms,
+                }
+                .build_saturating()
+            }
+        }
+    }
+
+    /// A finger's joint angles as its sensors read them: offset, then noise (one draw per
+    /// angle, in joint order, when noise is on).
+    fn joint_angles(&mut self, finger: Finger) -> Messages {
+        let i = finger.index();
+        let theta = self.plant.state().fingers[i].theta_deg;
+        let noise = Normal::new(0.0, self.sensor.noise_std_deg.max(0.0)).ok();
+        let first = if finger == Finger::Middle { 1 } else { 0 };
+        let mut read = [0.0; 3];
+        for (j, r) in read.iter_mut().enumerate().skip(first) {
+            let n = match noise {
+                Some(d) if self.sensor.noise_std_deg > 0.0 => d.sample(&mut self.rng),
+                _ => 0.0,
+            };
+            *r = theta[j] + self.sensor.offset_deg[i][j] + n;
+        }
+        let [theta1_deg, theta2_deg, theta3_deg] = read;
+        match finger {
+            Finger::Middle => JointAnglesMiddleValues {
+                theta2_deg,
+                theta3_deg,
+            }
+            .build_saturating(),
+            Finger::Left => JointAnglesLeftValues {
+                theta1_deg,
+                theta2_deg,
+                theta3_deg,
+            }
+            .build_saturating(),
+            Finger::Right => JointAnglesRightValues {
+                theta1_deg,
+                theta2_deg,
+                theta3_deg,
+            }
+            .build_saturating(),
+        }
+    }
+
+    /// Seals and queues a frame with its message's next counter.
+    fn emit(&mut self, message: &Messages) {
+        let counter = self.sequencers[message.index()].next_counter();
+        if let Ok(frame) = encode::<CanFrame>(message, counter) {
             self.out.push(frame);
         }
     }
@@ -491,17 +573,62 @@ pub enum Finger {
 }
 
 impl Finger {
+    /// All fingers, in the order of per-finger arrays and reports.
+    pub const ALL: [Finger; 3] = [Finger::Middle, Finger::Left, Finger::Right];
+
     /// Index into per-finger arrays (middle 0, left 1, right 2).
-    pub fn index(self) -> usize {
+    pub const fn index(self) -> usize {
         self as usize
+    }
+
+    /// Its name in signal names and files (`middle`), as serde writes it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Finger::Middle => "middle",
+            Finger::Left => "left",
+            Finger::Right => "right",
+        }
     }
 }
 
+/// The drive a command frame (by ID) is for.
 fn command_target(id: u16) -> Option<BoardId> {
-    match catalog::message(id)?.name {
-        "ServoCommand" => Some(BoardId::Servo),
-        "GearCommand" => Some(BoardId::Gear),
-        "StageCommand" => Some(BoardId::Stage),
-        _ => None,
+    [
+        (ServoCommandValues::spec(), BoardId::Servo),
+        (GearCommandValues::spec(), BoardId::Gear),
+        (StageCommandValues::spec(), BoardId::Stage),
+    ]
+    .into_iter()
+    .find(|(spec, _)| spec.id == id)
+    .map(|(_, board)| board)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_boards_send_exactly_the_dbcs_cyclic_messages_of_theirs() {
+        let mut ours: Vec<u16> = reports().iter().map(|(_, s)| s.id).collect();
+        ours.sort_unstable();
+        let dbc: Vec<u16> = catalog::MESSAGES
+            .iter()
+            .filter(|m| m.is_cyclic() && m.sender != "Harness")
+            .map(|m| m.id)
+            .collect();
+        assert_eq!(ours, dbc);
+    }
+
+    #[test]
+    fn commands_go_to_their_drive() {
+        for (name, board) in [
+            ("ServoCommand", BoardId::Servo),
+            ("GearCommand", BoardId::Gear),
+            ("StageCommand", BoardId::Stage),
+        ] {
+            let id = catalog::message_by_name(name).unwrap().id;
+            assert_eq!(command_target(id), Some(board), "{name}");
+        }
+        assert_eq!(command_target(0x210), None);
     }
 }

@@ -51,6 +51,99 @@ pub enum Injection {
     },
 }
 
+/// The kinds of [`Injection`], without their parameters: how scenario files and the
+/// control channel name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InjectionKind {
+    /// [`Injection::ServoStall`].
+    ServoStall,
+    /// [`Injection::TendonSlack`].
+    TendonSlack,
+    /// [`Injection::TendonBreak`].
+    TendonBreak,
+    /// [`Injection::GearStall`].
+    GearStall,
+    /// [`Injection::StageStall`].
+    StageStall,
+    /// [`Injection::SensorNoise`].
+    SensorNoise,
+    /// [`Injection::SensorOffset`].
+    SensorOffset,
+    /// [`Injection::BoardSilent`].
+    BoardSilent,
+}
+
+impl InjectionKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [InjectionKind; 8] = [
+        Self::ServoStall,
+        Self::TendonSlack,
+        Self::TendonBreak,
+        Self::GearStall,
+        Self::StageStall,
+        Self::SensorNoise,
+        Self::SensorOffset,
+        Self::BoardSilent,
+    ];
+
+    /// Its name, as serde tags the injection (`tendon_slack`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::ServoStall => "servo_stall",
+            Self::TendonSlack => "tendon_slack",
+            Self::TendonBreak => "tendon_break",
+            Self::GearStall => "gear_stall",
+            Self::StageStall => "stage_stall",
+            Self::SensorNoise => "sensor_noise",
+            Self::SensorOffset => "sensor_offset",
+            Self::BoardSilent => "board_silent",
+        }
+    }
+
+    /// The parameters it takes, by their field names.
+    pub const fn parameters(self) -> &'static [&'static str] {
+        match self {
+            Self::TendonSlack => &["extra_mm"],
+            Self::SensorNoise => &["std_deg"],
+            Self::SensorOffset => &["joint", "offset_deg"],
+            Self::BoardSilent => &["board"],
+            Self::ServoStall | Self::TendonBreak | Self::GearStall | Self::StageStall => &[],
+        }
+    }
+
+    /// What it does, in a line (for editors' completion).
+    pub const fn describe(self) -> &'static str {
+        match self {
+            Self::ServoStall => "The tendon servo stalls.",
+            Self::TendonSlack => "The tendon gains slack; needs `extra_mm`.",
+            Self::TendonBreak => "The tendon breaks.",
+            Self::GearStall => "The rotation motor stalls.",
+            Self::StageStall => "The insertion stage stalls.",
+            Self::SensorNoise => "Joint sensors get Gaussian noise; needs `std_deg`.",
+            Self::SensorOffset => {
+                "One joint sensor gets an offset; needs `joint` and `offset_deg`."
+            }
+            Self::BoardSilent => "A board stops sending; needs `board`.",
+        }
+    }
+}
+
+impl Injection {
+    /// Its kind.
+    pub const fn kind(&self) -> InjectionKind {
+        match self {
+            Self::ServoStall => InjectionKind::ServoStall,
+            Self::TendonSlack { .. } => InjectionKind::TendonSlack,
+            Self::TendonBreak => InjectionKind::TendonBreak,
+            Self::GearStall => InjectionKind::GearStall,
+            Self::StageStall => InjectionKind::StageStall,
+            Self::SensorNoise { .. } => InjectionKind::SensorNoise,
+            Self::SensorOffset { .. } => InjectionKind::SensorOffset,
+            Self::BoardSilent { .. } => InjectionKind::BoardSilent,
+        }
+    }
+}
+
 /// A fault that starts at a given time of the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -138,6 +231,58 @@ pub fn read_control(
             Err(e) => {
                 let _ = writeln!(errors, "twin serve: {e} (line ignored)");
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One injection of every kind.
+    fn every_kind() -> Vec<Injection> {
+        vec![
+            Injection::ServoStall,
+            Injection::TendonSlack { extra_mm: 1.0 },
+            Injection::TendonBreak,
+            Injection::GearStall,
+            Injection::StageStall,
+            Injection::SensorNoise { std_deg: 1.0 },
+            Injection::SensorOffset {
+                finger: Finger::Left,
+                joint: 2,
+                offset_deg: 1.0,
+            },
+            Injection::BoardSilent {
+                board: BoardId::Gear,
+            },
+        ]
+    }
+
+    #[test]
+    fn kinds_are_named_and_parameterised_as_serde_writes_them() {
+        let all = every_kind();
+        let kinds: Vec<InjectionKind> = all.iter().map(Injection::kind).collect();
+        assert_eq!(kinds, InjectionKind::ALL, "one of each, in order");
+        for i in &all {
+            let json: serde_json::Value = serde_json::from_str(&control_line(i)).unwrap();
+            let (tag, params): (String, Vec<String>) = match json {
+                serde_json::Value::String(tag) => (tag, Vec::new()),
+                serde_json::Value::Object(m) => {
+                    let (tag, fields) = m.into_iter().next().unwrap();
+                    let names = fields.as_object().unwrap().keys().cloned().collect();
+                    (tag, names)
+                }
+                other => panic!("{other}"),
+            };
+            assert_eq!(tag, i.kind().name());
+            let mut expected: Vec<&str> = i.kind().parameters().to_vec();
+            let mut params: Vec<&str> = params.iter().map(String::as_str).collect();
+            // `finger` rides with `joint`: scenario files name both in one signal.
+            params.retain(|p| *p != "finger");
+            expected.sort_unstable();
+            params.sort_unstable();
+            assert_eq!(params, expected, "{tag}");
         }
     }
 }

@@ -3,9 +3,12 @@
 //! message's rolling counter.
 
 use can_protocol::catalog;
-use can_protocol::codec;
 use can_protocol::e2e::Sequencer;
 use can_protocol::messages::{GearCommand, Messages, ServoCommand, StageCommand};
+use can_protocol::vocab::{
+    DriveControlValues, DriveRequest, EStopActive, EStopSource, EStopValues, MasterHeartbeatValues,
+    MasterState,
+};
 use can_protocol::{CanFrame, encode};
 use hil_time::{DurationNs, TimeNs};
 
@@ -16,20 +19,6 @@ const GEAR_CURRENT_A: f64 = 2.0;
 /// Commands go out every 10 ms and the heartbeat every 20 ms, as the DBC says.
 pub(crate) const COMMAND_PERIOD: DurationNs = DurationNs::from_ms(10);
 pub(crate) const HEARTBEAT_PERIOD: DurationNs = DurationNs::from_ms(20);
-
-/// `DriveControl.Request` values.
-pub(crate) mod request {
-    pub const ENABLE: u8 = 1;
-    pub const DISABLE: u8 = 2;
-    pub const FAULT_RESET: u8 = 3;
-}
-
-/// `EStop.Source` values.
-pub(crate) mod source {
-    pub const OPERATOR: u8 = 0;
-    pub const HARNESS_ABORT: u8 = 1;
-    pub const CHECK_FAILED: u8 = 2;
-}
 
 /// Where a drive is told to go, and how fast.
 #[derive(Debug, Clone, Copy, Default)]
@@ -90,12 +79,15 @@ impl Master {
     pub fn due(&mut self, now: TimeNs, out: &mut Vec<CanFrame>) {
         if self.heartbeat_on && now >= self.next_heartbeat {
             self.next_heartbeat = now + HEARTBEAT_PERIOD;
-            let state = if self.running { 2 } else { 3 };
-            let uptime_ms = (now.0 / 1_000_000 % (1 << 32)) as f64;
-            if let Some(m) = by_name(
-                "MasterHeartbeat",
-                &[("State", f64::from(state)), ("Uptime_ms", uptime_ms)],
-            ) {
+            let heartbeat = MasterHeartbeatValues {
+                state: if self.running {
+                    MasterState::Running
+                } else {
+                    MasterState::Aborting
+                },
+                uptime_ms: (now.0 / 1_000_000 % (1 << 32)) as f64,
+            };
+            if let Ok(m) = heartbeat.build() {
                 out.extend(self.frame(m));
             }
         }
@@ -106,7 +98,7 @@ impl Master {
             } else {
                 // After an emergency stop no motion command goes out: the stop is repeated
                 // instead, every command period, until the run ends.
-                out.extend(self.estop_frame(source::HARNESS_ABORT));
+                out.extend(self.estop_frame(EStopActive::Stop, EStopSource::HarnessAbort));
             }
         }
     }
@@ -116,22 +108,40 @@ impl Master {
     fn commands(&mut self, out: &mut Vec<CanFrame>) {
         let (s, g, d) = (self.servo, self.gear, self.stage);
         let servo = ServoCommand::new(
-            clamp(s.target, 0.0, 20.0),
-            clamp(s.speed, 0.0, 200.0),
+            s.target.clamp(
+                ServoCommand::TARGET_STROKE_MM_MIN.into(),
+                ServoCommand::TARGET_STROKE_MM_MAX.into(),
+            ) as f32,
+            s.speed.clamp(
+                ServoCommand::SPEED_LIMIT_MM_S_MIN.into(),
+                ServoCommand::SPEED_LIMIT_MM_S_MAX.into(),
+            ) as f32,
             SERVO_CURRENT_A as f32,
             0,
             0,
         );
         let gear = GearCommand::new(
-            clamp(g.target, -90.0, 90.0),
-            clamp(g.speed, 0.0, 360.0),
+            g.target.clamp(
+                GearCommand::TARGET_ANGLE_DEG_MIN.into(),
+                GearCommand::TARGET_ANGLE_DEG_MAX.into(),
+            ) as f32,
+            g.speed.clamp(
+                GearCommand::SPEED_LIMIT_DEG_S_MIN.into(),
+                GearCommand::SPEED_LIMIT_DEG_S_MAX.into(),
+            ) as f32,
             GEAR_CURRENT_A as f32,
             0,
             0,
         );
         let stage = StageCommand::new(
-            clamp(d.target, 0.0, 300.0),
-            clamp(d.speed, 0.0, 500.0),
+            d.target.clamp(
+                StageCommand::TARGET_DEPTH_MM_MIN.into(),
+                StageCommand::TARGET_DEPTH_MM_MAX.into(),
+            ) as f32,
+            d.speed.clamp(
+                StageCommand::SPEED_LIMIT_MM_S_MIN.into(),
+                StageCommand::SPEED_LIMIT_MM_S_MAX.into(),
+            ) as f32,
             0,
             0,
         );
@@ -147,17 +157,15 @@ impl Master {
     }
 
     /// A `DriveControl` request to the addressed drives.
-    pub fn drive_control(&mut self, request: u8, drives: Drives) -> Option<CanFrame> {
-        let bit = |b: bool| f64::from(u8::from(b));
-        let m = by_name(
-            "DriveControl",
-            &[
-                ("Request", f64::from(request)),
-                ("Servo", bit(drives.servo)),
-                ("Gear", bit(drives.gear)),
-                ("Stage", bit(drives.stage)),
-            ],
-        )?;
+    pub fn drive_control(&mut self, request: DriveRequest, drives: Drives) -> Option<CanFrame> {
+        let m = DriveControlValues {
+            request,
+            servo: drives.servo,
+            gear: drives.gear,
+            stage: drives.stage,
+        }
+        .build()
+        .ok()?;
         self.frame(m)
     }
 
@@ -165,33 +173,19 @@ impl Master {
     /// disabled until the next enable request).
     pub fn release_and_reset(&mut self, drives: Drives) -> Vec<CanFrame> {
         self.running = true;
-        let release =
-            by_name("EStop", &[("Active", 0.0), ("Source", 0.0)]).and_then(|m| self.frame(m));
-        let reset = self.drive_control(request::FAULT_RESET, drives);
+        let release = self.estop_frame(EStopActive::Released, EStopSource::Operator);
+        let reset = self.drive_control(DriveRequest::FaultReset, drives);
         release.into_iter().chain(reset).collect()
     }
 
     /// Stops everything: from now on only the E-stop (and the heartbeat) go out.
-    pub fn estop(&mut self, source: u8) -> Option<CanFrame> {
+    pub fn estop(&mut self, source: EStopSource) -> Option<CanFrame> {
         self.running = false;
-        self.estop_frame(source)
+        self.estop_frame(EStopActive::Stop, source)
     }
 
-    fn estop_frame(&mut self, source: u8) -> Option<CanFrame> {
-        let m = by_name("EStop", &[("Active", 1.0), ("Source", f64::from(source))])?;
+    fn estop_frame(&mut self, active: EStopActive, source: EStopSource) -> Option<CanFrame> {
+        let m = EStopValues { active, source }.build().ok()?;
         self.frame(m)
     }
-}
-
-/// A message from physical values by signal name (the DBC's names).
-fn by_name(name: &str, values: &[(&str, f64)]) -> Option<Messages> {
-    let spec = catalog::message_by_name(name)?;
-    codec::build(spec, |s| {
-        values.iter().find(|(k, _)| *k == s.name).map(|(_, v)| *v)
-    })
-    .ok()
-}
-
-fn clamp(v: f64, lo: f64, hi: f64) -> f32 {
-    v.clamp(lo, hi) as f32
 }

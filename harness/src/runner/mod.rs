@@ -26,7 +26,7 @@ use hil_time::{DurationNs, TimeNs};
 use transport::inprocess::InProcessBus;
 use transport::{Direction, TimedFrame, Transport, TransportError};
 
-use self::master::{Drives, Master, request, source};
+use self::master::{Drives, Master};
 use self::steps::{Progress, StepCtx, StepState};
 pub use self::verdict::{Outcome, ScenarioReport, StepReport, StepsSeen, checks_outcome};
 use crate::checks::CheckOutcome;
@@ -34,6 +34,7 @@ use crate::frame_path::FramePath;
 use crate::kin;
 use crate::observe::Observed;
 use crate::scenario::model::{Checks, Scenario, Step};
+use can_protocol::vocab::{DriveRequest, EStopSource};
 
 /// The runner's tick: the firmware's loop period.
 const TICK: DurationNs = DurationNs::from_ms(1);
@@ -156,7 +157,7 @@ pub fn run_with<T: Transport + ?Sized>(
 fn stop_now<T: Transport + ?Sized>(target: &mut T) {
     let mut master = Master::new();
     for _ in 0..3 {
-        if let Some(frame) = master.estop(source::HARNESS_ABORT) {
+        if let Some(frame) = master.estop(EStopSource::HarnessAbort) {
             let _ = target.send(&frame);
         }
     }
@@ -230,14 +231,14 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
                 .map_or(&scenario.checks, |s| &s.checks);
             if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
                 self.failed = true;
-                self.abort("interrupted (Ctrl-C)".into(), source::HARNESS_ABORT);
+                self.abort("interrupted (Ctrl-C)".into(), EStopSource::HarnessAbort);
             } else if now >= deadline {
                 self.failed = true;
                 let why = format!(
                     "scenario timeout of {} reached",
                     DurationNs(scenario.timeout_ns)
                 );
-                self.abort(why, source::HARNESS_ABORT);
+                self.abort(why, EStopSource::HarnessAbort);
             } else {
                 let Some(step) = scenario.steps.get(self.index) else {
                     return Ok(());
@@ -253,7 +254,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
     }
 
     /// Aborts the run (once): the E-stop goes out in this tick.
-    fn abort(&mut self, why: String, source: u8) {
+    fn abort(&mut self, why: String, source: EStopSource) {
         if self.aborted.is_none() {
             self.aborted = Some(why);
             self.tx.extend(self.master.estop(source));
@@ -310,7 +311,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         if let Some(why) = &report.failure {
             self.failed = true;
             let why = format!("step {} ({}) failed: {why}", step.index, step.kind.name());
-            self.abort(why, source::HARNESS_ABORT);
+            self.abort(why, EStopSource::HarnessAbort);
         }
         self.steps.push(report);
     }
@@ -353,7 +354,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             self.sink.sample(now, self.path.measured());
         }
         if seen.fatal {
-            self.abort("a safety check failed".into(), source::CHECK_FAILED);
+            self.abort("a safety check failed".into(), EStopSource::CheckFailed);
         }
     }
 
@@ -368,8 +369,10 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
                 AFTER_END
             };
         if self.aborted.is_none() {
-            self.tx
-                .extend(self.master.drive_control(request::DISABLE, Drives::ALL));
+            self.tx.extend(
+                self.master
+                    .drive_control(DriveRequest::Disable, Drives::ALL),
+            );
         }
         while self.target.now() < end_at {
             let now = self.exchange(self.target.now())?;

@@ -5,11 +5,14 @@ use can_protocol::CanFrame;
 use hil_time::{DurationNs, TimeNs};
 use transport::TransportError;
 
-use super::master::{Drives, HEARTBEAT_PERIOD, Master, Setpoint, request, source};
-use crate::kin;
-use crate::observe::{DriveStatus, FaultEvent, Observed, state};
-use crate::scenario::model::{Checks, Condition, GraspTarget, Signal, SignalCondition, StepKind};
-use crate::scenario::raw::{Board, FaultCode};
+use super::master::{Drives, HEARTBEAT_PERIOD, Master, Setpoint};
+use can_protocol::vocab::{BoardState, DriveRequest, EStopSource};
+
+use crate::observe::{DriveStatus, FaultEvent, Observed};
+use crate::scenario::model::{BoardId, FaultCode};
+use crate::scenario::model::{
+    Checks, Condition, Fault, GraspTarget, Signal, SignalCondition, StepKind,
+};
 
 /// How far a `grasp until` reels at most: past full bend (9.35 mm), inside the reel travel.
 const GRASP_UNTIL_REEL_MM: f64 = 12.0;
@@ -123,10 +126,10 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
         StepKind::Hold { hold, for_ns } => hold_for(cx, hold, for_ns),
         StepKind::Wait { for_ns } => wait(cx, for_ns),
         StepKind::EStop => {
-            cx.tx.extend(cx.master.estop(source::OPERATOR));
+            cx.tx.extend(cx.master.estop(EStopSource::Operator));
             Progress::Done
         }
-        StepKind::Inject { fault } => inject(cx, fault),
+        StepKind::Inject { ref fault } => inject(cx, fault),
         StepKind::ExpectFault {
             board,
             code,
@@ -149,7 +152,10 @@ fn enable(cx: &mut StepCtx, drives: Drives, within_ns: u64) -> Progress {
         (drives.gear, &obs.gear),
         (drives.stage, &obs.stage),
     ];
-    if wanted.iter().all(|(w, s)| !*w || s.state == state::ENABLED) {
+    if wanted
+        .iter()
+        .all(|(w, s)| !*w || s.board_state() == Some(BoardState::Enabled))
+    {
         return Progress::Done;
     }
     // Requests are resent every 20 ms until the boards report enabled (one may be lost, or
@@ -157,14 +163,14 @@ fn enable(cx: &mut StepCtx, drives: Drives, within_ns: u64) -> Progress {
     // released and reset first: `enable` is the operator's reset.
     if cx.now >= cx.st.next_resend {
         cx.st.next_resend = cx.now + HEARTBEAT_PERIOD;
-        let stuck = wanted
-            .iter()
-            .any(|(w, s)| *w && matches!(s.state, state::FAULT | state::ESTOP));
+        let stuck = wanted.iter().any(|(w, s)| {
+            *w && matches!(s.board_state(), Some(BoardState::Fault | BoardState::EStop))
+        });
         if stuck {
             cx.tx.extend(cx.master.release_and_reset(drives));
         } else {
             cx.tx
-                .extend(cx.master.drive_control(request::ENABLE, drives));
+                .extend(cx.master.drive_control(DriveRequest::Enable, drives));
         }
     }
     if cx.late() {
@@ -187,7 +193,7 @@ fn states(wanted: &[(bool, &DriveStatus); 3]) -> String {
         .iter()
         .zip(["servo", "gear", "stage"])
         .filter(|((w, _), _)| *w)
-        .map(|((_, s), n)| format!("{n}={}", state::name(s.state)))
+        .map(|((_, s), n)| format!("{n}={}", s.state_name()))
         .collect();
     names.join(", ")
 }
@@ -347,23 +353,23 @@ fn done_after(elapsed: DurationNs, for_ns: u64) -> Progress {
     }
 }
 
-fn inject(cx: &mut StepCtx, fault: crate::scenario::model::Fault) -> Progress {
-    match kin::injection(fault) {
+fn inject(cx: &mut StepCtx, fault: &Fault) -> Progress {
+    match fault {
         // The harness's own fault: it stops sending its heartbeat.
-        None => {
+        Fault::HeartbeatStop => {
             cx.master.heartbeat_on = false;
             Progress::Done
         }
         // The twin's: in-process directly, a spawned twin through its control channel;
         // real boards cannot be told to fail (the step fails with why).
-        Some(injection) => match (cx.inject)(&injection) {
+        Fault::Twin(injection) => match (cx.inject)(injection) {
             Ok(()) => Progress::Done,
             Err(e) => Progress::Failed(e.to_string()),
         },
     }
 }
 
-fn expect_fault(cx: &mut StepCtx, board: Board, code: FaultCode, within_ns: u64) -> Progress {
+fn expect_fault(cx: &mut StepCtx, board: BoardId, code: FaultCode, within_ns: u64) -> Progress {
     cx.deadline(within_ns);
     // Faults raised since the previous step started count: injection and its effect can
     // land in the same tick.

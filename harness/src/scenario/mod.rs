@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 
 pub use error::{ErrorKind, ScenarioError};
 pub use model::{
-    Board, BusHealth, CarcassPreset, CheckName, Checks, Condition, CycleTime, ExpectedFailure,
+    BoardId, BusHealth, CarcassPreset, CheckName, Checks, Condition, CycleTime, ExpectedFailure,
     Fault, FaultCode, FaultMatch, Faults, Finger, GraspTarget, Interference, Joint, JointLimits,
     Range, STEP_KINDS, Scenario, Signal, SignalCondition, Step, StepKind, StrokeCheck,
     UnknownSignal,

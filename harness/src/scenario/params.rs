@@ -1,8 +1,8 @@
 //! The parameters of the whole-run checks, with their defaults: joint limits, stroke,
 //! interference, cycle time, bus health and board faults, gathered in [`Checks`].
 
-use super::raw::{Board, CheckName, FaultCode};
-use super::vocab::{Finger, Joint, Range};
+use super::raw::CheckName;
+use super::vocab::{BoardId, FaultCode, Finger, Joint, Range};
 
 /// Joint limit check parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -128,14 +128,14 @@ impl Default for BusHealth {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct FaultMatch {
     /// The board, or any board.
-    pub board: Option<Board>,
+    pub board: Option<BoardId>,
     /// The code.
     pub code: FaultCode,
 }
 
 impl FaultMatch {
     /// Whether a fault `code` reported by `board` matches.
-    pub fn matches(self, board: Board, code: FaultCode) -> bool {
+    pub fn matches(self, board: BoardId, code: FaultCode) -> bool {
         self.code == code && self.board.is_none_or(|b| b == board)
     }
 }
@@ -245,12 +245,12 @@ mod tests {
             board: None,
             code: FaultCode::Stall,
         };
-        assert!(any.matches(Board::Gear, FaultCode::Stall));
-        assert!(!any.matches(Board::Gear, FaultCode::Limit));
+        assert!(any.matches(BoardId::Gear, FaultCode::Stall));
+        assert!(!any.matches(BoardId::Gear, FaultCode::Limit));
         let servo = FaultMatch {
-            board: Some(Board::Servo),
+            board: Some(BoardId::Servo),
             code: FaultCode::Stall,
         };
-        assert!(!servo.matches(Board::Gear, FaultCode::Stall));
+        assert!(!servo.matches(BoardId::Gear, FaultCode::Stall));
     }
 }

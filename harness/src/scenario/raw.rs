@@ -13,9 +13,14 @@
 
 use std::borrow::Cow;
 
+use std::sync::OnceLock;
+
+use can_protocol::vocab::{FaultCode, ValueTable};
 use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
 use serde::{Deserialize, Deserializer};
 use serde_saphyr::{Location, Spanned};
+use twin::boards::BoardId;
+use twin::injection::InjectionKind;
 
 /// A value with the place in the YAML it came from.
 ///
@@ -72,6 +77,131 @@ impl JsonSchema for SignalName {
                 `servo.*`, `gear.*`, `stage.*`, `clearance.*`.",
             "type": "string",
             "enum": names,
+        })
+    }
+}
+
+/// A vocabulary a scenario names its values from, defined once elsewhere: the DBC's value
+/// tables (fault codes), the twin's boards and faults. [`Named`] reads and describes it.
+pub trait Vocabulary: Copy + 'static {
+    /// The schema's name for it.
+    const SCHEMA_NAME: &'static str;
+    /// The schema's description.
+    const DESCRIPTION: &'static str;
+    /// Every name, in order.
+    fn names() -> &'static [&'static str];
+    /// The value of a name (exact).
+    fn from_name(name: &str) -> Option<Self>;
+    /// A line on what a name means, for editors.
+    fn describe(_name: &str) -> Option<&'static str> {
+        None
+    }
+}
+
+/// A value of a [`Vocabulary`] as written in a scenario: its name. An unknown name is
+/// serde's "unknown variant" error, which the loader turns into a did-you-mean.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Named<T>(pub T);
+
+/// Read as serde reads a unit-variant enum (`deserialize_enum`, the variant an identifier),
+/// so that an unknown name is reported where it stands, like a derived enum's.
+impl<'de, T: Vocabulary> Deserialize<'de> for Named<T> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::{DeserializeSeed, EnumAccess, Error, VariantAccess, Visitor};
+        use std::marker::PhantomData;
+
+        struct Ident<T>(PhantomData<T>);
+        impl<'de, T: Vocabulary> DeserializeSeed<'de> for Ident<T> {
+            type Value = Named<T>;
+            fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Named<T>, D::Error> {
+                d.deserialize_identifier(self)
+            }
+        }
+        impl<T: Vocabulary> Visitor<'_> for Ident<T> {
+            type Value = Named<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "one of {}", T::names().join(", "))
+            }
+            fn visit_str<E: Error>(self, name: &str) -> Result<Named<T>, E> {
+                T::from_name(name)
+                    .map(Named)
+                    .ok_or_else(|| E::unknown_variant(name, T::names()))
+            }
+        }
+
+        struct Unit<T>(PhantomData<T>);
+        impl<'de, T: Vocabulary> Visitor<'de> for Unit<T> {
+            type Value = Named<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "one of {}", T::names().join(", "))
+            }
+            fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<Named<T>, A::Error> {
+                let (value, variant) = data.variant_seed(Ident(PhantomData))?;
+                variant.unit_variant()?;
+                Ok(value)
+            }
+        }
+        deserializer.deserialize_enum(T::SCHEMA_NAME, T::names(), Unit(PhantomData))
+    }
+}
+
+impl<T: Vocabulary> JsonSchema for Named<T> {
+    fn schema_name() -> Cow<'static, str> {
+        T::SCHEMA_NAME.into()
+    }
+
+    fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
+        let names = T::names();
+        if names.iter().any(|n| T::describe(n).is_some()) {
+            let one_of: Vec<serde_json::Value> = names
+                .iter()
+                .map(|n| {
+                    serde_json::json!({
+                        "type": "string",
+                        "const": n,
+                        "description": T::describe(n).unwrap_or_default(),
+                    })
+                })
+                .collect();
+            json_schema!({ "description": T::DESCRIPTION, "oneOf": one_of })
+        } else {
+            json_schema!({ "description": T::DESCRIPTION, "type": "string", "enum": names })
+        }
+    }
+}
+
+impl Vocabulary for FaultCode {
+    const SCHEMA_NAME: &'static str = "FaultCode";
+    const DESCRIPTION: &'static str =
+        "Fault codes, as in the CAN protocol's value table (`FaultCode` in effector.dbc).";
+
+    fn names() -> &'static [&'static str] {
+        <FaultCode as ValueTable>::NAMES
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        <FaultCode as ValueTable>::from_name(name)
+    }
+}
+
+impl Vocabulary for BoardId {
+    const SCHEMA_NAME: &'static str = "Board";
+    const DESCRIPTION: &'static str = "Controller boards on the bus.";
+
+    fn names() -> &'static [&'static str] {
+        &BoardId::NAMES
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        BoardId::ALL.into_iter().find(|b| b.name() == name)
+    }
+
+    fn describe(name: &str) -> Option<&'static str> {
+        Some(match Self::from_name(name)? {
+            BoardId::Servo => "Tendon servo board.",
+            BoardId::Gear => "Rotation motor (gear) board.",
+            BoardId::Stage => "Insertion stage board.",
+            BoardId::Sensor => "Joint angle sensor board.",
         })
     }
 }
@@ -230,50 +360,9 @@ pub struct RawFaults {
 #[serde(deny_unknown_fields)]
 pub struct RawFaultMatch {
     /// The board; any board when absent.
-    pub board: Option<Board>,
+    pub board: Option<Named<BoardId>>,
     /// The fault code.
-    pub code: FaultCode,
-}
-
-/// Controller boards on the bus.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum Board {
-    /// Tendon servo board.
-    Servo,
-    /// Rotation motor (gear) board.
-    Gear,
-    /// Insertion stage board.
-    Stage,
-    /// Joint angle sensor board.
-    Sensor,
-}
-
-/// Fault codes, as in the CAN protocol's value table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, JsonSchema)]
-pub enum FaultCode {
-    /// No fault.
-    None,
-    /// A drive stalled.
-    Stall,
-    /// A drive exceeded its current limit.
-    Overcurrent,
-    /// The harness heartbeat stopped arriving.
-    Watchdog,
-    /// A command was out of range or malformed.
-    CommandInvalid,
-    /// Commands stopped arriving while moving.
-    CommandStale,
-    /// Emergency stop.
-    EStop,
-    /// The tendon went slack.
-    TendonSlack,
-    /// The tendon broke.
-    TendonBreak,
-    /// A travel limit was reached.
-    Limit,
-    /// A sensor reading was out of range.
-    SensorRange,
+    pub code: Named<FaultCode>,
 }
 
 /// One step. Write it as a one-key mapping: `- grasp: { stroke_mm: 7.5, within_s: 2 }`.
@@ -545,28 +634,64 @@ pub struct RawEstop {
     pub checks: Option<RawChecks>,
 }
 
-/// Faults the twin can inject.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
+/// A fault as scenario files name it: one of the twin's injections
+/// ([`twin::injection::InjectionKind`]), or the harness's own `heartbeat_stop`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultKind {
-    /// The tendon servo stalls.
-    ServoStall,
-    /// The tendon gains slack; needs `extra_mm`.
-    TendonSlack,
-    /// The tendon breaks.
-    TendonBreak,
-    /// The rotation motor stalls.
-    GearStall,
-    /// The insertion stage stalls.
-    StageStall,
-    /// Joint sensors get Gaussian noise; needs `std_deg`.
-    SensorNoise,
-    /// One joint sensor gets an offset; needs `joint` and `offset_deg`.
-    SensorOffset,
-    /// A board stops sending; needs `board`.
-    BoardSilent,
+    /// A fault the twin shows.
+    Twin(InjectionKind),
     /// The harness stops its own heartbeat.
     HeartbeatStop,
+}
+
+impl FaultKind {
+    /// Its name in scenario files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Twin(k) => k.name(),
+            Self::HeartbeatStop => "heartbeat_stop",
+        }
+    }
+
+    /// The parameters it takes.
+    pub const fn parameters(self) -> &'static [&'static str] {
+        match self {
+            Self::Twin(k) => k.parameters(),
+            Self::HeartbeatStop => &[],
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Self::Twin(k) => k.describe(),
+            Self::HeartbeatStop => "The harness stops its own heartbeat.",
+        }
+    }
+
+    fn all() -> impl Iterator<Item = Self> {
+        InjectionKind::ALL
+            .into_iter()
+            .map(Self::Twin)
+            .chain([Self::HeartbeatStop])
+    }
+}
+
+impl Vocabulary for FaultKind {
+    const SCHEMA_NAME: &'static str = "FaultKind";
+    const DESCRIPTION: &'static str = "Faults the twin can inject.";
+
+    fn names() -> &'static [&'static str] {
+        static NAMES: OnceLock<Vec<&'static str>> = OnceLock::new();
+        NAMES.get_or_init(|| Self::all().map(Self::name).collect())
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        Self::all().find(|k| k.name() == name)
+    }
+
+    fn describe(name: &str) -> Option<&'static str> {
+        Self::from_name(name).map(Self::describe)
+    }
 }
 
 /// `inject` step (twin targets only).
@@ -574,7 +699,7 @@ pub enum FaultKind {
 #[serde(deny_unknown_fields)]
 pub struct RawInject {
     /// The fault.
-    pub fault: Sp<FaultKind>,
+    pub fault: Sp<Named<FaultKind>>,
     /// `tendon_slack`: extra tendon length, mm.
     pub extra_mm: Option<Sp<f64>>,
     /// `sensor_noise`: standard deviation, degrees.
@@ -584,7 +709,7 @@ pub struct RawInject {
     /// `sensor_offset`: the offset, degrees.
     pub offset_deg: Option<Sp<f64>>,
     /// `board_silent`: the board that goes silent.
-    pub board: Option<Sp<Board>>,
+    pub board: Option<Sp<Named<BoardId>>>,
     /// Check overrides for this step.
     pub checks: Option<RawChecks>,
 }
@@ -594,9 +719,9 @@ pub struct RawInject {
 #[serde(deny_unknown_fields)]
 pub struct RawExpectFault {
     /// The board that must report the fault.
-    pub board: Board,
+    pub board: Named<BoardId>,
     /// The fault code it must report.
-    pub code: FaultCode,
+    pub code: Named<FaultCode>,
     /// Deadline, seconds.
     pub within_s: Sp<f64>,
     /// Check overrides for this step.

@@ -3,11 +3,11 @@
 //! must produce, and the step kinds as written in files.
 //!
 //! Durations are plain `u64` nanoseconds (`*_ns` fields) so this module needs nothing from the
-//! twin; `twin::time::DurationNs(ns)` wraps them without conversion.
+//! twin; `hil_time::DurationNs(ns)` wraps them without conversion.
 
 use super::params::Checks;
-use super::raw::{Board, CarcassPreset, CheckName, FaultCode};
-use super::vocab::{Finger, Joint, Signal, SignalCondition};
+use super::raw::{CarcassPreset, CheckName};
+use super::vocab::{BoardId, FaultCode, Signal, SignalCondition};
 
 /// Default whole-run deadline, seconds.
 pub const DEFAULT_TIMEOUT_S: f64 = 30.0;
@@ -24,41 +24,12 @@ pub enum GraspTarget {
     Until(SignalCondition),
 }
 
-/// A fault to inject into the twin.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A fault a step injects: one the twin shows (in-process, or through a spawned twin's
+/// control channel), or the harness's own.
+#[derive(Debug, Clone, PartialEq)]
 pub enum Fault {
-    /// The tendon servo stalls.
-    ServoStall,
-    /// The tendon gains slack.
-    TendonSlack {
-        /// Extra length, mm (> 0).
-        extra_mm: f64,
-    },
-    /// The tendon breaks.
-    TendonBreak,
-    /// The rotation motor stalls.
-    GearStall,
-    /// The stage stalls.
-    StageStall,
-    /// Joint sensors get Gaussian noise.
-    SensorNoise {
-        /// Standard deviation, degrees (> 0).
-        std_deg: f64,
-    },
-    /// One joint sensor reads with an offset.
-    SensorOffset {
-        /// The finger.
-        finger: Finger,
-        /// The joint.
-        joint: Joint,
-        /// Offset, degrees.
-        offset_deg: f64,
-    },
-    /// A board stops sending.
-    BoardSilent {
-        /// The board.
-        board: Board,
-    },
+    /// A fault of the twin, as the twin defines it.
+    Twin(twin::Injection),
     /// The harness stops its own heartbeat.
     HeartbeatStop,
 }
@@ -149,7 +120,7 @@ pub enum StepKind {
     /// A board must report a fault before the deadline.
     ExpectFault {
         /// Board.
-        board: Board,
+        board: BoardId,
         /// Code.
         code: FaultCode,
         /// Deadline.

@@ -1,9 +1,17 @@
 //! The vocabulary scenarios are written in: fingers, joints and the signals a step or check
 //! can watch (with the did-you-mean that suggests a name for a typo), ranges, conditions on a
 //! signal, and the machine's physical [`limits`].
+//!
+//! What is defined elsewhere is used from there, not retyped: fingers and boards are the
+//! twin's ([`Finger`], [`BoardId`]), fault codes the DBC's ([`FaultCode`]), the faults a
+//! step can inject the twin's ([`twin::Injection`]).
 
 use std::fmt;
 use std::str::FromStr;
+
+pub use can_protocol::vocab::FaultCode;
+pub use twin::Finger;
+pub use twin::boards::BoardId;
 
 /// Physical envelope of the machine, used to reject impossible commands with a hint.
 pub mod limits {
@@ -32,31 +40,6 @@ pub mod limits {
     pub const MAX_CLEARANCE_MM: f64 = 100.0;
 }
 
-/// A finger.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Finger {
-    /// The fixed middle finger (no theta1).
-    Middle,
-    /// The left side finger.
-    Left,
-    /// The right side finger.
-    Right,
-}
-
-impl Finger {
-    /// All fingers, in report order.
-    pub const ALL: [Finger; 3] = [Finger::Middle, Finger::Left, Finger::Right];
-
-    /// Name as used in signal names.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Finger::Middle => "middle",
-            Finger::Left => "left",
-            Finger::Right => "right",
-        }
-    }
-}
-
 /// A joint of a finger (D-H numbering).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Joint {
@@ -69,6 +52,11 @@ pub enum Joint {
 }
 
 impl Joint {
+    /// Its D-H number, 1 to 3 (how the twin's sensor offset names it).
+    pub const fn number(self) -> u8 {
+        self as u8 + 1
+    }
+
     /// All joints.
     pub const ALL: [Joint; 3] = [Joint::Theta1, Joint::Theta2, Joint::Theta3];
 

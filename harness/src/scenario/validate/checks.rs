@@ -196,8 +196,8 @@ fn faults(c: &mut Faults, raw: &raw::RawFaults) {
         c.allowed = allowed
             .iter()
             .map(|m| FaultMatch {
-                board: m.board,
-                code: m.code,
+                board: m.board.map(|b| b.0),
+                code: m.code.0,
             })
             .collect();
     }

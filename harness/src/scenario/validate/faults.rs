@@ -1,18 +1,23 @@
 //! The fault an `inject` step names: each fault takes its own parameters and no others.
+//! The faults and their parameters are the twin's ([`twin::injection::InjectionKind`]);
+//! here they are only read from the file, with their bounds.
 
 use serde_saphyr::Location;
 
 use super::values::{bounded, positive, signal};
 use super::{Issue, V, invalid, join};
+use twin::Injection;
+use twin::injection::InjectionKind;
+
 use crate::scenario::raw::{FaultKind, RawInject, Sp};
 use crate::scenario::steps::Fault;
 use crate::scenario::vocab::{Signal, limits};
 
 /// The fault of the `inject` step at key path `p`.
 pub(super) fn inject(s: &RawInject, p: &str) -> V<Fault> {
-    let kind = s.fault.value;
-    let name = name(kind);
-    let wanted = parameters(kind);
+    let kind = s.fault.value.0;
+    let name = kind.name();
+    let wanted = kind.parameters();
     let needs = if wanted.is_empty() {
         format!("`{name}` takes no parameters")
     } else {
@@ -51,32 +56,6 @@ pub(super) fn inject(s: &RawInject, p: &str) -> V<Fault> {
     fault(s, p, missing)
 }
 
-/// The name of a fault as written in scenario files.
-fn name(kind: FaultKind) -> &'static str {
-    match kind {
-        FaultKind::ServoStall => "servo_stall",
-        FaultKind::TendonSlack => "tendon_slack",
-        FaultKind::TendonBreak => "tendon_break",
-        FaultKind::GearStall => "gear_stall",
-        FaultKind::StageStall => "stage_stall",
-        FaultKind::SensorNoise => "sensor_noise",
-        FaultKind::SensorOffset => "sensor_offset",
-        FaultKind::BoardSilent => "board_silent",
-        FaultKind::HeartbeatStop => "heartbeat_stop",
-    }
-}
-
-/// The parameters a fault takes.
-fn parameters(kind: FaultKind) -> &'static [&'static str] {
-    match kind {
-        FaultKind::TendonSlack => &["extra_mm"],
-        FaultKind::SensorNoise => &["std_deg"],
-        FaultKind::SensorOffset => &["joint", "offset_deg"],
-        FaultKind::BoardSilent => &["board"],
-        _ => &[],
-    }
-}
-
 /// The fault with its parameters checked; `missing(key)` is the issue of a parameter not given.
 fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
     // A parameter that must be given, in `(0, max]`.
@@ -84,13 +63,16 @@ fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
         let v = v.as_ref().ok_or_else(|| missing(key))?;
         positive(v, &join(p, key), max, hint)
     };
-    Ok(match s.fault.value {
-        FaultKind::ServoStall => Fault::ServoStall,
-        FaultKind::TendonBreak => Fault::TendonBreak,
-        FaultKind::GearStall => Fault::GearStall,
-        FaultKind::StageStall => Fault::StageStall,
-        FaultKind::HeartbeatStop => Fault::HeartbeatStop,
-        FaultKind::TendonSlack => Fault::TendonSlack {
+    let kind = match s.fault.value.0 {
+        FaultKind::HeartbeatStop => return Ok(Fault::HeartbeatStop),
+        FaultKind::Twin(kind) => kind,
+    };
+    Ok(Fault::Twin(match kind {
+        InjectionKind::ServoStall => Injection::ServoStall,
+        InjectionKind::TendonBreak => Injection::TendonBreak,
+        InjectionKind::GearStall => Injection::GearStall,
+        InjectionKind::StageStall => Injection::StageStall,
+        InjectionKind::TendonSlack => Injection::TendonSlack {
             extra_mm: positive_param(
                 &s.extra_mm,
                 "extra_mm",
@@ -98,7 +80,7 @@ fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
                 "extra tendon length in mm, in (0, 50]",
             )?,
         },
-        FaultKind::SensorNoise => Fault::SensorNoise {
+        InjectionKind::SensorNoise => Injection::SensorNoise {
             std_deg: positive_param(
                 &s.std_deg,
                 "std_deg",
@@ -106,15 +88,15 @@ fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
                 "a standard deviation in degrees, in (0, 90]",
             )?,
         },
-        FaultKind::SensorOffset => sensor_offset(s, p, &missing)?,
-        FaultKind::BoardSilent => Fault::BoardSilent {
-            board: s.board.as_ref().ok_or_else(|| missing("board"))?.value,
+        InjectionKind::SensorOffset => sensor_offset(s, p, &missing)?,
+        InjectionKind::BoardSilent => Injection::BoardSilent {
+            board: s.board.as_ref().ok_or_else(|| missing("board"))?.value.0,
         },
-    })
+    }))
 }
 
 /// `sensor_offset`: a joint (a joint-angle signal) and an offset within ±180 degrees.
-fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<Fault> {
+fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<Injection> {
     let j = s.joint.as_ref().ok_or_else(|| missing("joint"))?;
     let o = s.offset_deg.as_ref().ok_or_else(|| missing("offset_deg"))?;
     let Signal::Theta { finger, joint } = signal(j, &join(p, "joint"))? else {
@@ -125,9 +107,9 @@ fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<
             "name a joint signal such as `left.theta2_deg`",
         ));
     };
-    Ok(Fault::SensorOffset {
+    Ok(Injection::SensorOffset {
         finger,
-        joint,
+        joint: joint.number(),
         offset_deg: bounded(
             o,
             &join(p, "offset_deg"),

@@ -214,8 +214,8 @@ fn wait(s: &raw::RawWait, at: At<'_>) -> V<StepKind> {
 
 fn expect_fault(s: &raw::RawExpectFault, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::ExpectFault {
-        board: s.board,
-        code: s.code,
+        board: s.board.0,
+        code: s.code.0,
         within_ns: duration(&s.within_s, &at.key("within_s"))?,
     })
 }
