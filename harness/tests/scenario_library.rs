@@ -169,7 +169,7 @@ fn the_full_cycle_takes_a_few_seconds_and_overrides_insertion_checks() {
             ..
         }
     ));
-    assert_eq!(s.timeout_ns, 20_000_000_000);
+    assert_eq!(s.timeout, hil_time::DurationNs::from_ms(20_000));
     let retract = s
         .steps
         .iter()
@@ -178,9 +178,9 @@ fn the_full_cycle_takes_a_few_seconds_and_overrides_insertion_checks() {
     // The vent stretches around the grasped viscera on the way out (full-cycle.yaml).
     assert_eq!(retract.checks.interference.min_carcass_clearance_mm, -40.0);
     assert_eq!(s.checks.interference.min_carcass_clearance_mm, 0.0);
-    let deadlines: u64 = s.steps.iter().filter_map(|st| st.kind.duration_ns()).sum();
+    let deadlines: hil_time::DurationNs = s.steps.iter().filter_map(|st| st.kind.duration()).sum();
     assert!(
-        deadlines < s.timeout_ns,
+        deadlines < s.timeout,
         "deadlines {deadlines} ns exceed the timeout"
     );
 }

@@ -195,6 +195,12 @@ impl Add for DurationNs {
     }
 }
 
+impl core::iter::Sum for DurationNs {
+    fn sum<I: Iterator<Item = DurationNs>>(iter: I) -> DurationNs {
+        iter.fold(DurationNs::ZERO, |a, b| a + b)
+    }
+}
+
 fn fmt_ns(ns: u64, f: &mut fmt::Formatter<'_>) -> fmt::Result {
     match ns {
         n if n >= 1_000_000_000 => write!(f, "{:.3} s", n as f64 * 1e-9),

@@ -221,7 +221,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
 
     /// Ticks until every step has ended or the run is aborted.
     fn live(&mut self) -> Result<(), RunError> {
-        let deadline = self.t0 + DurationNs(self.scenario.timeout_ns);
+        let deadline = self.t0 + self.scenario.timeout;
         loop {
             let now = self.target.now();
             let scenario = self.scenario;
@@ -234,10 +234,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
                 self.abort("interrupted (Ctrl-C)".into(), EStopSource::HarnessAbort);
             } else if now >= deadline {
                 self.failed = true;
-                let why = format!(
-                    "scenario timeout of {} reached",
-                    DurationNs(scenario.timeout_ns)
-                );
+                let why = format!("scenario timeout of {} reached", scenario.timeout);
                 self.abort(why, EStopSource::HarnessAbort);
             } else {
                 let Some(step) = scenario.steps.get(self.index) else {

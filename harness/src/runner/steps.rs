@@ -77,9 +77,9 @@ impl StepCtx<'_> {
     }
 
     /// Sets the deadline `within` after the start, once.
-    fn deadline(&mut self, within_ns: u64) {
+    fn deadline(&mut self, within: DurationNs) {
         if self.first() {
-            self.st.deadline = Some(self.st.start + DurationNs(within_ns));
+            self.st.deadline = Some(self.st.start + within);
         }
     }
 }
@@ -91,40 +91,37 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
             servo,
             gear,
             stage,
-            within_ns,
-        } => enable(cx, Drives { servo, gear, stage }, within_ns),
+            within,
+        } => enable(cx, Drives { servo, gear, stage }, within),
         StepKind::Insert {
             depth_mm,
             speed_mm_s,
-            within_ns,
+            within,
         }
         | StepKind::Retract {
             depth_mm,
             speed_mm_s,
-            within_ns,
-        } => stage_to(cx, depth_mm, speed_mm_s, within_ns),
+            within,
+        } => stage_to(cx, depth_mm, speed_mm_s, within),
         StepKind::Rotate {
             theta1_deg,
             speed_deg_s,
-            within_ns,
-        } => rotate(cx, theta1_deg, speed_deg_s, within_ns),
+            within,
+        } => rotate(cx, theta1_deg, speed_deg_s, within),
         StepKind::Grasp {
             target: GraspTarget::Stroke { stroke_mm },
             speed_mm_s,
-            within_ns,
-        } => reel_to(cx, Reel::Grasp(stroke_mm), speed_mm_s, within_ns),
+            within,
+        } => reel_to(cx, Reel::Grasp(stroke_mm), speed_mm_s, within),
         StepKind::Grasp {
             target: GraspTarget::Until(until),
             speed_mm_s,
-            within_ns,
-        } => grasp_until(cx, until, speed_mm_s, within_ns),
-        StepKind::Release {
-            speed_mm_s,
-            within_ns,
-        } => reel_to(cx, Reel::Release, speed_mm_s, within_ns),
-        StepKind::Expect { expect, within_ns } => expect_within(cx, expect, within_ns),
-        StepKind::Hold { hold, for_ns } => hold_for(cx, hold, for_ns),
-        StepKind::Wait { for_ns } => wait(cx, for_ns),
+            within,
+        } => grasp_until(cx, until, speed_mm_s, within),
+        StepKind::Release { speed_mm_s, within } => reel_to(cx, Reel::Release, speed_mm_s, within),
+        StepKind::Expect { expect, within } => expect_within(cx, expect, within),
+        StepKind::Hold { hold, duration } => hold_for(cx, hold, duration),
+        StepKind::Wait { duration } => wait(cx, duration),
         StepKind::EStop => {
             cx.tx.extend(cx.master.estop(EStopSource::Operator));
             Progress::Done
@@ -133,14 +130,14 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
         StepKind::ExpectFault {
             board,
             code,
-            within_ns,
-        } => expect_fault(cx, board, code, within_ns),
+            within,
+        } => expect_fault(cx, board, code, within),
     }
 }
 
-fn enable(cx: &mut StepCtx, drives: Drives, within_ns: u64) -> Progress {
+fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
     if cx.first() {
-        cx.deadline(within_ns);
+        cx.deadline(within);
         // Hold where each drive is: enabling never moves anything.
         cx.master.servo = hold_at(cx.obs.servo.position.max(0.0));
         cx.master.gear = hold_at(cx.obs.gear.position);
@@ -176,7 +173,7 @@ fn enable(cx: &mut StepCtx, drives: Drives, within_ns: u64) -> Progress {
     if cx.late() {
         return Progress::Failed(format!(
             "drives not enabled within {}: {}",
-            DurationNs(within_ns),
+            within,
             states(&wanted)
         ));
     }
@@ -202,14 +199,14 @@ fn states(wanted: &[(bool, &DriveStatus); 3]) -> String {
 /// step is done at once, else when the drive has arrived, or failed past the deadline.
 fn motion(
     cx: &mut StepCtx,
-    within_ns: Option<u64>,
+    within: Option<DurationNs>,
     set: impl FnOnce(&mut Master),
     arrived: bool,
     describe: impl FnOnce() -> String,
 ) -> Progress {
     if cx.first() {
         set(cx.master);
-        match within_ns {
+        match within {
             Some(ns) => cx.deadline(ns),
             None => return Progress::Done,
         }
@@ -227,20 +224,30 @@ fn motion(
     }
 }
 
-fn stage_to(cx: &mut StepCtx, depth_mm: f64, speed_mm_s: f64, within_ns: Option<u64>) -> Progress {
+fn stage_to(
+    cx: &mut StepCtx,
+    depth_mm: f64,
+    speed_mm_s: f64,
+    within: Option<DurationNs>,
+) -> Progress {
     let at = cx.obs.stage.position;
     let set = |m: &mut Master| m.stage = setpoint(depth_mm, speed_mm_s);
     let arrived = (at - depth_mm).abs() <= DEPTH_TOL_MM;
-    motion(cx, within_ns, set, arrived, || {
+    motion(cx, within, set, arrived, || {
         format!("stage at {at:.2} mm, target {depth_mm} mm")
     })
 }
 
-fn rotate(cx: &mut StepCtx, theta1_deg: f64, speed_deg_s: f64, within_ns: Option<u64>) -> Progress {
+fn rotate(
+    cx: &mut StepCtx,
+    theta1_deg: f64,
+    speed_deg_s: f64,
+    within: Option<DurationNs>,
+) -> Progress {
     let at = cx.obs.gear.position;
     let set = |m: &mut Master| m.gear = setpoint(theta1_deg, speed_deg_s);
     let arrived = (at - theta1_deg).abs() <= ANGLE_TOL_DEG;
-    motion(cx, within_ns, set, arrived, || {
+    motion(cx, within, set, arrived, || {
         format!("θ1 at {at:.2}°, target {theta1_deg}°")
     })
 }
@@ -255,14 +262,14 @@ enum Reel {
     Release,
 }
 
-fn reel_to(cx: &mut StepCtx, reel: Reel, speed_mm_s: f64, within_ns: Option<u64>) -> Progress {
+fn reel_to(cx: &mut StepCtx, reel: Reel, speed_mm_s: f64, within: Option<DurationNs>) -> Progress {
     let at = cx.obs.servo.position;
     let (stroke_mm, arrived) = match reel {
         Reel::Grasp(s) => (s, (at - s).abs() <= STROKE_TOL_MM),
         Reel::Release => (0.0, at <= STROKE_TOL_MM * 2.0),
     };
     let set = |m: &mut Master| m.servo = setpoint(stroke_mm, speed_mm_s);
-    motion(cx, within_ns, set, arrived, || {
+    motion(cx, within, set, arrived, || {
         format!("stroke at {at:.3} mm, target {stroke_mm} mm")
     })
 }
@@ -280,17 +287,14 @@ fn grasp_until(
     cx: &mut StepCtx,
     until: SignalCondition,
     speed_mm_s: f64,
-    within_ns: Option<u64>,
+    within: Option<DurationNs>,
 ) -> Progress {
     if cx.first() {
         // Reel towards full travel, never past the stroke bound in force; stop where the
         // condition first holds. `no_wait` makes no sense for "until": wait, bounded.
         let reel_to = GRASP_UNTIL_REEL_MM.min(cx.checks.stroke.range_mm.hi);
         cx.master.servo = setpoint(reel_to, speed_mm_s);
-        let within = within_ns.map_or_else(
-            || until_deadline(GRASP_UNTIL_REEL_MM, speed_mm_s),
-            DurationNs,
-        );
+        let within = within.unwrap_or_else(|| until_deadline(GRASP_UNTIL_REEL_MM, speed_mm_s));
         cx.st.deadline = Some(cx.st.start + within);
     }
     let v = cx.obs.get(until.signal);
@@ -309,8 +313,8 @@ fn grasp_until(
     Progress::Running
 }
 
-fn expect_within(cx: &mut StepCtx, expect: SignalCondition, within_ns: u64) -> Progress {
-    cx.deadline(within_ns);
+fn expect_within(cx: &mut StepCtx, expect: SignalCondition, within: DurationNs) -> Progress {
+    cx.deadline(within);
     let (signal, condition): (Signal, Condition) = (expect.signal, expect.condition);
     let v = cx.obs.get(signal);
     if condition.holds(v) {
@@ -320,14 +324,14 @@ fn expect_within(cx: &mut StepCtx, expect: SignalCondition, within_ns: u64) -> P
         return Progress::Failed(format!(
             "{} = {v:.3}, expected {condition} within {}",
             signal.name(),
-            DurationNs(within_ns)
+            within
         ));
     }
     Progress::Running
 }
 
-fn hold_for(cx: &mut StepCtx, hold: SignalCondition, for_ns: u64) -> Progress {
-    cx.deadline(for_ns);
+fn hold_for(cx: &mut StepCtx, hold: SignalCondition, duration: DurationNs) -> Progress {
+    cx.deadline(duration);
     let elapsed = cx.now.since(cx.st.start);
     let v = cx.obs.get(hold.signal);
     if !hold.condition.holds(v) {
@@ -337,16 +341,16 @@ fn hold_for(cx: &mut StepCtx, hold: SignalCondition, for_ns: u64) -> Progress {
             hold.condition
         ));
     }
-    done_after(elapsed, for_ns)
+    done_after(elapsed, duration)
 }
 
-fn wait(cx: &mut StepCtx, for_ns: u64) -> Progress {
-    cx.deadline(for_ns);
-    done_after(cx.now.since(cx.st.start), for_ns)
+fn wait(cx: &mut StepCtx, duration: DurationNs) -> Progress {
+    cx.deadline(duration);
+    done_after(cx.now.since(cx.st.start), duration)
 }
 
-fn done_after(elapsed: DurationNs, for_ns: u64) -> Progress {
-    if elapsed >= DurationNs(for_ns) {
+fn done_after(elapsed: DurationNs, duration: DurationNs) -> Progress {
+    if elapsed >= duration {
         Progress::Done
     } else {
         Progress::Running
@@ -369,11 +373,11 @@ fn inject(cx: &mut StepCtx, fault: &Fault) -> Progress {
     }
 }
 
-fn expect_fault(cx: &mut StepCtx, board: BoardId, code: FaultCode, within_ns: u64) -> Progress {
-    cx.deadline(within_ns);
+fn expect_fault(cx: &mut StepCtx, board: BoardId, code: FaultCode, within: DurationNs) -> Progress {
+    cx.deadline(within);
     // Faults raised since the previous step started count: injection and its effect can
     // land in the same tick.
-    let window_start = TimeNs(cx.st.start.0.saturating_sub(within_ns));
+    let window_start = TimeNs(cx.st.start.0.saturating_sub(within.0));
     let seen = cx
         .faults
         .iter()
@@ -383,11 +387,7 @@ fn expect_fault(cx: &mut StepCtx, board: BoardId, code: FaultCode, within_ns: u6
     }
     if cx.late() {
         return Progress::Failed(
-            format!(
-                "no {board:?} {code:?} fault within {}",
-                DurationNs(within_ns)
-            )
-            .to_lowercase(),
+            format!("no {board:?} {code:?} fault within {}", within).to_lowercase(),
         );
     }
     Progress::Running

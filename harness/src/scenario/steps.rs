@@ -2,8 +2,9 @@
 //! or injected fault), the validated [`Step`] and [`Scenario`], the failure a negative scenario
 //! must produce, and the step kinds as written in files.
 //!
-//! Durations are plain `u64` nanoseconds (`*_ns` fields) so this module needs nothing from the
-//! twin; `hil_time::DurationNs(ns)` wraps them without conversion.
+//! Durations are [`DurationNs`], integer nanoseconds.
+
+use hil_time::DurationNs;
 
 use super::params::Checks;
 use super::raw::{CarcassPreset, CheckName};
@@ -46,7 +47,7 @@ pub enum StepKind {
         /// Stage.
         stage: bool,
         /// Deadline for the boards to report enabled.
-        within_ns: u64,
+        within: DurationNs,
     },
     /// Stage in to a depth.
     Insert {
@@ -55,7 +56,7 @@ pub enum StepKind {
         /// Speed, mm/s.
         speed_mm_s: f64,
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
-        within_ns: Option<u64>,
+        within: Option<DurationNs>,
     },
     /// Side fingers to theta1 (left +, right −).
     Rotate {
@@ -64,7 +65,7 @@ pub enum StepKind {
         /// Speed, degrees/s.
         speed_deg_s: f64,
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
-        within_ns: Option<u64>,
+        within: Option<DurationNs>,
     },
     /// Reel the tendon in.
     Grasp {
@@ -73,14 +74,14 @@ pub enum StepKind {
         /// Speed, mm/s.
         speed_mm_s: f64,
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
-        within_ns: Option<u64>,
+        within: Option<DurationNs>,
     },
     /// Let the tendon out to rest.
     Release {
         /// Speed, mm/s.
         speed_mm_s: f64,
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
-        within_ns: Option<u64>,
+        within: Option<DurationNs>,
     },
     /// Stage back out.
     Retract {
@@ -89,26 +90,26 @@ pub enum StepKind {
         /// Speed, mm/s.
         speed_mm_s: f64,
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
-        within_ns: Option<u64>,
+        within: Option<DurationNs>,
     },
     /// A signal must satisfy a condition before the deadline.
     Expect {
         /// Signal and condition.
         expect: SignalCondition,
         /// Deadline.
-        within_ns: u64,
+        within: DurationNs,
     },
     /// A signal must satisfy a condition throughout.
     Hold {
         /// Signal and condition.
         hold: SignalCondition,
         /// Duration.
-        for_ns: u64,
+        duration: DurationNs,
     },
     /// Do nothing.
     Wait {
         /// Duration.
-        for_ns: u64,
+        duration: DurationNs,
     },
     /// Emergency stop.
     EStop,
@@ -124,7 +125,7 @@ pub enum StepKind {
         /// Code.
         code: FaultCode,
         /// Deadline.
-        within_ns: u64,
+        within: DurationNs,
     },
 }
 
@@ -148,17 +149,17 @@ impl StepKind {
     }
 
     /// The step's deadline or duration, if it has one.
-    pub const fn duration_ns(&self) -> Option<u64> {
+    pub const fn duration(&self) -> Option<DurationNs> {
         match *self {
-            StepKind::Insert { within_ns, .. }
-            | StepKind::Rotate { within_ns, .. }
-            | StepKind::Grasp { within_ns, .. }
-            | StepKind::Release { within_ns, .. }
-            | StepKind::Retract { within_ns, .. } => within_ns,
-            StepKind::Enable { within_ns, .. }
-            | StepKind::Expect { within_ns, .. }
-            | StepKind::ExpectFault { within_ns, .. } => Some(within_ns),
-            StepKind::Hold { for_ns, .. } | StepKind::Wait { for_ns } => Some(for_ns),
+            StepKind::Insert { within, .. }
+            | StepKind::Rotate { within, .. }
+            | StepKind::Grasp { within, .. }
+            | StepKind::Release { within, .. }
+            | StepKind::Retract { within, .. } => within,
+            StepKind::Enable { within, .. }
+            | StepKind::Expect { within, .. }
+            | StepKind::ExpectFault { within, .. } => Some(within),
+            StepKind::Hold { duration, .. } | StepKind::Wait { duration } => Some(duration),
             StepKind::EStop | StepKind::Inject { .. } => None,
         }
     }
@@ -202,7 +203,7 @@ pub struct Scenario {
     /// Twin seed, if the file fixes one.
     pub seed: Option<u64>,
     /// Whole-run deadline.
-    pub timeout_ns: u64,
+    pub timeout: DurationNs,
     /// Whole-run checks.
     pub checks: Checks,
     /// Steps, in order (never empty).

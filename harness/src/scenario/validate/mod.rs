@@ -16,13 +16,14 @@ mod faults;
 mod steps;
 mod values;
 
+use hil_time::DurationNs;
 use serde_saphyr::Location;
 
 use super::error::ErrorKind;
 use super::params::Checks;
 use super::raw::{self, Sp};
 use super::steps::{DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind};
-use values::{NS_PER_S, duration, signal};
+use values::{duration, signal};
 
 /// A validation failure before it is given its file and source text.
 #[derive(Debug, Clone)]
@@ -77,9 +78,9 @@ fn join(path: &str, key: &str) -> String {
 pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
     let name = text(&raw.name, "name")?;
     let description = text(&raw.description, "description")?;
-    let timeout_ns = match &raw.timeout_s {
+    let timeout = match &raw.timeout_s {
         Some(t) => duration(t, "timeout_s")?,
-        None => (DEFAULT_TIMEOUT_S * NS_PER_S) as u64,
+        None => DurationNs::from_secs_f64(DEFAULT_TIMEOUT_S),
     };
     let checks = checks::apply(&Checks::default(), &raw.checks, "checks")?;
     let steps = all_steps(&raw.steps, &checks)?;
@@ -87,7 +88,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         None => None,
         Some(f) => Some(expected_failure(&f.value, &checks)?),
     };
-    fits_timeout(&steps, timeout_ns, raw.timeout_s.as_ref())?;
+    fits_timeout(&steps, timeout, raw.timeout_s.as_ref())?;
     Ok(Scenario {
         name,
         description,
@@ -95,7 +96,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         text: String::new(),
         carcass: raw.carcass.value,
         seed: raw.seed,
-        timeout_ns,
+        timeout,
         checks,
         steps,
         expected_failure,
@@ -166,13 +167,13 @@ fn expected_failure(raw: &raw::RawExpectedFailure, checks: &Checks) -> V<Expecte
 }
 
 /// The waits and holds alone must fit in the whole-run timeout.
-fn fits_timeout(steps: &[Step], timeout_ns: u64, timeout_s: Option<&Sp<f64>>) -> V<()> {
-    let total_ns: u64 = steps
+fn fits_timeout(steps: &[Step], timeout: DurationNs, timeout_s: Option<&Sp<f64>>) -> V<()> {
+    let total: DurationNs = steps
         .iter()
         .filter(|s| matches!(s.kind, StepKind::Wait { .. } | StepKind::Hold { .. }))
-        .filter_map(|s| s.kind.duration_ns())
+        .filter_map(|s| s.kind.duration())
         .sum();
-    if total_ns <= timeout_ns {
+    if total <= timeout {
         return Ok(());
     }
     Err(issue(
@@ -181,8 +182,8 @@ fn fits_timeout(steps: &[Step], timeout_ns: u64, timeout_s: Option<&Sp<f64>>) ->
         "timeout_s",
         format!(
             "the waits and holds alone take {:.3} s, longer than the {:.3} s timeout",
-            total_ns as f64 / NS_PER_S,
-            timeout_ns as f64 / NS_PER_S
+            total.as_secs_f64(),
+            timeout.as_secs_f64()
         ),
         Some("raise `timeout_s` or shorten the steps".to_owned()),
     ))

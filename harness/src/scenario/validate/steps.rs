@@ -1,6 +1,7 @@
 //! Steps: [`step`] merges a step's check overrides and dispatches to one function per step
 //! kind, which checks the step's keys and converts them to the [`StepKind`] the runner plays.
 
+use hil_time::DurationNs;
 use serde_saphyr::Location;
 
 use super::condition::condition;
@@ -82,9 +83,9 @@ fn enable(s: &raw::RawEnable, at: At<'_>) -> V<StepKind> {
         servo: s.servo.unwrap_or(true),
         gear: s.gear.unwrap_or(true),
         stage: s.stage.unwrap_or(true),
-        within_ns: match &s.within_s {
+        within: match &s.within_s {
             Some(w) => duration(w, &at.key("within_s"))?,
-            None => 1_000_000_000,
+            None => DurationNs::from_ms(1000),
         },
     })
 }
@@ -98,7 +99,7 @@ fn insert(s: &raw::RawInsert, at: At<'_>) -> V<StepKind> {
             "the stage travels up to 250 mm past the vent; the viscera top is at 180 mm",
         )?,
         speed_mm_s: stage_speed(&s.speed_mm_s, at)?,
-        within_ns: motion_deadline(&s.within_s, &s.no_wait, at)?,
+        within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
@@ -119,7 +120,7 @@ fn rotate(s: &raw::RawRotate, at: At<'_>) -> V<StepKind> {
             limits::MAX_GEAR_SPEED_DEG_S,
             "degrees/s",
         )?,
-        within_ns: motion_deadline(&s.within_s, &s.no_wait, at)?,
+        within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
@@ -127,7 +128,7 @@ fn grasp(s: &raw::RawGrasp, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Grasp {
         target: grasp_target(s, at)?,
         speed_mm_s: servo_speed(&s.speed_mm_s, 15.0, at)?,
-        within_ns: motion_deadline(&s.within_s, &s.no_wait, at)?,
+        within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
@@ -171,7 +172,7 @@ fn grasp_target(s: &raw::RawGrasp, at: At<'_>) -> V<GraspTarget> {
 fn release(s: &raw::RawRelease, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Release {
         speed_mm_s: servo_speed(&s.speed_mm_s, 20.0, at)?,
-        within_ns: motion_deadline(&s.within_s, &s.no_wait, at)?,
+        within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
@@ -188,27 +189,27 @@ fn retract(s: &raw::RawRetract, at: At<'_>) -> V<StepKind> {
             )?,
         },
         speed_mm_s: stage_speed(&s.speed_mm_s, at)?,
-        within_ns: motion_deadline(&s.within_s, &s.no_wait, at)?,
+        within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
 fn expect(s: &raw::RawExpect, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Expect {
         expect: signal_condition(&s.signal, s.condition_keys(), at)?,
-        within_ns: duration(&s.within_s, &at.key("within_s"))?,
+        within: duration(&s.within_s, &at.key("within_s"))?,
     })
 }
 
 fn hold(s: &raw::RawHold, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Hold {
         hold: signal_condition(&s.signal, s.condition_keys(), at)?,
-        for_ns: duration(&s.for_s, &at.key("for_s"))?,
+        duration: duration(&s.for_s, &at.key("for_s"))?,
     })
 }
 
 fn wait(s: &raw::RawWait, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Wait {
-        for_ns: duration(&s.for_s, &at.key("for_s"))?,
+        duration: duration(&s.for_s, &at.key("for_s"))?,
     })
 }
 
@@ -216,7 +217,7 @@ fn expect_fault(s: &raw::RawExpectFault, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::ExpectFault {
         board: s.board.0,
         code: s.code.0,
-        within_ns: duration(&s.within_s, &at.key("within_s"))?,
+        within: duration(&s.within_s, &at.key("within_s"))?,
     })
 }
 
@@ -248,7 +249,7 @@ fn motion_deadline(
     within: &Option<Sp<f64>>,
     no_wait: &Option<Sp<bool>>,
     at: At<'_>,
-) -> V<Option<u64>> {
+) -> V<Option<DurationNs>> {
     let no_wait_set = no_wait.as_ref().is_some_and(|n| n.value);
     match (within, no_wait_set) {
         (Some(w), false) => Ok(Some(duration(w, &at.key("within_s"))?)),

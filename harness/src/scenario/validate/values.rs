@@ -4,9 +4,8 @@
 use super::{ErrorKind, V, invalid, issue};
 use crate::scenario::raw::{self, Sp};
 use crate::scenario::vocab::{Range, Signal};
+use hil_time::DurationNs;
 
-/// Nanoseconds in a second.
-pub(super) const NS_PER_S: f64 = 1e9;
 /// Longest duration any timing field may have, seconds: a cell cycle is a few seconds, an hour
 /// is certainly a typo.
 const MAX_DURATION_S: f64 = 3600.0;
@@ -79,14 +78,14 @@ pub(super) fn non_negative(v: &Sp<f64>, path: &str, hint: &str) -> V<f64> {
 }
 
 /// A duration in seconds, in `(0, 3600]`, as nanoseconds.
-pub(super) fn duration(v: &Sp<f64>, path: &str) -> V<u64> {
+pub(super) fn duration(v: &Sp<f64>, path: &str) -> V<DurationNs> {
     let s = positive(
         v,
         path,
         MAX_DURATION_S,
         "durations are seconds, greater than 0 and at most 3600 (e.g. `within_s: 1.5`)",
     )?;
-    Ok((s * NS_PER_S).round() as u64)
+    Ok(DurationNs::from_secs_f64(s))
 }
 
 /// A range `[lo, hi]` with `lo < hi` inside `[lo_max, hi_max]`; `hint` explains the bounds.
