@@ -454,21 +454,17 @@ fn joint_limits(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
 
 fn interference(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Checks) {
     let i = &checks.interference;
-    if obs.finger_clearance_mm < i.min_finger_clearance_mm {
-        let v = obs.finger_clearance_mm;
+    let clearances = [
+        (Signal::FingerClearanceMm, i.min_finger_clearance_mm),
+        (Signal::CarcassClearanceMm, i.min_carcass_clearance_mm),
+    ];
+    // The first clearance below its limit, finger–finger before carcass.
+    if let Some((signal, min_mm)) = clearances.into_iter().find(|(s, min)| obs.get(*s) < *min) {
         out.violate(|| Violation {
             t_ns: t.0,
-            signal: Quantity::Signal(Signal::FingerClearanceMm),
-            value: v,
-            limit: format!("≥ {} mm", i.min_finger_clearance_mm),
-        });
-    } else if obs.carcass_clearance_mm < i.min_carcass_clearance_mm {
-        let v = obs.carcass_clearance_mm;
-        out.violate(|| Violation {
-            t_ns: t.0,
-            signal: Quantity::Signal(Signal::CarcassClearanceMm),
-            value: v,
-            limit: format!("≥ {} mm", i.min_carcass_clearance_mm),
+            signal: Quantity::Signal(signal),
+            value: obs.get(signal),
+            limit: format!("≥ {min_mm} mm"),
         });
     }
 }

@@ -58,66 +58,37 @@ pub struct Observed {
 impl Observed {
     /// Updates from one decoded frame; returns a fault event if the frame is one.
     pub fn update(&mut self, message: &Messages) -> Option<FaultEvent> {
+        let deg = |a: f32, b: f32, c: f32| [a, b, c].map(f64::from);
         match message {
             Messages::JointAnglesMiddle(m) => {
-                self.theta_deg[0] = [0.0, f64::from(m.theta2_deg()), f64::from(m.theta3_deg())];
-                self.theta_seen[0] = true;
+                self.joints(0, deg(0.0, m.theta2_deg(), m.theta3_deg()));
             }
             Messages::JointAnglesLeft(m) => {
-                self.theta_deg[1] = [
-                    f64::from(m.theta1_deg()),
-                    f64::from(m.theta2_deg()),
-                    f64::from(m.theta3_deg()),
-                ];
-                self.theta_seen[1] = true;
+                self.joints(1, deg(m.theta1_deg(), m.theta2_deg(), m.theta3_deg()));
             }
             Messages::JointAnglesRight(m) => {
-                self.theta_deg[2] = [
-                    f64::from(m.theta1_deg()),
-                    f64::from(m.theta2_deg()),
-                    f64::from(m.theta3_deg()),
-                ];
-                self.theta_seen[2] = true;
+                self.joints(2, deg(m.theta1_deg(), m.theta2_deg(), m.theta3_deg()));
             }
             Messages::ServoStatus(m) => {
-                self.servo = status(
-                    m.stroke_mm(),
-                    m.speed_mm_s(),
-                    m.current_a(),
-                    m.state_raw_val(),
-                );
+                let (p, v, i) = (m.stroke_mm(), m.speed_mm_s(), m.current_a());
+                self.servo = status(p, v, i, m.state_raw_val());
             }
             Messages::GearStatus(m) => {
-                self.gear = status(
-                    m.angle_deg(),
-                    m.speed_deg_s(),
-                    m.current_a(),
-                    m.state_raw_val(),
-                );
+                let (p, v, i) = (m.angle_deg(), m.speed_deg_s(), m.current_a());
+                self.gear = status(p, v, i, m.state_raw_val());
             }
             Messages::StageStatus(m) => {
-                self.stage = status(
-                    m.depth_mm(),
-                    m.speed_mm_s(),
-                    m.current_a(),
-                    m.state_raw_val(),
-                );
+                let (p, v, i) = (m.depth_mm(), m.speed_mm_s(), m.current_a());
+                self.stage = status(p, v, i, m.state_raw_val());
             }
-            Messages::ServoFault(m) => {
-                return Some(event(BoardId::Servo, m.code_raw_val(), m.active()));
-            }
-            Messages::GearFault(m) => {
-                return Some(event(BoardId::Gear, m.code_raw_val(), m.active()));
-            }
-            Messages::StageFault(m) => {
-                return Some(event(BoardId::Stage, m.code_raw_val(), m.active()));
-            }
-            Messages::SensorFault(m) => {
-                return Some(event(BoardId::Sensor, m.code_raw_val(), m.active()));
-            }
-            _ => {}
+            _ => return fault_event(message),
         }
         None
+    }
+
+    fn joints(&mut self, finger: usize, theta_deg: [f64; 3]) {
+        self.theta_deg[finger] = theta_deg;
+        self.theta_seen[finger] = true;
     }
 
     /// The current value of a scenario signal.
@@ -177,13 +148,20 @@ fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
     }
 }
 
-/// A fault event; a code the DBC does not name reads as `None`.
-fn event(board: BoardId, code: u8, active: bool) -> FaultEvent {
-    FaultEvent {
+/// The fault event a fault message carries; a code the DBC does not name reads as `None`.
+fn fault_event(message: &Messages) -> Option<FaultEvent> {
+    let (board, code, active) = match message {
+        Messages::ServoFault(m) => (BoardId::Servo, m.code_raw_val(), m.active()),
+        Messages::GearFault(m) => (BoardId::Gear, m.code_raw_val(), m.active()),
+        Messages::StageFault(m) => (BoardId::Stage, m.code_raw_val(), m.active()),
+        Messages::SensorFault(m) => (BoardId::Sensor, m.code_raw_val(), m.active()),
+        _ => return None,
+    };
+    Some(FaultEvent {
         board,
         code: FaultCode::from_raw(code).unwrap_or(FaultCode::None),
         active,
-    }
+    })
 }
 
 /// Index of a finger in `theta_deg`.

@@ -59,7 +59,7 @@ impl BehindControl {
             control: if control {
                 ControlSink::new(Box::new(Wire(Arc::clone(&wire))))
             } else {
-                ControlSink::none()
+                ControlSink::default()
             },
             wire,
             lines: 0,

@@ -19,6 +19,23 @@ fn jobs() -> Vec<Job> {
         .collect()
 }
 
+/// The shipped scenario called `name`.
+fn job(name: &str) -> Job {
+    jobs()
+        .into_iter()
+        .find(|j| j.scenario.name == name)
+        .unwrap()
+}
+
+/// The shipped scenario `name` with `from` replaced by `to` in its text, as `file`.
+fn edited(name: &str, from: &str, to: &str, file: &str) -> Job {
+    let mut job = job(name);
+    let text = job.scenario.text.replace(from, to);
+    assert_ne!(text, job.scenario.text, "{from:?} is in {name}");
+    job.scenario = scenario::load_str(file, &text).unwrap();
+    job
+}
+
 #[test]
 fn every_shipped_scenario_gets_its_intended_verdict() {
     for job in jobs() {
@@ -63,15 +80,12 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
 #[test]
 fn a_negative_scenario_that_does_not_fail_is_reported() {
     // over-rotation with a target inside its own envelope must not pass as "expected failure".
-    let mut job = jobs()
-        .into_iter()
-        .find(|j| j.scenario.name == "over-rotation")
-        .unwrap();
-    let text = job
-        .scenario
-        .text
-        .replace("theta1_deg: 80", "theta1_deg: 50");
-    job.scenario = scenario::load_str("over-rotation-tame.yaml", &text).unwrap();
+    let job = edited(
+        "over-rotation",
+        "theta1_deg: 80",
+        "theta1_deg: 50",
+        "over-rotation-tame.yaml",
+    );
     let report = suite::run_in_process(&job, 1, None).unwrap();
     assert_eq!(
         report.outcome,
@@ -84,25 +98,19 @@ fn a_negative_scenario_that_does_not_fail_is_reported() {
 #[test]
 fn a_failure_for_another_reason_is_not_an_expected_failure() {
     // over-stroke expects the stroke check; tightening the joint limits makes it fail there first.
-    let mut job = jobs()
-        .into_iter()
-        .find(|j| j.scenario.name == "over-stroke")
-        .unwrap();
-    let text = job.scenario.text.replace(
+    let job = edited(
+        "over-stroke",
         "  stroke: { max_mm: 8.0 }",
         "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }",
+        "over-stroke-wrong.yaml",
     );
-    job.scenario = scenario::load_str("over-stroke-wrong.yaml", &text).unwrap();
     let report = suite::run_in_process(&job, 1, None).unwrap();
     assert_eq!(report.outcome, Outcome::WrongFailure, "{}", report.summary);
 }
 
 #[test]
 fn the_same_seed_gives_byte_identical_recordings() {
-    let job = jobs()
-        .into_iter()
-        .find(|j| j.scenario.name == "full-cycle")
-        .unwrap();
+    let job = job("full-cycle");
     let dir = |n: &str| {
         std::env::temp_dir().join(format!(
             "effector-hil-determinism-{}-{n}",
@@ -229,10 +237,7 @@ impl harness::runner::Sink for SentGearTargets {
 
 #[test]
 fn on_a_real_bus_a_target_outside_the_envelope_is_refused_before_it_is_sent() {
-    let job = jobs()
-        .into_iter()
-        .find(|j| j.scenario.name == "over-rotation")
-        .unwrap();
+    let job = job("over-rotation");
     let twin = twin::Twin::new(twin::Config::default(), 1);
     let mut bus = AsBench(transport::inprocess::InProcessBus::new(
         twin,
@@ -267,10 +272,7 @@ impl harness::runner::Sink for PanicsLater {
 
 #[test]
 fn a_panic_during_a_run_still_sends_the_emergency_stop() {
-    let job = jobs()
-        .into_iter()
-        .find(|j| j.scenario.name == "full-cycle")
-        .unwrap();
+    let job = job("full-cycle");
     let twin = twin::Twin::new(twin::Config::default(), 1);
     let mut bus = transport::inprocess::InProcessBus::new(twin, hil_time::DurationNs::from_ms(1));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

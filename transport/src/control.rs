@@ -6,7 +6,8 @@ use std::io::Write;
 
 use crate::TransportError;
 
-/// Where a bus transport sends fault injections: a spawned twin's stdin, or nowhere.
+/// Where a bus transport sends fault injections: a spawned twin's stdin, or nowhere
+/// (`ControlSink::default()`: real boards).
 #[derive(Default)]
 pub struct ControlSink {
     sink: Option<Box<dyn Write + Send>>,
@@ -21,11 +22,6 @@ impl std::fmt::Debug for ControlSink {
 }
 
 impl ControlSink {
-    /// No twin to tell (real boards).
-    pub fn none() -> Self {
-        Self { sink: None }
-    }
-
     /// Injections go to `sink` (e.g. the `ChildStdin` of `twin serve --control-stdin`).
     pub fn new(sink: Box<dyn Write + Send>) -> Self {
         Self { sink: Some(sink) }
@@ -94,7 +90,7 @@ mod tests {
 
     #[test]
     fn without_a_sink_injection_is_an_error_that_says_what_to_do() {
-        let mut c = ControlSink::none();
+        let mut c = ControlSink::default();
         assert!(!c.is_connected());
         match c.inject(&twin::Injection::TendonBreak, "can0") {
             Err(e @ TransportError::NoTwin { .. }) => {

@@ -35,7 +35,7 @@ impl SocketCanBus {
         Ok(Self {
             bus,
             rx: Vec::with_capacity(256),
-            control: ControlSink::none(),
+            control: ControlSink::default(),
         })
     }
 

@@ -8,15 +8,6 @@ use std::time::Instant;
 use twin::model::geometry::segment_distance_array;
 use twin::model::{ClearanceTracker, DriveInput, HandGeometry, Plant, PlantInputs, TwinConfig};
 
-fn drive(target: f64, speed: f64, current: f64) -> DriveInput {
-    DriveInput {
-        enabled: true,
-        target,
-        speed_limit: speed,
-        current_limit_a: current,
-    }
-}
-
 fn main() {
     let cfg = TwinConfig::default();
     let off = DriveInput::default();
@@ -24,27 +15,27 @@ fn main() {
         (
             "insertion",
             PlantInputs {
-                servo: drive(1.5, 40.0, 2.5),
-                gear: drive(0.0, 90.0, 1.0),
-                stage: drive(180.0, 150.0, 2.0),
+                servo: DriveInput::on(1.5, 40.0, 2.5),
+                gear: DriveInput::on(0.0, 90.0, 1.0),
+                stage: DriveInput::on(180.0, 150.0, 2.0),
             },
             1500u64,
         ),
         (
             "rotation",
             PlantInputs {
-                servo: drive(1.5, 40.0, 2.5),
-                gear: drive(40.0, 90.0, 1.0),
-                stage: drive(180.0, 150.0, 2.0),
+                servo: DriveInput::on(1.5, 40.0, 2.5),
+                gear: DriveInput::on(40.0, 90.0, 1.0),
+                stage: DriveInput::on(180.0, 150.0, 2.0),
             },
             800,
         ),
         (
             "grasp",
             PlantInputs {
-                servo: drive(6.0, 40.0, 2.5),
-                gear: drive(40.0, 90.0, 1.0),
-                stage: drive(180.0, 150.0, 2.0),
+                servo: DriveInput::on(6.0, 40.0, 2.5),
+                gear: DriveInput::on(40.0, 90.0, 1.0),
+                stage: DriveInput::on(180.0, 150.0, 2.0),
             },
             1000,
         ),
@@ -52,8 +43,8 @@ fn main() {
             "release",
             PlantInputs {
                 servo: off,
-                gear: drive(0.0, 90.0, 1.0),
-                stage: drive(0.0, 150.0, 2.0),
+                gear: DriveInput::on(0.0, 90.0, 1.0),
+                stage: DriveInput::on(0.0, 150.0, 2.0),
             },
             1700,
         ),

@@ -207,24 +207,19 @@ impl Drive {
         self.faults |= fault_bit::COMMAND;
     }
 
-    /// A checked position command (target, speed limit, current limit).
-    pub fn command(
-        &mut self,
-        now: TimeNs,
-        counter: u8,
-        target: f64,
-        speed_limit: f64,
-        current_limit_a: f64,
-    ) {
+    /// A checked position command: (target, speed limit, current limit).
+    pub fn command(&mut self, now: TimeNs, counter: u8, setpoint: (f64, f64, f64)) {
         match self.command_freshness.observe(counter) {
             Sequence::Repeated => return self.reject_command(true),
             Sequence::First | Sequence::Fresh { .. } | Sequence::Broken { .. } => {}
         }
         self.last_command = Some(now);
         if self.state == BoardState::Enabled {
-            self.output.target = target;
-            self.output.speed_limit = speed_limit;
-            self.output.current_limit_a = current_limit_a;
+            (
+                self.output.target,
+                self.output.speed_limit,
+                self.output.current_limit_a,
+            ) = setpoint;
         }
     }
 

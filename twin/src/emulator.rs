@@ -298,13 +298,8 @@ impl Twin {
                     m.speed_limit_mm_s(),
                     m.current_limit_a(),
                 );
-                self.servo.command(
-                    now,
-                    decoded.counter,
-                    f64::from(t),
-                    f64::from(v),
-                    f64::from(i),
-                );
+                let setpoint = (f64::from(t), f64::from(v), f64::from(i));
+                self.servo.command(now, decoded.counter, setpoint);
             }
             Messages::GearCommand(m) if !self.silent[1] => {
                 let (t, v, i) = (
@@ -312,22 +307,16 @@ impl Twin {
                     m.speed_limit_deg_s(),
                     m.current_limit_a(),
                 );
-                self.gear.command(
-                    now,
-                    decoded.counter,
-                    f64::from(t),
-                    f64::from(v),
-                    f64::from(i),
-                );
+                let setpoint = (f64::from(t), f64::from(v), f64::from(i));
+                self.gear.command(now, decoded.counter, setpoint);
             }
             Messages::StageCommand(m) if !self.silent[2] => {
                 let (t, v) = (m.target_depth_mm(), m.speed_limit_mm_s());
+                let current_a = self.cfg.boards.stage_current_limit_a;
                 self.stage.command(
                     now,
                     decoded.counter,
-                    f64::from(t),
-                    f64::from(v),
-                    self.cfg.boards.stage_current_limit_a,
+                    (f64::from(t), f64::from(v), current_a),
                 );
             }
             _ => self.rejected += 1,
@@ -419,56 +408,48 @@ impl Twin {
 
     fn status(&self, board: BoardId) -> Option<Messages> {
         let r = self.reading(board);
-        let bit = |d: &Drive, b: u8| d.faults & b != 0;
+        /// A drive's status: its position and speed under their DBC names, and the fault
+        /// bits, the fifth of which each drive names after what it guards.
+        macro_rules! status {
+            ($values:ident, $d:expr, $position:ident, $speed:ident, $fifth:ident) => {{
+                let (d, bit) = (&$d, |b: u8| $d.faults & b != 0);
+                $values {
+                    $position: r.position,
+                    $speed: r.speed,
+                    current_a: r.current_a,
+                    fault_stall: bit(fault_bit::STALL),
+                    fault_overcurrent: bit(fault_bit::OVERCURRENT),
+                    fault_watchdog: bit(fault_bit::WATCHDOG),
+                    fault_command: bit(fault_bit::COMMAND),
+                    $fifth: bit(fault_bit::TENDON_OR_LIMIT),
+                    fault_e_stop: bit(fault_bit::ESTOP),
+                    state: d.state,
+                }
+                .build_saturating()
+            }};
+        }
         Some(match board {
-            BoardId::Servo => {
-                let d = &self.servo;
-                ServoStatusValues {
-                    stroke_mm: r.position,
-                    speed_mm_s: r.speed,
-                    current_a: r.current_a,
-                    fault_stall: bit(d, fault_bit::STALL),
-                    fault_overcurrent: bit(d, fault_bit::OVERCURRENT),
-                    fault_watchdog: bit(d, fault_bit::WATCHDOG),
-                    fault_command: bit(d, fault_bit::COMMAND),
-                    fault_tendon: bit(d, fault_bit::TENDON_OR_LIMIT),
-                    fault_e_stop: bit(d, fault_bit::ESTOP),
-                    state: d.state,
-                }
-                .build_saturating()
-            }
-            BoardId::Gear => {
-                let d = &self.gear;
-                GearStatusValues {
-                    angle_deg: r.position,
-                    speed_deg_s: r.speed,
-                    current_a: r.current_a,
-                    fault_stall: bit(d, fault_bit::STALL),
-                    fault_overcurrent: bit(d, fault_bit::OVERCURRENT),
-                    fault_watchdog: bit(d, fault_bit::WATCHDOG),
-                    fault_command: bit(d, fault_bit::COMMAND),
-                    fault_limit: bit(d, fault_bit::TENDON_OR_LIMIT),
-                    fault_e_stop: bit(d, fault_bit::ESTOP),
-                    state: d.state,
-                }
-                .build_saturating()
-            }
-            BoardId::Stage => {
-                let d = &self.stage;
-                StageStatusValues {
-                    depth_mm: r.position,
-                    speed_mm_s: r.speed,
-                    current_a: r.current_a,
-                    fault_stall: bit(d, fault_bit::STALL),
-                    fault_overcurrent: bit(d, fault_bit::OVERCURRENT),
-                    fault_watchdog: bit(d, fault_bit::WATCHDOG),
-                    fault_command: bit(d, fault_bit::COMMAND),
-                    fault_limit: bit(d, fault_bit::TENDON_OR_LIMIT),
-                    fault_e_stop: bit(d, fault_bit::ESTOP),
-                    state: d.state,
-                }
-                .build_saturating()
-            }
+            BoardId::Servo => status!(
+                ServoStatusValues,
+                self.servo,
+                stroke_mm,
+                speed_mm_s,
+                fault_tendon
+            ),
+            BoardId::Gear => status!(
+                GearStatusValues,
+                self.gear,
+                angle_deg,
+                speed_deg_s,
+                fault_limit
+            ),
+            BoardId::Stage => status!(
+                StageStatusValues,
+                self.stage,
+                depth_mm,
+                speed_mm_s,
+                fault_limit
+            ),
             BoardId::Sensor => return None,
         })
     }

@@ -1,9 +1,12 @@
 //! The virtual boards behave as the firmware should, seen only through CAN frames.
 
 use can_protocol::catalog;
-use can_protocol::codec;
 use can_protocol::e2e::{self, Sequencer};
 use can_protocol::messages::Messages;
+use can_protocol::vocab::{
+    DriveControlValues, DriveRequest, GearCommandValues, MasterHeartbeatValues, MasterState,
+    ServoCommandValues, StageCommandValues,
+};
 use can_protocol::{CanFrame, decode, encode};
 use hil_time::DurationNs;
 use twin::{Config, Injection, Twin};
@@ -30,12 +33,17 @@ impl Master {
         }
     }
 
-    fn frame(&mut self, name: &str, values: &[(&str, f64)]) -> CanFrame {
+    /// A frame by message and signal names, for the odd frames a test sends once.
+    fn named(&mut self, name: &str, values: &[(&str, f64)]) -> CanFrame {
         let spec = catalog::message_by_name(name).unwrap();
-        let m = codec::build(spec, |s| {
+        self.frame(can_protocol::codec::build(spec, |s| {
             values.iter().find(|(k, _)| *k == s.name).map(|(_, v)| *v)
-        })
-        .unwrap();
+        }))
+    }
+
+    /// Seals a message (built from its typed values) with its next counter.
+    fn frame(&mut self, m: Result<Messages, catalog::OutOfRange>) -> CanFrame {
+        let m = m.unwrap();
         let c = self.seq[m.index()].next_counter();
         encode(&m, c).unwrap()
     }
@@ -45,37 +53,35 @@ impl Master {
         for _ in 0..ms {
             let t = twin.now().0 / 1_000_000;
             if self.heartbeat && t.is_multiple_of(20) {
-                let f = self.frame(
-                    "MasterHeartbeat",
-                    &[("State", 2.0), ("Uptime_ms", t as f64)],
-                );
+                let state = MasterState::Running;
+                let uptime_ms = t as f64;
+                let f = self.frame(MasterHeartbeatValues { state, uptime_ms }.build());
                 twin.handle(&f);
             }
             if t.is_multiple_of(10) {
-                let (s, g, d) = (self.stroke_mm, self.gear_deg, self.depth_mm);
-                let f = self.frame(
-                    "ServoCommand",
-                    &[
-                        ("TargetStroke_mm", s),
-                        ("SpeedLimit_mm_s", 20.0),
-                        ("CurrentLimit_A", 2.5),
-                    ],
-                );
-                twin.handle(&f);
-                let f = self.frame(
-                    "GearCommand",
-                    &[
-                        ("TargetAngle_deg", g),
-                        ("SpeedLimit_deg_s", 90.0),
-                        ("CurrentLimit_A", 2.0),
-                    ],
-                );
-                twin.handle(&f);
-                let f = self.frame(
-                    "StageCommand",
-                    &[("TargetDepth_mm", d), ("SpeedLimit_mm_s", 120.0)],
-                );
-                twin.handle(&f);
+                let commands = [
+                    ServoCommandValues {
+                        target_stroke_mm: self.stroke_mm,
+                        speed_limit_mm_s: 20.0,
+                        current_limit_a: 2.5,
+                    }
+                    .build(),
+                    GearCommandValues {
+                        target_angle_deg: self.gear_deg,
+                        speed_limit_deg_s: 90.0,
+                        current_limit_a: 2.0,
+                    }
+                    .build(),
+                    StageCommandValues {
+                        target_depth_mm: self.depth_mm,
+                        speed_limit_mm_s: 120.0,
+                    }
+                    .build(),
+                ];
+                for c in commands {
+                    let f = self.frame(c);
+                    twin.handle(&f);
+                }
             }
             let out: Vec<CanFrame> = twin.step(DurationNs::from_ms(1)).to_vec();
             for f in out {
@@ -112,15 +118,22 @@ impl Master {
     }
 
     fn enable(&mut self, twin: &mut Twin) {
-        let f = self.frame(
-            "DriveControl",
-            &[
-                ("Request", 1.0),
-                ("Servo", 1.0),
-                ("Gear", 1.0),
-                ("Stage", 1.0),
-            ],
-        );
+        self.drive_control(twin, DriveRequest::Enable);
+    }
+
+    fn reset(&mut self, twin: &mut Twin) {
+        self.drive_control(twin, DriveRequest::FaultReset);
+    }
+
+    /// `request` to all three drives.
+    fn drive_control(&mut self, twin: &mut Twin, request: DriveRequest) {
+        let all = DriveControlValues {
+            request,
+            servo: true,
+            gear: true,
+            stage: true,
+        };
+        let f = self.frame(all.build());
         twin.handle(&f);
     }
 }
@@ -201,7 +214,7 @@ fn heartbeat_loss_trips_the_watchdog_and_the_springs_return_the_fingers() {
 #[test]
 fn estop_latches_and_needs_release_and_reset() {
     let (mut twin, mut m) = booted_enabled();
-    let f = m.frame("EStop", &[("Active", 1.0), ("Source", 0.0)]);
+    let f = m.named("EStop", &[("Active", 1.0), ("Source", 0.0)]);
     twin.handle(&f);
     m.run(&mut twin, 20);
     for name in ["ServoStatus", "GearStatus", "StageStatus"] {
@@ -215,34 +228,16 @@ fn estop_latches_and_needs_release_and_reset() {
         ESTOP,
         "enable is refused while latched"
     );
-    let reset = m.frame(
-        "DriveControl",
-        &[
-            ("Request", 3.0),
-            ("Servo", 1.0),
-            ("Gear", 1.0),
-            ("Stage", 1.0),
-        ],
-    );
-    twin.handle(&reset);
+    m.reset(&mut twin);
     m.run(&mut twin, 20);
     assert_eq!(
         state(m.last("ServoStatus")),
         ESTOP,
         "reset is refused until the stop is released"
     );
-    let release = m.frame("EStop", &[("Active", 0.0), ("Source", 0.0)]);
+    let release = m.named("EStop", &[("Active", 0.0), ("Source", 0.0)]);
     twin.handle(&release);
-    let reset = m.frame(
-        "DriveControl",
-        &[
-            ("Request", 3.0),
-            ("Servo", 1.0),
-            ("Gear", 1.0),
-            ("Stage", 1.0),
-        ],
-    );
-    twin.handle(&reset);
+    m.reset(&mut twin);
     m.enable(&mut twin);
     m.run(&mut twin, 20);
     assert_eq!(state(m.last("ServoStatus")), ENABLED);
@@ -253,7 +248,7 @@ fn corrupted_out_of_range_and_stale_commands_are_not_acted_on() {
     let (mut twin, mut m) = booted_enabled();
     let before = twin.rejected_frames();
     // A corrupted command asking for 8 mm.
-    let mut bad = m.frame(
+    let mut bad = m.named(
         "ServoCommand",
         &[
             ("TargetStroke_mm", 8.0),
@@ -340,11 +335,11 @@ fn same_seed_same_frames_and_noise_depends_on_the_seed() {
         for _ in 0..500 {
             let t = twin.now().0 / 1_000_000;
             if t.is_multiple_of(20) {
-                let f = m.frame("MasterHeartbeat", &[("State", 2.0)]);
+                let f = m.named("MasterHeartbeat", &[("State", 2.0)]);
                 twin.handle(&f);
             }
             if t.is_multiple_of(10) {
-                let f = m.frame(
+                let f = m.named(
                     "ServoCommand",
                     &[
                         ("TargetStroke_mm", 4.0),

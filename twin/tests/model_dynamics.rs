@@ -6,13 +6,9 @@ use twin::model::{DriveInput, Plant, PlantFaults, PlantInputs, PlantState, TwinC
 
 const MS: DurationNs = DurationNs::from_ms(1);
 
-fn drive(target: f64, speed: f64, current: f64) -> DriveInput {
-    DriveInput {
-        enabled: true,
-        target,
-        speed_limit: speed,
-        current_limit_a: current,
-    }
+/// The servo powered towards `target` mm; gear and stage off.
+fn servo(target: f64, speed: f64, current: f64) -> PlantInputs {
+    inputs(DriveInput::on(target, speed, current), off(), off())
 }
 
 fn off() -> DriveInput {
@@ -66,7 +62,7 @@ fn partial_pull_settles_in_static_equilibrium() {
     // balances the spring; the distal stays on its stop (its arm a2·sin v − r < 0 there).
     let cfg = TwinConfig::default();
     let mut p = Plant::new(&cfg);
-    run(&mut p, &inputs(drive(0.7, 20.0, 2.5), off(), off()), 1500);
+    run(&mut p, &servo(0.7, 20.0, 2.5), 1500);
     let f = p.state().fingers[0];
     let t2 = f.theta_deg[1].to_radians();
     assert!(f.theta_deg[1] < 100.0 && f.theta_deg[1] > 90.0, "{f:?}");
@@ -87,7 +83,7 @@ fn partial_pull_settles_in_static_equilibrium() {
 fn grasp_then_release_returns_to_rest() {
     let cfg = TwinConfig::default();
     let mut p = Plant::new(&cfg);
-    run(&mut p, &inputs(drive(9.0, 40.0, 2.5), off(), off()), 2000);
+    run(&mut p, &servo(9.0, 40.0, 2.5), 2000);
     for f in &p.state().fingers {
         assert!(
             f.theta_deg[1] < 87.0 && f.theta_deg[2] < -30.0,
@@ -117,7 +113,7 @@ fn stops_are_never_exceeded_under_a_saturating_servo() {
         let mut cfg = TwinConfig::default();
         cfg.joints.stop_restitution = restitution;
         let mut p = Plant::new(&cfg);
-        let pull = inputs(drive(15.0, 1000.0, 10.0), off(), off());
+        let pull = inputs(DriveInput::on(15.0, 1000.0, 10.0), off(), off());
         for _ in 0..2000 {
             p.step(MS, &pull);
             assert_in_ranges(p.state(), &cfg);
@@ -164,34 +160,42 @@ fn energy_stays_bounded_over_ten_minutes_at_1_khz() {
     let cycle = [
         (
             inputs(
-                drive(0.0, 40.0, 2.5),
-                drive(0.0, 90.0, 1.0),
-                drive(150.0, 150.0, 2.0),
+                DriveInput::on(0.0, 40.0, 2.5),
+                DriveInput::on(0.0, 90.0, 1.0),
+                DriveInput::on(150.0, 150.0, 2.0),
             ),
             1700,
         ),
         (
             inputs(
-                drive(0.0, 40.0, 2.5),
-                drive(45.0, 90.0, 1.0),
-                drive(150.0, 150.0, 2.0),
+                DriveInput::on(0.0, 40.0, 2.5),
+                DriveInput::on(45.0, 90.0, 1.0),
+                DriveInput::on(150.0, 150.0, 2.0),
             ),
             800,
         ),
         (
             inputs(
-                drive(12.0, 40.0, 2.5),
-                drive(45.0, 90.0, 1.0),
-                drive(150.0, 150.0, 2.0),
+                DriveInput::on(12.0, 40.0, 2.5),
+                DriveInput::on(45.0, 90.0, 1.0),
+                DriveInput::on(150.0, 150.0, 2.0),
             ),
             1000,
         ),
         (
-            inputs(off(), drive(45.0, 90.0, 1.0), drive(150.0, 150.0, 2.0)),
+            inputs(
+                off(),
+                DriveInput::on(45.0, 90.0, 1.0),
+                DriveInput::on(150.0, 150.0, 2.0),
+            ),
             1000,
         ),
         (
-            inputs(off(), drive(0.0, 90.0, 1.0), drive(0.0, 150.0, 2.0)),
+            inputs(
+                off(),
+                DriveInput::on(0.0, 90.0, 1.0),
+                DriveInput::on(0.0, 150.0, 2.0),
+            ),
             1500,
         ),
     ];
@@ -229,9 +233,9 @@ fn identical_inputs_give_bit_identical_states() {
     let (mut a, mut b) = (Plant::new(&cfg), Plant::new(&cfg));
     for k in 0..3000u64 {
         let inp = inputs(
-            drive((k % 1700) as f64 * 0.007, 30.0, 2.0),
-            drive(((k / 500) % 3) as f64 * 20.0, 60.0, 1.0),
-            drive((k / 10) as f64 % 120.0, 80.0, 2.0),
+            DriveInput::on((k % 1700) as f64 * 0.007, 30.0, 2.0),
+            DriveInput::on(((k / 500) % 3) as f64 * 20.0, 60.0, 1.0),
+            DriveInput::on((k / 10) as f64 % 120.0, 80.0, 2.0),
         );
         let dt = DurationNs(250_000 + (k % 7) * 150_000);
         a.step(dt, &inp);
@@ -268,7 +272,7 @@ fn identical_inputs_give_bit_identical_states() {
 fn gear_counter_rotates_the_side_fingers_within_its_speed_limit() {
     let cfg = TwinConfig::default();
     let mut p = Plant::new(&cfg);
-    let go = inputs(off(), drive(45.0, 90.0, 1.0), off());
+    let go = inputs(off(), DriveInput::on(45.0, 90.0, 1.0), off());
     run(&mut p, &go, 400);
     assert!(
         p.state().gear.position < 45.0 * 0.95,
@@ -289,7 +293,7 @@ fn gear_counter_rotates_the_side_fingers_within_its_speed_limit() {
 fn stage_respects_its_speed_limit_and_brakes_when_disabled() {
     let cfg = TwinConfig::default();
     let mut p = Plant::new(&cfg);
-    let go = inputs(off(), off(), drive(100.0, 50.0, 2.0));
+    let go = inputs(off(), off(), DriveInput::on(100.0, 50.0, 2.0));
     let mut max_speed: f64 = 0.0;
     for _ in 0..1900 {
         p.step(MS, &go);
@@ -305,7 +309,11 @@ fn stage_respects_its_speed_limit_and_brakes_when_disabled() {
     run(&mut p, &go, 1500);
     assert!((p.state().stage.position - 100.0).abs() < 0.01);
     let held = p.state().stage.position;
-    run(&mut p, &inputs(off(), off(), drive(0.0, 50.0, 2.0)), 200);
+    run(
+        &mut p,
+        &inputs(off(), off(), DriveInput::on(0.0, 50.0, 2.0)),
+        200,
+    );
     run(&mut p, &inputs(off(), off(), off()), 300);
     let moved = p.state().stage.position;
     run(&mut p, &inputs(off(), off(), off()), 300);
@@ -321,7 +329,7 @@ fn servo_stall_locks_the_roller_and_saturates_current() {
         servo_stall: true,
         ..Default::default()
     });
-    run(&mut p, &inputs(drive(9.0, 40.0, 1.0), off(), off()), 500);
+    run(&mut p, &servo(9.0, 40.0, 1.0), 500);
     let s = p.state();
     assert_eq!(s.servo.position, 0.0);
     assert!(s.servo.stalled);
@@ -342,7 +350,7 @@ fn broken_and_slack_tendons() {
         tendon_slack_mm: [0.0, 0.0, 2.0],
         ..Default::default()
     });
-    run(&mut p, &inputs(drive(6.0, 40.0, 2.5), off(), off()), 2000);
+    run(&mut p, &servo(6.0, 40.0, 2.5), 2000);
     let s = p.state();
     // Broken: no tension, the finger stays at rest.
     assert_eq!(s.fingers[1].tension_n, 0.0);
@@ -374,7 +382,11 @@ fn gear_and_stage_stall_faults() {
     });
     run(
         &mut p,
-        &inputs(off(), drive(30.0, 90.0, 1.0), drive(50.0, 50.0, 1.0)),
+        &inputs(
+            off(),
+            DriveInput::on(30.0, 90.0, 1.0),
+            DriveInput::on(50.0, 50.0, 1.0),
+        ),
         500,
     );
     let s = p.state();
@@ -396,14 +408,18 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
     let mut p = Plant::new(&cfg);
     run(
         &mut p,
-        &inputs(drive(2.1, 40.0, 2.5), drive(60.0, 90.0, 1.0), off()),
+        &inputs(
+            DriveInput::on(2.1, 40.0, 2.5),
+            DriveInput::on(60.0, 90.0, 1.0),
+            off(),
+        ),
         1500,
     );
     let mut min_vent = f64::INFINITY;
     let insert = inputs(
-        drive(2.1, 40.0, 2.5),
-        drive(60.0, 90.0, 1.0),
-        drive(180.0, 100.0, 2.0),
+        DriveInput::on(2.1, 40.0, 2.5),
+        DriveInput::on(60.0, 90.0, 1.0),
+        DriveInput::on(180.0, 100.0, 2.0),
     );
     for _ in 0..2500 {
         p.step(MS, &insert);
@@ -424,7 +440,11 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
     // they press 0.38 mm into the 36.5 mm cavity wall; a 0.8 mm hold clears it.
     run(
         &mut p,
-        &inputs(off(), drive(0.0, 90.0, 1.0), drive(180.0, 100.0, 2.0)),
+        &inputs(
+            off(),
+            DriveInput::on(0.0, 90.0, 1.0),
+            DriveInput::on(180.0, 100.0, 2.0),
+        ),
         1500,
     );
     let s = *p.state();
@@ -435,9 +455,9 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
     run(
         &mut p,
         &inputs(
-            drive(0.8, 40.0, 2.5),
-            drive(0.0, 90.0, 1.0),
-            drive(180.0, 100.0, 2.0),
+            DriveInput::on(0.8, 40.0, 2.5),
+            DriveInput::on(0.0, 90.0, 1.0),
+            DriveInput::on(180.0, 100.0, 2.0),
         ),
         1000,
     );

@@ -5,6 +5,7 @@ use std::sync::mpsc;
 use clap::Parser;
 use twin::boards::BoardId;
 use twin::cli::{Cli, Command};
+use twin::injection::InjectionKind;
 use twin::injection::{control_line, parse_control_line, read_control};
 use twin::{Finger, Injection};
 
@@ -27,9 +28,9 @@ fn good_lines_parse_to_injections() {
     assert_eq!(parse_control_line(4, "   \n"), Ok(None), "blank line");
 }
 
-#[test]
-fn every_injection_survives_the_control_channel() {
-    let all = [
+/// One injection of every kind, in `InjectionKind::ALL` order.
+fn every_kind() -> [Injection; 8] {
+    [
         Injection::ServoStall,
         Injection::TendonSlack { extra_mm: 0.75 },
         Injection::TendonBreak,
@@ -44,7 +45,37 @@ fn every_injection_survives_the_control_channel() {
         Injection::BoardSilent {
             board: BoardId::Stage,
         },
-    ];
+    ]
+}
+
+#[test]
+fn kinds_are_named_and_parameterised_as_serde_writes_them() {
+    let all = every_kind();
+    let kinds: Vec<InjectionKind> = all.iter().map(Injection::kind).collect();
+    assert_eq!(kinds, InjectionKind::ALL, "one of each, in order");
+    for i in &all {
+        let json: serde_json::Value = serde_json::from_str(&control_line(i)).unwrap();
+        let (tag, mut params): (String, Vec<String>) = match json {
+            serde_json::Value::String(tag) => (tag, Vec::new()),
+            serde_json::Value::Object(m) => {
+                let (tag, fields) = m.into_iter().next().unwrap();
+                (tag, fields.as_object().unwrap().keys().cloned().collect())
+            }
+            other => panic!("{other}"),
+        };
+        assert_eq!(tag, i.kind().name());
+        // `finger` rides with `joint`: scenario files name both in one signal.
+        params.retain(|p| p != "finger");
+        let mut expected = i.kind().parameters().to_vec();
+        params.sort_unstable();
+        expected.sort_unstable();
+        assert_eq!(params, expected, "{tag}");
+    }
+}
+
+#[test]
+fn every_injection_survives_the_control_channel() {
+    let all = every_kind();
     for (i, injection) in all.iter().enumerate() {
         let line = control_line(injection);
         assert!(!line.contains('\n'), "one line: {line}");

@@ -107,41 +107,24 @@ impl Master {
     /// DBC ranges: the harness never puts a command on the bus that a board must reject.
     fn commands(&mut self, out: &mut Vec<CanFrame>) {
         let (s, g, d) = (self.servo, self.gear, self.stage);
-        let servo = ServoCommand::new(
-            s.target.clamp(
-                ServoCommand::TARGET_STROKE_MM_MIN.into(),
-                ServoCommand::TARGET_STROKE_MM_MAX.into(),
-            ) as f32,
-            s.speed.clamp(
-                ServoCommand::SPEED_LIMIT_MM_S_MIN.into(),
-                ServoCommand::SPEED_LIMIT_MM_S_MAX.into(),
-            ) as f32,
+        use {GearCommand as G, ServoCommand as S, StageCommand as D};
+        let servo = S::new(
+            fit(s.target, S::TARGET_STROKE_MM_MIN, S::TARGET_STROKE_MM_MAX),
+            fit(s.speed, S::SPEED_LIMIT_MM_S_MIN, S::SPEED_LIMIT_MM_S_MAX),
             SERVO_CURRENT_A as f32,
             0,
             0,
         );
-        let gear = GearCommand::new(
-            g.target.clamp(
-                GearCommand::TARGET_ANGLE_DEG_MIN.into(),
-                GearCommand::TARGET_ANGLE_DEG_MAX.into(),
-            ) as f32,
-            g.speed.clamp(
-                GearCommand::SPEED_LIMIT_DEG_S_MIN.into(),
-                GearCommand::SPEED_LIMIT_DEG_S_MAX.into(),
-            ) as f32,
+        let gear = G::new(
+            fit(g.target, G::TARGET_ANGLE_DEG_MIN, G::TARGET_ANGLE_DEG_MAX),
+            fit(g.speed, G::SPEED_LIMIT_DEG_S_MIN, G::SPEED_LIMIT_DEG_S_MAX),
             GEAR_CURRENT_A as f32,
             0,
             0,
         );
-        let stage = StageCommand::new(
-            d.target.clamp(
-                StageCommand::TARGET_DEPTH_MM_MIN.into(),
-                StageCommand::TARGET_DEPTH_MM_MAX.into(),
-            ) as f32,
-            d.speed.clamp(
-                StageCommand::SPEED_LIMIT_MM_S_MIN.into(),
-                StageCommand::SPEED_LIMIT_MM_S_MAX.into(),
-            ) as f32,
+        let stage = D::new(
+            fit(d.target, D::TARGET_DEPTH_MM_MIN, D::TARGET_DEPTH_MM_MAX),
+            fit(d.speed, D::SPEED_LIMIT_MM_S_MIN, D::SPEED_LIMIT_MM_S_MAX),
             0,
             0,
         );
@@ -188,4 +171,9 @@ impl Master {
         let m = EStopValues { active, source }.build().ok()?;
         self.frame(m)
     }
+}
+
+/// `v` clamped into a signal's DBC range `[min, max]`.
+fn fit(v: f64, min: f32, max: f32) -> f32 {
+    v.clamp(f64::from(min), f64::from(max)) as f32
 }

@@ -102,12 +102,12 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
             depth_mm,
             speed_mm_s,
             within,
-        } => stage_to(cx, depth_mm, speed_mm_s, within),
+        } => move_to(cx, Axis::Stage, depth_mm, speed_mm_s, within),
         StepKind::Rotate {
             theta1_deg,
             speed_deg_s,
             within,
-        } => rotate(cx, theta1_deg, speed_deg_s, within),
+        } => move_to(cx, Axis::Gear, theta1_deg, speed_deg_s, within),
         StepKind::Grasp {
             target: GraspTarget::Stroke { stroke_mm },
             speed_mm_s,
@@ -224,31 +224,32 @@ fn motion(
     }
 }
 
-fn stage_to(
-    cx: &mut StepCtx,
-    depth_mm: f64,
-    speed_mm_s: f64,
-    within: Option<DurationNs>,
-) -> Progress {
-    let at = cx.obs.stage.position;
-    let set = |m: &mut Master| m.stage = setpoint(depth_mm, speed_mm_s);
-    let arrived = (at - depth_mm).abs() <= DEPTH_TOL_MM;
-    motion(cx, within, set, arrived, || {
-        format!("stage at {at:.2} mm, target {depth_mm} mm")
-    })
+/// A drive moved to a position: the stage (depth, mm) or the gear (θ1, degrees).
+#[derive(Clone, Copy)]
+enum Axis {
+    Stage,
+    Gear,
 }
 
-fn rotate(
+fn move_to(
     cx: &mut StepCtx,
-    theta1_deg: f64,
-    speed_deg_s: f64,
+    axis: Axis,
+    target: f64,
+    speed: f64,
     within: Option<DurationNs>,
 ) -> Progress {
-    let at = cx.obs.gear.position;
-    let set = |m: &mut Master| m.gear = setpoint(theta1_deg, speed_deg_s);
-    let arrived = (at - theta1_deg).abs() <= ANGLE_TOL_DEG;
-    motion(cx, within, set, arrived, || {
-        format!("θ1 at {at:.2}°, target {theta1_deg}°")
+    let (at, tolerance) = match axis {
+        Axis::Stage => (cx.obs.stage.position, DEPTH_TOL_MM),
+        Axis::Gear => (cx.obs.gear.position, ANGLE_TOL_DEG),
+    };
+    let set = |m: &mut Master| match axis {
+        Axis::Stage => m.stage = setpoint(target, speed),
+        Axis::Gear => m.gear = setpoint(target, speed),
+    };
+    let arrived = (at - target).abs() <= tolerance;
+    motion(cx, within, set, arrived, || match axis {
+        Axis::Stage => format!("stage at {at:.2} mm, target {target} mm"),
+        Axis::Gear => format!("θ1 at {at:.2}°, target {target}°"),
     })
 }
 

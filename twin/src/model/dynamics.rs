@@ -53,6 +53,19 @@ pub struct DriveInput {
     pub current_limit_a: f64,
 }
 
+impl DriveInput {
+    /// A powered drive told to go to `target` at up to `speed_limit`, drawing up to
+    /// `current_limit_a`.
+    pub const fn on(target: f64, speed_limit: f64, current_limit_a: f64) -> Self {
+        Self {
+            enabled: true,
+            target,
+            speed_limit,
+            current_limit_a,
+        }
+    }
+}
+
 /// Commands to all drives for one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlantInputs {
