@@ -6,6 +6,7 @@ use std::path::Path;
 use indicatif::{ProgressBar, ProgressStyle};
 use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
 
+use crate::checks::CheckOutcome;
 use crate::exit;
 use crate::runner::{Outcome, RunError, ScenarioReport};
 use crate::suite::Job;
@@ -83,51 +84,7 @@ pub fn print(
                 } else {
                     s.failed += 1;
                 }
-                let _ = writeln!(
-                    out,
-                    "{} {:<28} {:>7.2} s sim  {}",
-                    rep.outcome.label(),
-                    rep.name,
-                    rep.sim.as_secs_f64(),
-                    rep.summary
-                );
-                // Like a test runner: details only where something failed (or had to).
-                let detail = rep.outcome != Outcome::Passed;
-                for c in rep.checks.iter().filter(|c| c.enabled && detail) {
-                    let mark = if c.failed() { "✗" } else { "✓" };
-                    let truth = if c.truth { " (ground truth)" } else { "" };
-                    match &c.first {
-                        Some(v) => {
-                            let _ = writeln!(
-                                out,
-                                "      {mark} {}{truth}: {} violation(s), first {v}",
-                                c.check.name(),
-                                c.violations
-                            );
-                        }
-                        None => {
-                            let _ = writeln!(out, "      {mark} {}{truth}", c.check.name());
-                        }
-                    }
-                }
-                if let Some(step) = rep.failed_step() {
-                    let _ = writeln!(
-                        out,
-                        "      ✗ step {} `{}` (line {}): {}",
-                        step.index,
-                        step.kind,
-                        step.line,
-                        step.failure.as_deref().unwrap_or("")
-                    );
-                }
-                if !rep.outcome.ok() {
-                    let _ = writeln!(
-                        out,
-                        "      replay: harness run {} --seed {}",
-                        job.path.display(),
-                        rep.seed
-                    );
-                }
+                scenario(job, rep, out);
             }
             Err(e) => {
                 s.errors += 1;
@@ -135,20 +92,72 @@ pub fn print(
             }
         }
     }
+    let errors = if s.errors > 0 {
+        format!(", {} errors", s.errors)
+    } else {
+        String::new()
+    };
     let _ = writeln!(out);
     let _ = writeln!(
         out,
-        "{} passed, {} failed{} in {wall_s:.2} s: {sim_s:.1} s simulated, {:.0}× real time",
+        "{} passed, {} failed{errors} in {wall_s:.2} s: {sim_s:.1} s simulated, {:.0}× real time",
         s.passed,
         s.failed,
-        if s.errors > 0 {
-            format!(", {} errors", s.errors)
-        } else {
-            String::new()
-        },
         sim_s / wall_s.max(1e-9)
     );
     s
+}
+
+/// One scenario's verdict line; like a test runner, details only where something failed
+/// (or had to): each check, the failed step, the command that replays it.
+fn scenario(job: &Job, rep: &ScenarioReport, out: &mut impl Write) {
+    let _ = writeln!(
+        out,
+        "{} {:<28} {:>7.2} s sim  {}",
+        rep.outcome.label(),
+        rep.name,
+        rep.sim.as_secs_f64(),
+        rep.summary
+    );
+    if rep.outcome == Outcome::Passed {
+        return;
+    }
+    checks(&rep.checks, out);
+    if let Some(step) = rep.failed_step() {
+        let _ = writeln!(
+            out,
+            "      ✗ step {} `{}` (line {}): {}",
+            step.index,
+            step.kind,
+            step.line,
+            step.failure.as_deref().unwrap_or("")
+        );
+    }
+    if !rep.outcome.ok() {
+        let _ = writeln!(
+            out,
+            "      replay: harness run {} --seed {}",
+            job.path.display(),
+            rep.seed
+        );
+    }
+}
+
+/// A line per check that ran: ✓, or ✗ with the count and the first violation.
+pub fn checks(checks: &[CheckOutcome], out: &mut impl Write) {
+    for c in checks.iter().filter(|c| c.enabled) {
+        let mark = if c.failed() { "✗" } else { "✓" };
+        let truth = if c.truth { " (ground truth)" } else { "" };
+        let _ = match &c.first {
+            Some(v) => writeln!(
+                out,
+                "      {mark} {}{truth}: {} violation(s), first {v}",
+                c.check.name(),
+                c.violations
+            ),
+            None => writeln!(out, "      {mark} {}{truth}", c.check.name()),
+        };
+    }
 }
 
 /// Writes one JUnit test case per scenario.

@@ -233,93 +233,76 @@ impl Twin {
     pub fn handle(&mut self, frame: &CanFrame) {
         let decoded = match decode(frame) {
             Ok(d) => d,
-            Err(err) => {
+            Err(DecodeError::Crc { id, .. } | DecodeError::Length { id, .. }) => {
+                return self.reject(id);
+            }
+            Err(_) => {
                 self.rejected += 1;
-                if let DecodeError::Crc { id, .. } | DecodeError::Length { id, .. } = err
-                    && let Some(board) = command_target(id).filter(|b| !self.silent[*b as usize])
-                {
-                    self.drive_mut(board).reject_command(false);
-                }
                 return;
             }
         };
         let spec = decoded.message.spec();
         if !in_dbc_range(spec, &decoded.message) {
-            self.rejected += 1;
-            if let Some(board) = command_target(spec.id).filter(|b| !self.silent[*b as usize]) {
-                self.drive_mut(board).reject_command(false);
-            }
-            return;
+            return self.reject(spec.id);
         }
-        let now = self.now;
-        let master_alive = self.master_alive();
-        let estop_latched = self.estop_latched;
+        let counter = decoded.counter;
         match &decoded.message {
             Messages::MasterHeartbeat(_) => {
-                if self.master_freshness.observe(decoded.counter).is_fresh() {
-                    self.last_master_heartbeat = Some(now);
+                if self.master_freshness.observe(counter).is_fresh() {
+                    self.last_master_heartbeat = Some(self.now);
                 }
             }
-            Messages::EStop(m) => {
-                if m.active_raw_val() == 1 {
-                    self.estop_latched = true;
-                    for b in [BoardId::Servo, BoardId::Gear, BoardId::Stage] {
-                        if !self.silent[b as usize] {
-                            self.drive_mut(b).estop();
-                        }
-                    }
-                } else {
-                    self.estop_latched = false;
-                }
-            }
+            Messages::EStop(m) => self.estop(m.active_raw_val() == 1),
             Messages::DriveControl(m) => {
                 let request =
                     DriveRequest::from_raw(m.request_raw_val()).unwrap_or(DriveRequest::None);
-                for (b, addressed) in [
-                    (BoardId::Servo, m.servo()),
-                    (BoardId::Gear, m.gear()),
-                    (BoardId::Stage, m.stage()),
-                ] {
-                    if addressed && !self.silent[b as usize] {
-                        let reading = self.reading(b);
-                        self.drive_mut(b).control(
-                            request,
-                            now,
-                            reading,
-                            master_alive,
-                            estop_latched,
-                        );
-                    }
+                let addressed = [m.servo(), m.gear(), m.stage()];
+                self.drive_control(request, addressed);
+            }
+            m => match command_setpoint(m, self.cfg.boards.stage_current_limit_a) {
+                Some((board, setpoint)) if !self.silent[board as usize] => {
+                    let now = self.now;
+                    self.drive_mut(board).command(now, counter, setpoint);
+                }
+                _ => self.rejected += 1,
+            },
+        }
+    }
+
+    /// A frame not acted on: counted, and a command for a board that listens is flagged
+    /// by that board (`FaultCommand`, `CommandInvalid`).
+    fn reject(&mut self, id: u16) {
+        self.rejected += 1;
+        if let Some(board) = command_target(id).filter(|b| !self.silent[*b as usize]) {
+            self.drive_mut(board).reject_command(false);
+        }
+    }
+
+    /// An emergency stop (`active`) latches and stops every listening drive; a release
+    /// unlatches (the drives stay stopped until reset and enabled).
+    fn estop(&mut self, active: bool) {
+        self.estop_latched = active;
+        if active {
+            for b in [BoardId::Servo, BoardId::Gear, BoardId::Stage] {
+                if !self.silent[b as usize] {
+                    self.drive_mut(b).estop();
                 }
             }
-            Messages::ServoCommand(m) if !self.silent[0] => {
-                let (t, v, i) = (
-                    m.target_stroke_mm(),
-                    m.speed_limit_mm_s(),
-                    m.current_limit_a(),
-                );
-                let setpoint = (f64::from(t), f64::from(v), f64::from(i));
-                self.servo.command(now, decoded.counter, setpoint);
+        }
+    }
+
+    /// `request` to the drives addressed (servo, gear, stage).
+    fn drive_control(&mut self, request: DriveRequest, addressed: [bool; 3]) {
+        let (now, master_alive, latched) = (self.now, self.master_alive(), self.estop_latched);
+        for (b, addressed) in [BoardId::Servo, BoardId::Gear, BoardId::Stage]
+            .into_iter()
+            .zip(addressed)
+        {
+            if addressed && !self.silent[b as usize] {
+                let reading = self.reading(b);
+                self.drive_mut(b)
+                    .control(request, now, reading, master_alive, latched);
             }
-            Messages::GearCommand(m) if !self.silent[1] => {
-                let (t, v, i) = (
-                    m.target_angle_deg(),
-                    m.speed_limit_deg_s(),
-                    m.current_limit_a(),
-                );
-                let setpoint = (f64::from(t), f64::from(v), f64::from(i));
-                self.gear.command(now, decoded.counter, setpoint);
-            }
-            Messages::StageCommand(m) if !self.silent[2] => {
-                let (t, v) = (m.target_depth_mm(), m.speed_limit_mm_s());
-                let current_a = self.cfg.boards.stage_current_limit_a;
-                self.stage.command(
-                    now,
-                    decoded.counter,
-                    (f64::from(t), f64::from(v), current_a),
-                );
-            }
-            _ => self.rejected += 1,
         }
     }
 
@@ -570,6 +553,35 @@ impl Finger {
             Finger::Right => "right",
         }
     }
+}
+
+/// The drive a command message is for and its setpoint (target, speed limit, current
+/// limit); the stage's command carries no current limit, its board has one configured.
+fn command_setpoint(m: &Messages, stage_current_a: f64) -> Option<(BoardId, (f64, f64, f64))> {
+    let f = f64::from;
+    Some(match m {
+        Messages::ServoCommand(c) => {
+            let (t, v, i) = (
+                c.target_stroke_mm(),
+                c.speed_limit_mm_s(),
+                c.current_limit_a(),
+            );
+            (BoardId::Servo, (f(t), f(v), f(i)))
+        }
+        Messages::GearCommand(c) => {
+            let (t, v, i) = (
+                c.target_angle_deg(),
+                c.speed_limit_deg_s(),
+                c.current_limit_a(),
+            );
+            (BoardId::Gear, (f(t), f(v), f(i)))
+        }
+        Messages::StageCommand(c) => {
+            let (t, v) = (c.target_depth_mm(), c.speed_limit_mm_s());
+            (BoardId::Stage, (f(t), f(v), stage_current_a))
+        }
+        _ => return None,
+    })
 }
 
 /// The drive a command frame (by ID) is for.

@@ -139,16 +139,7 @@ fn check(log: &Path, scenario_path: &Path) -> Result<u8, CliError> {
         report.span.as_secs_f64(),
         scenario.name
     );
-    for c in report.checks.iter().filter(|c| c.enabled) {
-        match &c.first {
-            Some(v) => println!(
-                "      ✗ {}: {} violation(s), first {v}",
-                c.check.name(),
-                c.violations
-            ),
-            None => println!("      ✓ {}", c.check.name()),
-        }
-    }
+    crate::report::checks(&report.checks, &mut std::io::stdout());
     if !report.overrides_skipped.is_empty() {
         let steps: Vec<String> = report
             .overrides_skipped
