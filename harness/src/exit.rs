@@ -8,5 +8,8 @@ pub const CHECK_FAILED: u8 = 1;
 pub const INVALID: u8 = 2;
 /// The target is unavailable: no interface, bus-off, a board that does not answer.
 pub const TARGET_UNAVAILABLE: u8 = 3;
+/// What the run leaves behind could not be written (a recording, the JUnit report): the
+/// verdicts may be right, but what CI reads is missing or incomplete.
+pub const OUTPUT_FAILED: u8 = 4;
 /// The harness was interrupted (Ctrl-C); the boards were told to stop.
 pub const INTERRUPTED: u8 = 130;

@@ -34,8 +34,8 @@ const WARMUP: hil_time::DurationNs = hil_time::DurationNs::from_ms(200);
 /// What the end of a tick showed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TickSeen {
-    /// A joint-angle or stage frame moved the measured pose.
-    pub new_pose: bool,
+    /// The measured pose moved: a joint angle, the stroke, the gear or the stage depth.
+    pub moved: bool,
     /// A safety check (joint limits, stroke, interference) failed in this tick.
     pub fatal: bool,
 }
@@ -47,6 +47,7 @@ pub struct FramePath {
     monitor: Monitor,
     geometry: HandGeometry,
     last_pose: ([[f64; 3]; 3], f64),
+    last_drives: (f64, f64),
     expected: Vec<(BoardId, FaultCode)>,
     faults: Vec<(TimeNs, FaultEvent)>,
     stopped_at: Option<TimeNs>,
@@ -63,6 +64,7 @@ impl FramePath {
             monitor: Monitor::new(WARMUP),
             geometry: kin::default_geometry(),
             last_pose: ([[f64::NAN; 3]; 3], f64::NAN),
+            last_drives: (f64::NAN, f64::NAN),
             expected: expected_fault_codes(scenario),
             faults: Vec::new(),
             stopped_at: None,
@@ -103,21 +105,40 @@ impl FramePath {
     /// checked — the measured state, and the twin's ground truth when there is one (its
     /// tendon tension becomes the measured `tension_n`, which no bench sensor gives).
     pub fn end_tick(&mut self, t: TimeNs, truth: Option<&Observed>, checks: &Checks) -> TickSeen {
-        let pose = (self.measured.theta_deg, self.measured.stage.position);
-        let new_pose = pose != self.last_pose;
-        if new_pose {
-            kin::update_clearances(&self.geometry, &mut self.measured);
-            self.last_pose = pose;
-        }
+        let moved = self.refresh();
         let before = self.monitor.fatal_violations();
         self.monitor.on_sample(t, &self.measured, truth, checks);
         if let Some(truth) = truth {
             self.measured.tension_n = truth.tension_n;
         }
         TickSeen {
-            new_pose,
+            moved,
             fatal: self.monitor.fatal_violations() > before,
         }
+    }
+
+    /// The end of a tick after the harness stopped the machine: the measured pose is
+    /// brought up to date, but no longer checked (the springs move the fingers now).
+    pub fn end_tick_unchecked(&mut self) -> TickSeen {
+        TickSeen {
+            moved: self.refresh(),
+            fatal: false,
+        }
+    }
+
+    /// Whether the measured pose moved since the last tick; the clearances, which depend
+    /// on the joint angles and the depth alone, are recomputed when those moved.
+    fn refresh(&mut self) -> bool {
+        let pose = (self.measured.theta_deg, self.measured.stage.position);
+        let new_pose = pose != self.last_pose;
+        if new_pose {
+            kin::update_clearances(&self.geometry, &mut self.measured);
+            self.last_pose = pose;
+        }
+        let drives = (self.measured.servo.position, self.measured.gear.position);
+        let drives_moved = drives != self.last_drives;
+        self.last_drives = drives;
+        new_pose || drives_moved
     }
 
     /// The measured state so far.

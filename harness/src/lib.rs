@@ -19,6 +19,7 @@ pub mod frame_path;
 pub mod kin;
 pub mod observe;
 pub mod offline;
+pub mod out;
 pub mod record;
 pub mod report;
 pub mod runner;

@@ -51,13 +51,18 @@ pub struct Summary {
     pub failed: usize,
     /// Could not run (target unavailable).
     pub errors: usize,
+    /// Ran, but the recording could not be written.
+    pub output_errors: usize,
 }
 
 impl Summary {
-    /// The process exit code for this result.
+    /// The process exit code for this result: an unavailable target first (the suite is
+    /// incomplete), then outputs that could not be written, then failed checks.
     pub fn exit_code(&self) -> u8 {
         if self.errors > 0 {
             exit::TARGET_UNAVAILABLE
+        } else if self.output_errors > 0 {
+            exit::OUTPUT_FAILED
         } else if self.failed > 0 {
             exit::CHECK_FAILED
         } else {
@@ -87,15 +92,17 @@ pub fn print(
                 scenario(job, rep, out);
             }
             Err(e) => {
-                s.errors += 1;
+                match e {
+                    RunError::Record(_) => s.output_errors += 1,
+                    RunError::Transport(_) => s.errors += 1,
+                }
                 let _ = writeln!(out, "ERROR {:<28} {e}", job.scenario.name);
             }
         }
     }
-    let errors = if s.errors > 0 {
-        format!(", {} errors", s.errors)
-    } else {
-        String::new()
+    let errors = match s.errors + s.output_errors {
+        0 => String::new(),
+        n => format!(", {n} errors"),
     };
     let _ = writeln!(out);
     let _ = writeln!(
@@ -160,45 +167,105 @@ pub fn checks(checks: &[CheckOutcome], out: &mut impl Write) {
     }
 }
 
-/// Writes one JUnit test case per scenario.
-pub fn write_junit(
-    path: &Path,
-    jobs: &[Job],
-    results: &[Result<ScenarioReport, RunError>],
-) -> std::io::Result<()> {
+/// What became of one scenario of the suite, for the JUnit report.
+#[derive(Debug)]
+pub enum Case<'a> {
+    /// It ran (or could not: the error).
+    Ran(&'a Result<ScenarioReport, RunError>),
+    /// It was not run, and why (a bus without a twin for its fault injection; the target
+    /// gone before its turn).
+    Skipped(String),
+}
+
+/// Writes one JUnit test case per scenario: passed, failed (with the replay command), an
+/// error (the target or the recording), or skipped with the reason. The class name is the
+/// scenario's folder (`scenarios.negative`), as JUnit viewers group by it.
+pub fn write_junit(path: &Path, cases: &[(&Job, Case<'_>)]) -> std::io::Result<()> {
     let mut report = Report::new("effector-hil");
     let mut suite = TestSuite::new("scenarios");
-    for (job, r) in jobs.iter().zip(results) {
-        let status = match r {
-            Ok(rep) if rep.outcome.ok() => TestCaseStatus::success(),
-            Ok(rep) => {
-                let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
-                st.set_message(rep.summary.clone());
-                st.set_description(format!(
-                    "replay: harness run {} --seed {}",
-                    job.path.display(),
-                    rep.seed
-                ));
-                st
-            }
-            Err(e) => {
-                let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
-                st.set_message(e.to_string());
-                st
-            }
-        };
-        let mut case = TestCase::new(job.scenario.name.clone(), status);
-        case.set_classname(job.path.display().to_string());
-        if let Ok(rep) = r {
-            case.set_time(std::time::Duration::from_secs_f64(rep.wall_s));
-            case.set_system_out(rep.summary.clone());
+    for (job, case) in cases {
+        let mut test = TestCase::new(job.scenario.name.clone(), status(job, case));
+        test.set_classname(classname(&job.path));
+        if let Case::Ran(Ok(rep)) = case {
+            test.set_time(std::time::Duration::from_secs_f64(rep.wall_s));
+            test.set_system_out(rep.summary.clone());
         }
-        suite.add_test_case(case);
+        suite.add_test_case(test);
     }
     report.add_test_suite(suite);
-    let xml = report.to_string().map_err(std::io::Error::other)?;
+    let xml = without_suites_skipped(&report.to_string().map_err(std::io::Error::other)?);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
     std::fs::write(path, xml)
+}
+
+/// Jenkins' xUnit schema (`junit-10.xsd`, which pytest also tests against) allows the
+/// `skipped` count on `<testsuite>` but not on `<testsuites>`, where quick-junit writes it
+/// too: the root element's copy is dropped.
+fn without_suites_skipped(xml: &str) -> String {
+    let Some(start) = xml.find("<testsuites ") else {
+        return xml.to_string();
+    };
+    let end = xml[start..].find('>').map_or(xml.len(), |e| start + e);
+    let tag = &xml[start..end];
+    match tag.find(" skipped=\"") {
+        Some(at) => {
+            let value_end = tag[at + 10..]
+                .find('"')
+                .map_or(tag.len(), |e| at + 10 + e + 1);
+            format!("{}{}{}", &xml[..start + at], &tag[value_end..], &xml[end..])
+        }
+        None => xml.to_string(),
+    }
+}
+
+fn status(job: &Job, case: &Case) -> TestCaseStatus {
+    let (kind, message, description) = match case {
+        Case::Ran(Ok(rep)) if rep.outcome.ok() => return TestCaseStatus::success(),
+        Case::Ran(Ok(rep)) => (
+            NonSuccessKind::Failure,
+            rep.summary.clone(),
+            Some(format!(
+                "replay: harness run {} --seed {}",
+                job.path.display(),
+                rep.seed
+            )),
+        ),
+        Case::Ran(Err(e)) => (NonSuccessKind::Error, e.to_string(), None),
+        Case::Skipped(why) => {
+            let mut st = TestCaseStatus::skipped();
+            st.set_message(why.clone());
+            return st;
+        }
+    };
+    let mut st = TestCaseStatus::non_success(kind);
+    st.set_message(message);
+    if let Some(d) = description {
+        st.set_description(d);
+    }
+    st
+}
+
+/// The scenario file's folder as a dotted name (`scenarios/negative/x.yaml` →
+/// `scenarios.negative`), without the parts above the working directory.
+fn classname(path: &Path) -> String {
+    let cwd = std::env::current_dir().ok();
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let dir = cwd
+        .as_deref()
+        .and_then(|c| dir.strip_prefix(c).ok())
+        .unwrap_or(dir);
+    let parts: Vec<String> = dir
+        .components()
+        .filter_map(|c| match c {
+            std::path::Component::Normal(p) => Some(p.to_string_lossy().replace('.', "_")),
+            _ => None,
+        })
+        .collect();
+    if parts.is_empty() {
+        "scenarios".into()
+    } else {
+        parts.join(".")
+    }
 }

@@ -76,6 +76,12 @@ pub use read::{read_mcap_frames, read_mcap_verdicts};
 
 /// Topic of the raw CAN frames.
 pub const RAW_TOPIC: &str = "/can/raw";
+/// The wall-clock time a candump log's run time 0 is written at: 2026-01-01 00:00:00 UTC,
+/// in seconds since the Unix epoch. Fixed, so that recordings stay byte-identical per
+/// seed, and a real date, so that can-utils (`log2asc`, `canplayer`) and python-can read
+/// the stamps as the times of day they expect (stamps near 0 make `log2asc` write a date
+/// header before every frame). Readers subtract the first stamp; the MCAP keeps run time.
+pub const CANDUMP_EPOCH_S: u64 = 1_767_225_600;
 /// The MCAP is flushed at least this often, in recorded time: what a SIGKILL can lose.
 pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
 /// `/tf` is written at most this often (50 Hz): smooth in the 3D panel, and it keeps a
@@ -507,7 +513,8 @@ impl Recording {
         inner.frames += 1;
 
         inner.line.clear();
-        candump::format_line(&mut inner.line, t_ns, &inner.iface, frame);
+        let stamp_ns = t_ns.saturating_add(CANDUMP_EPOCH_S * 1_000_000_000);
+        candump::format_line(&mut inner.line, stamp_ns, &inner.iface, frame);
         inner
             .candump
             .write_all(inner.line.as_bytes())

@@ -131,11 +131,14 @@ fn assert_complete(dir: &Path, name: &str, frames: &[(u64, bool, CanFrame)]) {
     assert!(dir.join(format!("{name}.svg")).exists());
 }
 
+/// The log's stamps are run times after the fixed candump epoch.
+const EPOCH_NS: u64 = recorder::CANDUMP_EPOCH_S * 1_000_000_000;
+
 fn assert_candump(path: &Path, frames: &[(u64, bool, CanFrame)]) {
     let back = read_candump(path).unwrap();
     assert_eq!(back.len(), frames.len());
     for ((t, iface, f), (t0, _, f0)) in back.iter().zip(frames) {
-        assert_eq!((t, iface.as_str(), f), (t0, "twin0", f0));
+        assert_eq!((*t - EPOCH_NS, iface.as_str(), f), (*t0, "twin0", f0));
     }
 }
 
@@ -305,7 +308,7 @@ fn a_killed_recording_keeps_the_log_and_the_mcap_up_to_the_last_flush() {
     assert!(logged.len() < frames.len(), "buffered since the last flush");
     assert_candump(&dir.join("killed.candump.log"), &frames[..logged.len()]);
     let last = frames.last().unwrap().0;
-    assert!(last - logged.last().unwrap().0 <= FLUSH_PERIOD_NS);
+    assert!(last - (logged.last().unwrap().0 - EPOCH_NS) <= FLUSH_PERIOD_NS);
     let back = read_mcap_frames(&dir.join("killed.mcap")).unwrap();
     assert_eq!(back[..], frames[..back.len()]);
     let last = frames.last().unwrap().0;
@@ -387,7 +390,7 @@ fn times_stay_monotonic_and_errors_name_the_file() {
     let times: Vec<u64> = read_candump(&files.candump)
         .unwrap()
         .iter()
-        .map(|x| x.0)
+        .map(|x| x.0 - EPOCH_NS)
         .collect();
     assert_eq!(times, [5_000_000, 5_000_000]);
 

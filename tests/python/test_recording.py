@@ -189,6 +189,10 @@ def test_mcap_has_the_scenario_attachment_and_run_metadata(mcap_messages):
     assert metadata["effector-hil.result"]["checks_failed"] == "1"
 
 
+# 2026-01-01 00:00:00 UTC: where the harness's candump logs put run time 0.
+CANDUMP_EPOCH_S = 1_767_225_600
+
+
 def test_python_can_reads_the_same_frames_as_the_mcap_raw_channel(recording, mcap_messages):
     _, messages, _, _ = mcap_messages
     raw = [(m.log_time, v) for _, c, m, v in messages if c.topic == "/can/raw"]
@@ -201,7 +205,8 @@ def test_python_can_reads_the_same_frames_as_the_mcap_raw_channel(recording, mca
         assert msg.is_remote_frame == v["remote"]
         assert msg.dlc == v["dlc"]
         assert bytes(msg.data or b"") == bytes(v["data"])
-        assert round(msg.timestamp * 1e6) == log_time // 1000
+        # The candump stamps are run time after a fixed epoch (recorder::CANDUMP_EPOCH_S).
+        assert round(msg.timestamp * 1e6) - CANDUMP_EPOCH_S * 1_000_000 == log_time // 1000
     kinds = {(v["extended"], v["remote"], v["name"] == "") for _, v in raw}
     assert kinds == {(False, False, False), (False, False, True), (True, False, True), (False, True, True)}
 

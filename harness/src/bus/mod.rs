@@ -97,7 +97,7 @@ impl BusAddress {
     fn pin_sender(&self) -> Option<PinnedThread> {
         match self {
             Self::SocketCan { .. } => PinnedThread::here()
-                .map_err(|e| eprintln!("warning: {e}; frames on vcan may arrive out of order"))
+                .map_err(|e| crate::warn!("warning: {e}; frames on vcan may arrive out of order"))
                 .ok(),
         }
     }
@@ -251,7 +251,7 @@ pub fn confirm_bench(bus: &BusAddress, yes: bool) -> Result<(), String> {
             "{iface} may carry real boards: the scenarios enable the drives. Refusing without a terminal to confirm on; pass --yes once the E-stop is wired and within reach (docs/vcan.md)"
         ));
     }
-    eprint!(
+    crate::warn_partial!(
         "About to ENABLE THE DRIVES of the boards on {iface}. Is the E-stop wired and within reach, and the gripper clear? Type `yes` to go on: "
     );
     let _ = std::io::stderr().flush();

@@ -174,6 +174,16 @@ fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
     if bad > 0 {
         return Err(CliError::Scenarios { count: bad });
     }
+    if jobs.is_empty() {
+        return Err(CliError::Usage(format!(
+            "no scenario files (*.yaml, *.yml) in {}",
+            paths
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     Ok(jobs)
 }
 

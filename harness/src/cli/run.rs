@@ -33,9 +33,9 @@ pub(super) struct RunArgs {
     /// Run only shard M of N (1-based), e.g. `--partition 2/3`.
     #[arg(long)]
     partition: Option<Partition>,
-    /// Worker threads (default: all cores; always 1 with --bus).
-    #[arg(long)]
-    jobs: Option<usize>,
+    /// Worker threads, 1 to 256 (default: all cores; always 1 with --bus).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
+    jobs: Option<u16>,
     /// Run in real time on this SocketCAN interface (`vcan0`, `can0`) against whatever
     /// answers there, one scenario at a time. Scenarios that inject faults are skipped.
     #[arg(long, value_name = "IFACE")]
@@ -50,19 +50,34 @@ pub(super) struct RunArgs {
     /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
     #[arg(long, requires = "bus")]
     yes: bool,
-    /// With --bus: the target counts as silent (exit 3) after this long without a frame.
-    #[arg(long, default_value_t = 200, value_name = "MS")]
+    /// With --bus: the target counts as silent (exit 3) after this long without a frame,
+    /// 20 ms (two status periods) to 60 000 ms.
+    #[arg(long, default_value_t = 200, value_name = "MS",
+          value_parser = clap::value_parser!(u64).range(20..=60_000))]
     silence_ms: u64,
-    /// With --bus: how long to wait for the target's first frame (default 2 s, 10 s with
-    /// --spawn-twin).
-    #[arg(long, value_name = "S")]
+    /// With --bus: how long to wait for the target's first frame, more than 0 and at most
+    /// 600 s (default 2 s, 10 s with --spawn-twin).
+    #[arg(long, value_name = "S", value_parser = seconds_up_to_600)]
     first_frame_s: Option<f64>,
 }
 
 type Results = Vec<Result<ScenarioReport, RunError>>;
 
+/// A number of seconds in (0, 600]: NaN, infinities, zero and negatives are refused.
+fn seconds_up_to_600(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 600.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} s is outside (0, 600] s"))
+    }
+}
+
 pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
     let mut jobs = load_all(&args.paths)?;
+    let found = jobs.len();
     if let Some(p) = args.partition {
         jobs = jobs
             .into_iter()
@@ -70,12 +85,15 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
             .filter(|(i, _)| p.contains(*i))
             .map(|(_, j)| j)
             .collect();
-    }
-    if jobs.is_empty() {
-        return Err(CliError::Usage(format!(
-            "no scenarios found in {:?}",
-            args.paths
-        )));
+        if jobs.is_empty() {
+            // More shards than scenarios: this machine has nothing to do, which is fine.
+            crate::say!(
+                "shard {}/{} has no scenario ({found} in all): nothing to run",
+                p.index,
+                p.of
+            );
+            return Ok(exit::OK);
+        }
     }
     // Ctrl-C (and SIGTERM): the running scenarios send the E-stop, finish their recordings
     // and report; the exit code is then 130.
@@ -83,7 +101,7 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
         bus::USER_INTERRUPTED.store(true, Ordering::Relaxed);
         crate::runner::INTERRUPTED.store(true, Ordering::Relaxed);
     }) {
-        eprintln!("warning: no Ctrl-C handler ({e}): an interrupt will not send the E-stop");
+        crate::warn!("warning: no Ctrl-C handler ({e}): an interrupt will not send the E-stop");
     }
     match args.bus.clone() {
         Some(address) => run_bus(&args, address, jobs),
@@ -92,9 +110,10 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
 }
 
 fn run_in_process(args: &RunArgs, jobs: &[Job]) -> u8 {
-    let threads = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        usize::from,
+    );
     let out_dir = (!args.no_record).then_some(args.out.as_path());
     let progress = report::Progress::new(jobs.len() as u64, std::io::stderr().is_terminal());
     let start = std::time::Instant::now();
@@ -107,7 +126,12 @@ fn run_in_process(args: &RunArgs, jobs: &[Job]) -> u8 {
     progress.clear();
     let wall_s = start.elapsed().as_secs_f64();
     let summary = report::print(jobs, &results, wall_s, &mut std::io::stdout());
-    finish(args, jobs, &results, summary)
+    let cases: Vec<_> = jobs
+        .iter()
+        .zip(&results)
+        .map(|(j, r)| (j, report::Case::Ran(r)))
+        .collect();
+    finish(args, &cases, summary)
 }
 
 fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, CliError> {
@@ -119,9 +143,7 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
     let default_first_frame_s = if spawn_twin.is_some() { 10.0 } else { 2.0 };
     Ok(bus::BusOptions {
         bus: address,
-        first_frame: Duration::from_secs_f64(
-            args.first_frame_s.unwrap_or(default_first_frame_s).max(0.0),
-        ),
+        first_frame: Duration::from_secs_f64(args.first_frame_s.unwrap_or(default_first_frame_s)),
         spawn_twin,
         twin_config: args.twin_config.clone(),
         silence: Duration::from_millis(args.silence_ms),
@@ -136,7 +158,7 @@ fn run_bus(args: &RunArgs, address: BusAddress, jobs: Vec<Job>) -> Result<u8, Cl
         .into_iter()
         .partition(|j| bus::skip_reason(j, spawned).is_some());
     for j in &skipped {
-        println!(
+        crate::say!(
             "SKIP  {:<28} {}",
             j.scenario.name,
             bus::skip_reason(j, spawned).unwrap_or_default()
@@ -152,13 +174,26 @@ fn run_bus(args: &RunArgs, address: BusAddress, jobs: Vec<Job>) -> Result<u8, Cl
         &mut std::io::stdout(),
     );
     if !skipped.is_empty() {
-        println!(
+        crate::say!(
             "{} skipped on {} (fault injection needs a twin: run them with --spawn-twin or without --bus)",
             skipped.len(),
             opts.bus
         );
     }
-    Ok(finish(args, ran, &results, summary))
+    let not_run = "not run: the target was gone or the run was interrupted before its turn";
+    let cases: Vec<_> = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, j)| match results.get(i) {
+            Some(r) => (j, report::Case::Ran(r)),
+            None => (j, report::Case::Skipped(not_run.into())),
+        })
+        .chain(skipped.iter().map(|j| {
+            let why = bus::skip_reason(j, spawned).unwrap_or_default();
+            (j, report::Case::Skipped(why))
+        }))
+        .collect();
+    Ok(finish(args, &cases, summary))
 }
 
 /// The scenarios in order, until the user interrupts or the target is gone.
@@ -181,7 +216,7 @@ fn run_one_by_one(args: &RunArgs, opts: &bus::BusOptions, jobs: &[Job]) -> Resul
         if let Some(e) = gone {
             let left = jobs.len() - results.len();
             if left > 0 {
-                eprintln!("error: {e}; the remaining {left} scenario(s) were not run");
+                crate::warn!("error: {e}; the remaining {left} scenario(s) were not run");
             }
             break;
         }
@@ -191,22 +226,21 @@ fn run_one_by_one(args: &RunArgs, opts: &bus::BusOptions, jobs: &[Job]) -> Resul
 }
 
 /// Writes the JUnit report (if asked for) and picks the exit code.
-fn finish(
-    args: &RunArgs,
-    jobs: &[Job],
-    results: &[Result<ScenarioReport, RunError>],
-    summary: report::Summary,
-) -> u8 {
-    if let Some(path) = &args.junit
-        && let Err(e) = report::write_junit(path, jobs, results)
-    {
-        eprintln!(
-            "error: failed to write JUnit report {}: {e}",
-            path.display()
-        );
-    }
+fn finish(args: &RunArgs, cases: &[(&Job, report::Case<'_>)], summary: report::Summary) -> u8 {
+    let junit_failed = args.junit.as_ref().is_some_and(|path| {
+        let failed = report::write_junit(path, cases);
+        if let Err(e) = &failed {
+            crate::warn!(
+                "error: failed to write JUnit report {}: {e}",
+                path.display()
+            );
+        }
+        failed.is_err()
+    });
     if bus::USER_INTERRUPTED.load(Ordering::Relaxed) {
         exit::INTERRUPTED
+    } else if junit_failed && summary.errors == 0 {
+        exit::OUTPUT_FAILED
     } else {
         summary.exit_code()
     }

@@ -236,11 +236,10 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
                 self.failed = true;
                 let why = format!("scenario timeout of {} reached", scenario.timeout);
                 self.abort(why, EStopSource::HarnessAbort);
+            } else if self.index < scenario.steps.len() {
+                self.play_steps(now);
             } else {
-                let Some(step) = scenario.steps.get(self.index) else {
-                    return Ok(());
-                };
-                self.play_step(step, now);
+                return Ok(());
             }
             let now = self.exchange(now)?;
             self.observe(now);
@@ -258,8 +257,22 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         }
     }
 
-    /// One tick of the current step; when it ends, its verdict (and on failure the abort).
-    fn play_step(&mut self, step: &'a Step, now: TimeNs) {
+    /// This tick of the steps: the current step, and when it ends the next one in the same
+    /// tick, so a step boundary costs no time (100 waits of 10 ms take 1.000 s). The checks
+    /// of the tick are those of the step left running.
+    fn play_steps(&mut self, now: TimeNs) {
+        let steps = &self.scenario.steps;
+        while let Some(step) = steps.get(self.index) {
+            self.checks = &step.checks;
+            if !self.play_step(step, now) || self.aborted.is_some() {
+                return;
+            }
+        }
+        self.checks = &self.scenario.checks;
+    }
+
+    /// One tick of `step`; when it ends (`true`), its verdict (and on failure the abort).
+    fn play_step(&mut self, step: &'a Step, now: TimeNs) -> bool {
         let state = self.step.get_or_insert_with(|| StepState::new(now));
         // Bench safety: where physical boards may be listening, a motion whose target lies
         // outside the envelope the scenario's checks describe is refused before anything
@@ -286,12 +299,13 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             }
         };
         let failure = match progress {
-            Progress::Running => return,
+            Progress::Running => return false,
             Progress::Done => None,
             Progress::Failed(why) => Some(why),
         };
         let start = self.step.take().map_or(now, |s| s.start);
         self.end_step(step, start, now, failure);
+        true
     }
 
     fn end_step(&mut self, step: &Step, start: TimeNs, now: TimeNs, failure: Option<String>) {
@@ -346,8 +360,9 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             .as_mut()
             .map(|t| t.observe(self.target, floor_mm));
         let seen = self.path.end_tick(now, truth.as_ref(), self.checks);
-        // Recorded when the bus brought a new pose (joint-angle frames come every 10 ms).
-        if seen.new_pose && self.path.measured().theta_seen.iter().all(|s| *s) {
+        // Recorded when the bus brought a new pose: joint angles, stroke, gear or depth
+        // (their frames come every 10 ms).
+        if seen.moved && self.path.measured().theta_seen.iter().all(|s| *s) {
             self.sink.sample(now, self.path.measured());
         }
         if seen.fatal {
@@ -377,7 +392,8 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
                 self.sink.frame(&tf);
                 self.path.on_frame(&tf, self.checks);
             }
-            if self.path.measured().theta_seen.iter().all(|s| *s) {
+            let seen = self.path.end_tick_unchecked();
+            if seen.moved && self.path.measured().theta_seen.iter().all(|s| *s) {
                 self.sink.sample(now, self.path.measured());
             }
         }
@@ -388,8 +404,11 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         let end = self.target.now();
         let error_frames = self.target.stats().error_frames;
         let (checks, counters) = self.path.finish(end, self.checks, error_frames);
+        // A failed check's verdict is dated at its first violation, where the recording,
+        // the log and the plot show it; a passed one at the end of the run.
         for c in checks.iter().filter(|c| c.enabled) {
-            self.sink.verdict(end, Judged::Check(c));
+            let at = c.first.as_ref().map_or(end, |v| TimeNs(v.t_ns));
+            self.sink.verdict(at, Judged::Check(c));
         }
         let run = StepsSeen {
             steps: &self.steps,

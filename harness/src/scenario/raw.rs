@@ -220,7 +220,7 @@ pub struct RawScenario {
     pub carcass: Sp<CarcassPreset>,
     /// Twin RNG seed; when absent the seed given on the command line is used.
     pub seed: Option<u64>,
-    /// Whole-run deadline in seconds (default 30).
+    /// Whole-run deadline in seconds (default 30, at most 86 400).
     pub timeout_s: Option<Sp<f64>>,
     /// Whole-run checks. Each has defaults; override parameters or set `enabled: false`.
     #[serde(default)]

@@ -23,7 +23,7 @@ use super::error::ErrorKind;
 use super::params::Checks;
 use super::raw::{self, Sp};
 use super::steps::{DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind};
-use values::{duration, signal};
+use values::signal;
 
 /// A validation failure before it is given its file and source text.
 #[derive(Debug, Clone)]
@@ -79,7 +79,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
     let name = text(&raw.name, "name")?;
     let description = text(&raw.description, "description")?;
     let timeout = match &raw.timeout_s {
-        Some(t) => duration(t, "timeout_s")?,
+        Some(t) => values::timeout(t, "timeout_s")?,
         None => DurationNs::from_secs_f64(DEFAULT_TIMEOUT_S),
     };
     let checks = checks::apply(&Checks::default(), &raw.checks, "checks")?;

@@ -9,6 +9,9 @@ use hil_time::DurationNs;
 /// Longest duration any timing field may have, seconds: a cell cycle is a few seconds, an hour
 /// is certainly a typo.
 const MAX_DURATION_S: f64 = 3600.0;
+/// Longest whole-run timeout, seconds: a soak of a thousand cycles runs an hour or more, a
+/// day is the most a bench leaves a scenario to run.
+const MAX_TIMEOUT_S: f64 = 86_400.0;
 
 /// A finite number.
 fn finite(v: &Sp<f64>, path: &str) -> V<f64> {
@@ -84,6 +87,17 @@ pub(super) fn duration(v: &Sp<f64>, path: &str) -> V<DurationNs> {
         path,
         MAX_DURATION_S,
         "durations are seconds, greater than 0 and at most 3600 (e.g. `within_s: 1.5`)",
+    )?;
+    Ok(DurationNs::from_secs_f64(s))
+}
+
+/// The whole-run timeout: seconds in (0, 86 400].
+pub(super) fn timeout(v: &Sp<f64>, path: &str) -> V<DurationNs> {
+    let s = positive(
+        v,
+        path,
+        MAX_TIMEOUT_S,
+        "the whole-run timeout is seconds, greater than 0 and at most 86400 (a day)",
     )?;
     Ok(DurationNs::from_secs_f64(s))
 }
