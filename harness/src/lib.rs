@@ -8,6 +8,7 @@
 //! - [`observe`], [`checks`], [`kin`]: measured state, the whole-run checks, kinematics bridge.
 //! - [`suite`], [`report`], [`cli`], [`exit`]: many scenarios, terminal and JUnit output, CLI.
 //! - [`bus`], [`compare`]: scenarios on a real SocketCAN bus, and checking its candump log.
+//! - [`files`]: reading only regular files, with a size cap.
 #![deny(missing_docs)]
 
 pub mod bus;
@@ -15,6 +16,7 @@ pub mod checks;
 pub mod cli;
 pub mod compare;
 pub mod exit;
+pub mod files;
 pub mod frame_path;
 pub mod kin;
 pub mod observe;

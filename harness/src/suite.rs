@@ -53,6 +53,20 @@ pub struct Job {
     pub scenario: Scenario,
 }
 
+/// `jobs` with each file once (a file given twice, through another spelling or a link, runs
+/// once, at its first place), or an error naming both files when two scenarios share a name
+/// and so would write the same recording ([`crate::scenario::check_unique`]). The command line
+/// calls it on what it loaded, before running or validating.
+pub fn unique(jobs: Vec<Job>) -> Result<Vec<Job>, crate::scenario::ScenarioError> {
+    let keep = crate::scenario::check_unique(jobs.iter().map(|j| (j.path.as_path(), &j.scenario)))?;
+    Ok(jobs
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| keep.contains(i))
+        .map(|(_, j)| j)
+        .collect())
+}
+
 /// The seed a scenario runs with: its own, else the suite's.
 pub fn seed_of(job: &Job, suite_seed: u64) -> u64 {
     job.scenario.seed.unwrap_or(suite_seed)

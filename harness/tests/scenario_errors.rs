@@ -79,7 +79,7 @@ const CASES: &[Case] = &[
     },
     Case {
         file: "lo-not-below-hi.yaml",
-        kind: ErrorKind::InvalidValue,
+        kind: ErrorKind::Contradiction,
         line: 6,
         column: 25,
         key_path: "checks.joint_limits.left.theta1_deg",
@@ -92,8 +92,8 @@ const CASES: &[Case] = &[
         line: 7,
         column: 25,
         key_path: "steps[2].grasp.stroke_mm",
-        message: "500 is outside the possible range",
-        hint: "9.4 mm (full bend, eq. 3)",
+        message: "500 is outside [0, 15] mm",
+        hint: "the DBC's command range is [0, 20] mm and the machine reaches 15 mm",
     },
     Case {
         file: "unknown-signal.yaml",
@@ -128,8 +128,8 @@ const CASES: &[Case] = &[
         line: 6,
         column: 20,
         key_path: "steps[1].wait.for_s",
-        message: "-0.5 must be greater than 0",
-        hint: "durations are seconds",
+        message: "-0.5 is outside [0.001, 3600] s",
+        hint: "1 ms ticks",
     },
     Case {
         file: "missing-deadline.yaml",
@@ -173,8 +173,8 @@ const CASES: &[Case] = &[
         line: 10,
         column: 50,
         key_path: "steps[1].insert.checks.interference.min_finger_clearance_mm",
-        message: "-1 must not be negative",
-        hint: "a clearance in mm",
+        message: "-1 is outside [0, 100] mm",
+        hint: "knuckles of different fingers could overlap unseen",
     },
     Case {
         file: "duplicate-key.yaml",
@@ -283,7 +283,7 @@ fn a_missing_file_is_an_io_error_naming_the_path() {
     assert_eq!(e.kind(), ErrorKind::Io);
     assert!(
         e.to_string()
-            .starts_with("no/such/scenario.yaml: failed to read scenario"),
+            .starts_with("no/such/scenario.yaml: cannot be read"),
         "{e}"
     );
     let e = scenario::discover(&[PathBuf::from("no/such/dir")]).expect_err("missing dir");

@@ -7,6 +7,15 @@ use std::path::PathBuf;
 use miette::{Diagnostic, LabeledSpan, NamedSource, SourceCode, SourceSpan};
 use serde_saphyr::Location;
 
+use super::text::shown;
+use crate::files::FileError;
+
+/// A location at `line` and `column` (1-based), for errors found outside the parser.
+pub(crate) fn location(line: u64, column: u64) -> Location {
+    let value = serde_json::json!({ "line": line, "column": column });
+    serde_json::from_value(value).unwrap_or(Location::UNKNOWN)
+}
+
 /// What kind of mistake a scenario file has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ErrorKind {
@@ -28,6 +37,22 @@ pub enum ErrorKind {
     UnknownSignal,
     /// `steps` is empty.
     EmptySteps,
+    /// A number that is NaN or infinite, overflows its type, or is not a whole number where
+    /// one is needed.
+    InvalidNumber,
+    /// A name or description that breaks its pattern or carries control characters.
+    InvalidText,
+    /// Settings that contradict each other (a lower bound above the upper, an expected
+    /// failure its check can never report, …).
+    Contradiction,
+    /// The file is larger or deeper than the limits (bytes, YAML nodes, nesting, aliases).
+    TooLarge,
+    /// The file is not UTF-8 text.
+    Encoding,
+    /// A path that is not a regular file.
+    NotAFile,
+    /// Two scenarios of one run share a name, and so their recordings.
+    DuplicateName,
 }
 
 impl ErrorKind {
@@ -43,6 +68,13 @@ impl ErrorKind {
             ErrorKind::InvalidValue => "scenario::invalid_value",
             ErrorKind::UnknownSignal => "scenario::unknown_signal",
             ErrorKind::EmptySteps => "scenario::empty_steps",
+            ErrorKind::InvalidNumber => "scenario::invalid_number",
+            ErrorKind::InvalidText => "scenario::invalid_text",
+            ErrorKind::Contradiction => "scenario::contradiction",
+            ErrorKind::TooLarge => "scenario::too_large",
+            ErrorKind::Encoding => "scenario::encoding",
+            ErrorKind::NotAFile => "scenario::not_a_file",
+            ErrorKind::DuplicateName => "scenario::duplicate_name",
         }
     }
 }
@@ -110,10 +142,46 @@ impl ScenarioError {
         }))
     }
 
+    /// An error about a whole file (no line): `kind`, what is wrong and what to do.
+    pub(crate) fn plain(kind: ErrorKind, file: &str, message: String, help: String) -> Self {
+        Self(Box::new(Inner {
+            kind,
+            file: file.to_owned(),
+            line: 0,
+            column: 0,
+            key_path: String::new(),
+            message,
+            help: Some(help),
+            source_code: None,
+            span: None,
+            io: None,
+        }))
+    }
+
+    /// A file that [`crate::files::read_regular`] did not read.
+    pub(crate) fn unread(e: FileError) -> Self {
+        let file = shown(&e.path().display().to_string());
+        let (kind, help) = match &e {
+            FileError::Io { .. } => (
+                ErrorKind::Io,
+                "check the path and its permissions".to_owned(),
+            ),
+            FileError::NotRegular { .. } => (
+                ErrorKind::NotAFile,
+                "give a scenario file (`*.yaml`) or a folder to search".to_owned(),
+            ),
+            FileError::TooLarge { .. } => (
+                ErrorKind::TooLarge,
+                "a scenario is a few kilobytes; split a longer one".to_owned(),
+            ),
+        };
+        Self::plain(kind, &file, e.reason(), help)
+    }
+
     pub(crate) fn io(path: PathBuf, message: &str, io: Option<std::io::Error>) -> Self {
         Self(Box::new(Inner {
             kind: ErrorKind::Io,
-            file: path.display().to_string(),
+            file: shown(&path.display().to_string()),
             line: 0,
             column: 0,
             key_path: String::new(),

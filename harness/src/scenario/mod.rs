@@ -31,16 +31,22 @@
 //!   - hold: { for_s: 0.2, signal: stroke_mm, between: [7.0, 8.0] }
 //! ```
 
+pub mod bounds;
 pub mod error;
 pub mod model;
 mod params;
 pub mod raw;
+mod schema;
 mod steps;
+pub mod text;
 mod tree;
+mod unique;
 mod validate;
 mod vocab;
 
 use std::path::{Path, PathBuf};
+
+use crate::files::{self, SCENARIO_MAX_BYTES};
 
 pub use error::{ErrorKind, ScenarioError};
 pub use model::{
@@ -49,15 +55,50 @@ pub use model::{
     Range, STEP_KINDS, Scenario, Signal, SignalCondition, Step, StepKind, StrokeCheck,
     UnknownSignal,
 };
+pub use schema::schema_json;
+pub use unique::{check_unique, same_file};
 
 /// Scenario file extensions [`discover`] picks up in directories.
 pub const EXTENSIONS: [&str; 2] = ["yaml", "yml"];
 
-/// Read and validate the scenario file at `path`. Errors name the file as `path` is written.
+/// Most YAML nodes (mappings, sequences, scalars, aliases expanded) a scenario file may
+/// hold: the shipped ones hold 60 to 200, a thousand-step bench scenario about 10 000.
+pub const MAX_NODES: usize = 20_000;
+/// Deepest nesting of mappings and sequences: a scenario needs 8
+/// (`steps[i].retract.checks.joint_limits.left.theta1_deg`), deeper is a mistake or an attack.
+pub const MAX_DEPTH: usize = 16;
+/// Most parser events (about two per node).
+pub const MAX_EVENTS: usize = 4 * MAX_NODES;
+/// Most aliases (`*name`) and anchors (`&name`).
+pub const MAX_ALIASES: usize = 1_000;
+
+/// Read and validate the scenario file at `path`, a regular file of at most
+/// [`SCENARIO_MAX_BYTES`]. Errors name the file as `path` is written.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ScenarioError::io(path.to_owned(), "failed to read scenario", Some(e)))?;
-    load_str(&path.display().to_string(), &text)
+    let bytes = files::read_regular(path, SCENARIO_MAX_BYTES).map_err(ScenarioError::unread)?;
+    let name = text::shown(&path.display().to_string());
+    let text = utf8(&name, bytes)?;
+    load_str(&name, &text)
+}
+
+/// The text of `bytes`, or an error at the first byte that is not UTF-8.
+fn utf8(name: &str, bytes: Vec<u8>) -> Result<String, ScenarioError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let good = String::from_utf8_lossy(&bytes[..at]);
+        let line = good.matches('\n').count() as u64 + 1;
+        let column = good.rsplit('\n').next().map_or(0, |l| l.chars().count()) as u64 + 1;
+        ScenarioError::new(
+            ErrorKind::Encoding,
+            name,
+            &String::from_utf8_lossy(bytes),
+            error::location(line, column),
+            String::new(),
+            format!("byte {at} (0x{:02x}) is not UTF-8", bytes[at]),
+            Some("save the file as UTF-8 text".to_owned()),
+        )
+    })
 }
 
 /// Validate scenario `text`; `name` is the file name errors report.
@@ -71,41 +112,58 @@ pub fn load_str(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
 
 /// Parse `text` into the raw types only (shape checked, values not validated).
 pub fn parse_raw(name: &str, text: &str) -> Result<raw::RawScenario, ScenarioError> {
-    // The untyped parse comes first: if it fails, the YAML itself is broken, and if it
-    // succeeds its node positions turn the typed parse's error location into a key path.
+    if text.len() as u64 > SCENARIO_MAX_BYTES {
+        return Err(ScenarioError::new(
+            ErrorKind::TooLarge,
+            name,
+            "",
+            serde_saphyr::Location::UNKNOWN,
+            String::new(),
+            format!(
+                "too large: {} bytes, limit {SCENARIO_MAX_BYTES} bytes",
+                text.len()
+            ),
+            Some("a scenario is a few kilobytes; split a longer one".to_owned()),
+        ));
+    }
+    // The untyped parse comes first: if it fails, the YAML itself is broken (or past the
+    // limits), and if it succeeds its node positions turn the typed parse's error location
+    // into a key path.
     let tree = tree::parse(text).map_err(|e| {
         let (loc, message) = saphyr_message(&e);
-        let help = syntax_hint(&message).to_owned();
-        ScenarioError::new(
-            ErrorKind::Syntax,
-            name,
-            text,
-            loc,
-            String::new(),
-            message,
-            Some(help),
-        )
+        let (kind, key_path, message, help) = tree::classify_syntax(text, &e, &message);
+        ScenarioError::new(kind, name, text, loc, key_path, message, help)
     })?;
     serde_saphyr::from_str_with_options::<raw::RawScenario>(text, options()).map_err(|e| {
         let (loc, message) = saphyr_message(&e);
-        let (kind, key_path, message, help) = tree::classify(&tree, loc, &message);
+        let (kind, key_path, message, help) = tree::classify(&tree, text, &e, loc, &message);
         ScenarioError::new(kind, name, text, loc, key_path, message, help)
     })
 }
 
-fn syntax_hint(message: &str) -> &'static str {
-    if message.contains("flow mapping") || message.contains("flow sequence") {
-        "a `{ … }` or `[ … ]` opened at or before this point is not closed"
-    } else if message.contains("tabs") || message.contains(" tab ") {
-        "YAML indents with spaces, not tabs"
-    } else {
-        "the file is not valid YAML; check indentation, colons and brackets"
-    }
-}
-
+/// The parser's options: YAML 1.2 (booleans are `true` and `false`, numbers have no `_`, no
+/// merge keys, no tags beyond the standard ones) within the budget above.
 fn options() -> serde_saphyr::Options {
+    use serde_saphyr::options::MergeKeyPolicy;
+    let mut budget = serde_saphyr::Budget::default();
+    budget.max_nodes = MAX_NODES;
+    budget.max_depth = MAX_DEPTH;
+    budget.flow_nesting_limit = MAX_DEPTH;
+    budget.max_events = MAX_EVENTS;
+    budget.max_aliases = MAX_ALIASES;
+    budget.max_anchors = MAX_ALIASES;
+    budget.max_documents = 1;
+    budget.max_total_scalar_bytes = SCENARIO_MAX_BYTES as usize;
+    budget.max_recorded_anchor_events = MAX_EVENTS;
     let mut options = serde_saphyr::Options::default();
+    options.budget = Some(budget);
+    options.alias_limits.max_total_replayed_events = MAX_EVENTS;
+    options.alias_limits.max_replay_stack_depth = MAX_DEPTH;
     options.with_snippet = false;
+    options.strict_booleans = true;
+    options.allow_numeric_underscores = false;
+    options.merge_keys = MergeKeyPolicy::Error;
+    options.reject_unsupported_tags = true;
     options
 }
 
@@ -128,6 +186,7 @@ fn saphyr_message(e: &serde_saphyr::Error) -> (serde_saphyr::Location, String) {
 pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, ScenarioError> {
     let mut out: Vec<PathBuf> = Vec::new();
     for p in paths {
+        printable(p)?;
         let meta = std::fs::metadata(p).map_err(|e| {
             ScenarioError::io(p.clone(), "no such scenario file or directory", Some(e))
         })?;
@@ -139,12 +198,28 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, ScenarioError> {
             found.push(p.clone());
         }
         for f in found {
-            if !out.contains(&f) {
+            printable(&f)?;
+            // The same file through another spelling or a link is listed once.
+            if !out.iter().any(|o| same_file(o, &f)) {
                 out.push(f);
             }
         }
     }
     Ok(out)
+}
+
+/// A path reports and recordings can repeat: without control characters.
+fn printable(path: &Path) -> Result<(), ScenarioError> {
+    let s = path.display().to_string();
+    if !s.chars().any(text::forbidden) {
+        return Ok(());
+    }
+    Err(ScenarioError::plain(
+        ErrorKind::InvalidText,
+        &text::shown(&s),
+        "the path contains control characters".to_owned(),
+        "rename the file: reports and recordings repeat its path".to_owned(),
+    ))
 }
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), ScenarioError> {
@@ -166,15 +241,4 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), ScenarioError> {
         }
     }
     Ok(())
-}
-
-/// The JSON Schema (draft-07) of scenario files, pretty-printed with a trailing newline.
-/// The committed copy is `scenarios/scenario.schema.json`.
-pub fn schema_json() -> String {
-    let schema = schemars::generate::SchemaSettings::draft07()
-        .into_generator()
-        .into_root_schema_for::<raw::RawScenario>();
-    let mut s = serde_json::to_string_pretty(&schema).unwrap_or_default();
-    s.push('\n');
-    s
 }

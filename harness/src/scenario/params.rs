@@ -2,7 +2,7 @@
 //! interference, cycle time, bus health and board faults, gathered in [`Checks`].
 
 use super::raw::CheckName;
-use super::vocab::{BoardId, FaultCode, Finger, Joint, Range};
+use super::vocab::{BoardId, FaultCode, Finger, Joint, Range, Signal};
 
 /// Joint limit check parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -209,6 +209,22 @@ impl CheckName {
             CheckName::Faults => "faults",
             CheckName::Step => "step",
         }
+    }
+
+    /// The signals this check's violations can name (`crate::checks` reports joint angles,
+    /// stroke and its rate, and clearances; the bus checks name messages and counters, and a
+    /// failed step its own message).
+    pub fn reported_signals(self) -> impl Iterator<Item = Signal> {
+        Signal::ALL.into_iter().filter(move |s| match self {
+            CheckName::JointLimits => matches!(s, Signal::Theta { .. }),
+            CheckName::Stroke => matches!(s, Signal::StrokeMm | Signal::ServoSpeedMmS),
+            CheckName::Interference => {
+                matches!(s, Signal::FingerClearanceMm | Signal::CarcassClearanceMm)
+            }
+            CheckName::CycleTime | CheckName::BusHealth | CheckName::Faults | CheckName::Step => {
+                false
+            }
+        })
     }
 }
 

@@ -334,13 +334,13 @@ pub struct RawBusHealth {
     /// Set `false` to disable this check.
     pub enabled: Option<bool>,
     /// Error frames allowed (default 0).
-    pub max_error_frames: Option<u32>,
+    pub max_error_frames: Option<Sp<u32>>,
     /// Frames with ids not in the DBC allowed (default 0).
-    pub max_unknown_ids: Option<u32>,
+    pub max_unknown_ids: Option<Sp<u32>>,
     /// Gaps in rolling message counters allowed (default 0).
-    pub max_counter_gaps: Option<u32>,
+    pub max_counter_gaps: Option<Sp<u32>>,
     /// Frames failing their CRC allowed (default 0).
-    pub max_crc_failures: Option<u32>,
+    pub max_crc_failures: Option<Sp<u32>>,
     /// Highest bus load, percent (default 50).
     pub max_load_pct: Option<Sp<f64>>,
 }
@@ -361,8 +361,8 @@ pub struct RawFaults {
 pub struct RawFaultMatch {
     /// The board; any board when absent.
     pub board: Option<Named<BoardId>>,
-    /// The fault code.
-    pub code: Named<FaultCode>,
+    /// The fault code (not `None`).
+    pub code: Sp<Named<FaultCode>>,
 }
 
 /// One step. Write it as a one-key mapping: `- grasp: { stroke_mm: 7.5, within_s: 2 }`.
@@ -720,8 +720,8 @@ pub struct RawInject {
 pub struct RawExpectFault {
     /// The board that must report the fault.
     pub board: Named<BoardId>,
-    /// The fault code it must report.
-    pub code: Named<FaultCode>,
+    /// The fault code it must report (not `None`).
+    pub code: Sp<Named<FaultCode>>,
     /// Deadline, seconds.
     pub within_s: Sp<f64>,
     /// Check overrides for this step.

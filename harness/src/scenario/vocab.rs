@@ -206,28 +206,6 @@ impl Signal {
             Signal::TensionN | Signal::FingerClearanceMm | Signal::CarcassClearanceMm
         )
     }
-
-    /// The physically meaningful range of this signal, for checking thresholds in files.
-    pub(crate) const fn plausible(self) -> Range {
-        match self {
-            Signal::Theta { .. } | Signal::GearAngleDeg => Range {
-                lo: -limits::MAX_JOINT_DEG,
-                hi: limits::MAX_JOINT_DEG,
-            },
-            Signal::StrokeMm => Range {
-                lo: -limits::MAX_STROKE_MM,
-                hi: limits::MAX_STROKE_MM,
-            },
-            Signal::StageDepthMm => Range {
-                lo: -limits::MAX_DEPTH_MM,
-                hi: limits::MAX_DEPTH_MM,
-            },
-            _ => Range {
-                lo: f64::MIN,
-                hi: f64::MAX,
-            },
-        }
-    }
 }
 
 impl fmt::Display for Signal {

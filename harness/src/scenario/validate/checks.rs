@@ -1,15 +1,15 @@
 //! Check overrides: a `checks:` mapping applied over the checks in force, at the top level
-//! (over the defaults) or under a step (over the whole-run checks). One function per check.
+//! (over the defaults) or under a step (over the whole-run checks). One function per check;
+//! every number within its [`bounds`] so that no number can switch a check off.
 
-use serde_saphyr::Location;
-
-use super::values::{bounded, non_negative, positive, range};
-use super::{V, invalid, join};
+use super::values::{count, range, within};
+use super::{ErrorKind, V, invalid, issue, join};
+use crate::scenario::bounds;
 use crate::scenario::params::{
     BusHealth, Checks, CycleTime, FaultMatch, Faults, Interference, JointLimits, StrokeCheck,
 };
 use crate::scenario::raw::{self, Sp};
-use crate::scenario::vocab::{Finger, Joint, Range, limits};
+use crate::scenario::vocab::{FaultCode, Finger, Joint, Range};
 
 /// `base` with the overrides in `raw` (at key path `path`) applied.
 pub(super) fn apply(base: &Checks, raw: &raw::RawChecks, path: &str) -> V<Checks> {
@@ -30,7 +30,7 @@ pub(super) fn apply(base: &Checks, raw: &raw::RawChecks, path: &str) -> V<Checks
         bus_health(&mut c.bus_health, &b.value, &join(path, "bus_health"))?;
     }
     if let Some(f) = &raw.faults {
-        faults(&mut c.faults, &f.value);
+        faults(&mut c.faults, &f.value, &join(path, "faults"))?;
     }
     Ok(c)
 }
@@ -38,8 +38,7 @@ pub(super) fn apply(base: &Checks, raw: &raw::RawChecks, path: &str) -> V<Checks
 fn joint_limits(c: &mut JointLimits, raw: &raw::RawJointLimits, p: &str) -> V<()> {
     c.enabled = raw.enabled.unwrap_or(c.enabled);
     if let Some(t) = &raw.tolerance_deg {
-        c.tolerance_deg =
-            non_negative(t, &join(p, "tolerance_deg"), "a tolerance in degrees, ≥ 0")?;
+        c.tolerance_deg = within(t, &join(p, "tolerance_deg"), &bounds::joint_tolerance())?;
     }
     let fingers = [
         (Finger::Middle, &raw.middle),
@@ -78,63 +77,44 @@ fn finger_limits(
                 "the middle finger is fixed; only the side fingers (left, right) rotate",
             ));
         }
-        *to = range(
-            r,
-            &jp,
-            -limits::MAX_JOINT_DEG,
-            limits::MAX_JOINT_DEG,
-            "joint limits are D-H angles in degrees within ±180",
-        )?;
+        *to = range(r, &jp, &bounds::joint_limit())?;
     }
     Ok(())
 }
 
 fn stroke(c: &mut StrokeCheck, raw: &raw::RawStrokeCheck, p: &str) -> V<()> {
     c.enabled = raw.enabled.unwrap_or(c.enabled);
-    let stroke_bound = |v: &Sp<f64>, key: &str| {
-        bounded(
-            v,
-            &join(p, key),
-            -limits::MAX_STROKE_MM,
-            limits::MAX_STROKE_MM,
-            "the tendon stroke runs from about 0 (rest) to 9.4 mm (full bend, eq. 3)",
-        )
-    };
+    let limit = bounds::stroke_limit();
     if let Some(v) = &raw.min_mm {
-        c.range_mm.lo = stroke_bound(v, "min_mm")?;
+        c.range_mm.lo = within(v, &join(p, "min_mm"), &limit)?;
     }
     if let Some(v) = &raw.max_mm {
-        c.range_mm.hi = stroke_bound(v, "max_mm")?;
+        c.range_mm.hi = within(v, &join(p, "max_mm"), &limit)?;
     }
-    if c.range_mm.lo >= c.range_mm.hi {
-        // Point at the bound given here (`max_mm` if both are).
-        let loc = raw
-            .max_mm
-            .as_ref()
-            .or(raw.min_mm.as_ref())
-            .map_or(Location::UNKNOWN, |v| v.loc);
-        let key = if raw.max_mm.is_some() {
-            "max_mm"
-        } else {
-            "min_mm"
-        };
-        return Err(invalid(
-            loc,
+    // Point at the bound given here (`max_mm` if both are); without either the range in
+    // force stays as valid as it was.
+    let given = (raw.max_mm.as_ref().map(|v| ("max_mm", v)))
+        .or_else(|| raw.min_mm.as_ref().map(|v| ("min_mm", v)));
+    if let Some((key, given)) = given
+        && c.range_mm.lo >= c.range_mm.hi
+    {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            given.loc,
             &join(p, key),
             format!(
                 "min_mm {} is not below max_mm {}",
                 c.range_mm.lo, c.range_mm.hi
             ),
-            "min_mm must be less than max_mm (defaults -0.5 and 9.5)",
+            Some(
+                "min_mm must be less than max_mm (defaults -0.5 and 9.5; a step's override is \
+                 merged with the whole-run values)"
+                    .to_owned(),
+            ),
         ));
     }
     if let Some(v) = &raw.max_rate_mm_s {
-        c.max_rate_mm_s = positive(
-            v,
-            &join(p, "max_rate_mm_s"),
-            limits::MAX_SERVO_SPEED_MM_S * 10.0,
-            "a rate limit in mm/s, > 0",
-        )?;
+        c.max_rate_mm_s = within(v, &join(p, "max_rate_mm_s"), &bounds::stroke_rate())?;
     }
     Ok(())
 }
@@ -142,20 +122,12 @@ fn stroke(c: &mut StrokeCheck, raw: &raw::RawStrokeCheck, p: &str) -> V<()> {
 fn interference(c: &mut Interference, raw: &raw::RawInterference, p: &str) -> V<()> {
     c.enabled = raw.enabled.unwrap_or(c.enabled);
     if let Some(v) = &raw.min_finger_clearance_mm {
-        c.min_finger_clearance_mm = non_negative(
-            v,
-            &join(p, "min_finger_clearance_mm"),
-            "a clearance in mm, ≥ 0",
-        )?;
+        let path = join(p, "min_finger_clearance_mm");
+        c.min_finger_clearance_mm = within(v, &path, &bounds::finger_clearance())?;
     }
     if let Some(v) = &raw.min_carcass_clearance_mm {
-        c.min_carcass_clearance_mm = bounded(
-            v,
-            &join(p, "min_carcass_clearance_mm"),
-            -limits::MAX_TISSUE_OVERLAP_MM,
-            limits::MAX_CLEARANCE_MM,
-            "a clearance in mm; negative allows that much overlap with soft tissue (e.g. the vent cut stretching as the viscera come out), at most 50 mm",
-        )?;
+        let path = join(p, "min_carcass_clearance_mm");
+        c.min_carcass_clearance_mm = within(v, &path, &bounds::carcass_clearance())?;
     }
     Ok(())
 }
@@ -163,42 +135,73 @@ fn interference(c: &mut Interference, raw: &raw::RawInterference, p: &str) -> V<
 fn cycle_time(c: &mut CycleTime, raw: &raw::RawCycleTime, p: &str) -> V<()> {
     c.enabled = raw.enabled.unwrap_or(c.enabled);
     if let Some(v) = &raw.tolerance_pct {
-        c.tolerance_pct = positive(
-            v,
-            &join(p, "tolerance_pct"),
-            1000.0,
-            "a percentage of the DBC cycle time, > 0 (default 50)",
-        )?;
+        c.tolerance_pct = within(v, &join(p, "tolerance_pct"), &bounds::cycle_tolerance())?;
     }
     Ok(())
 }
 
 fn bus_health(c: &mut BusHealth, raw: &raw::RawBusHealth, p: &str) -> V<()> {
     c.enabled = raw.enabled.unwrap_or(c.enabled);
-    c.max_error_frames = raw.max_error_frames.unwrap_or(c.max_error_frames);
-    c.max_unknown_ids = raw.max_unknown_ids.unwrap_or(c.max_unknown_ids);
-    c.max_counter_gaps = raw.max_counter_gaps.unwrap_or(c.max_counter_gaps);
-    c.max_crc_failures = raw.max_crc_failures.unwrap_or(c.max_crc_failures);
+    let b = bounds::bus_count();
+    let counts = [
+        (
+            &raw.max_error_frames,
+            "max_error_frames",
+            &mut c.max_error_frames,
+        ),
+        (
+            &raw.max_unknown_ids,
+            "max_unknown_ids",
+            &mut c.max_unknown_ids,
+        ),
+        (
+            &raw.max_counter_gaps,
+            "max_counter_gaps",
+            &mut c.max_counter_gaps,
+        ),
+        (
+            &raw.max_crc_failures,
+            "max_crc_failures",
+            &mut c.max_crc_failures,
+        ),
+    ];
+    for (v, key, to) in counts {
+        if let Some(v) = v {
+            *to = count(v, &join(p, key), &b)?;
+        }
+    }
     if let Some(v) = &raw.max_load_pct {
-        c.max_load_pct = positive(
-            v,
-            &join(p, "max_load_pct"),
-            100.0,
-            "bus load in percent, in (0, 100]",
-        )?;
+        c.max_load_pct = within(v, &join(p, "max_load_pct"), &bounds::bus_load())?;
     }
     Ok(())
 }
 
-fn faults(c: &mut Faults, raw: &raw::RawFaults) {
+fn faults(c: &mut Faults, raw: &raw::RawFaults, p: &str) -> V<()> {
     c.enabled = raw.enabled.unwrap_or(c.enabled);
     if let Some(allowed) = &raw.allowed {
-        c.allowed = allowed
-            .iter()
-            .map(|m| FaultMatch {
+        c.allowed = Vec::with_capacity(allowed.len());
+        for (i, m) in allowed.iter().enumerate() {
+            let path = join(&format!("{}[{i}]", join(p, "allowed")), "code");
+            let code = fault_code(&m.code, &path)?;
+            c.allowed.push(FaultMatch {
                 board: m.board.map(|b| b.0),
-                code: m.code.0,
-            })
-            .collect();
+                code,
+            });
+        }
     }
+    Ok(())
+}
+
+/// A fault code a board can report: not `None`, which means "no fault".
+pub(super) fn fault_code(v: &Sp<raw::Named<FaultCode>>, path: &str) -> V<FaultCode> {
+    if v.value.0 == FaultCode::None {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            v.loc,
+            path,
+            "`None` is the code of no fault".to_owned(),
+            Some("name the fault expected, e.g. `Watchdog` or `Stall`".to_owned()),
+        ));
+    }
+    Ok(v.value.0)
 }

@@ -1,13 +1,15 @@
 //! The condition of an `expect` or `hold` step, or of a grasp's `until`: exactly one of
 //! `value` (with `tolerance`), `below`, `above` and `between`, each within what the signal can
-//! physically read.
+//! read ([`bounds::signal_range`]), and able to fail: a condition that every reading meets
+//! would pass a step without looking.
 
 use serde_saphyr::Location;
 
-use super::values::{bounded, positive, range};
-use super::{Issue, V, invalid, join};
+use super::values::{range, within};
+use super::{ErrorKind, Issue, V, invalid, issue, join};
+use crate::scenario::bounds::{self, Bound};
 use crate::scenario::raw::{ConditionKeys, Sp};
-use crate::scenario::vocab::{Condition, Signal};
+use crate::scenario::vocab::{Condition, Range, Signal};
 
 const HELP: &str =
     "give exactly one of `value` (with `tolerance`), `below`, `above` or `between: [lo, hi]`";
@@ -19,44 +21,32 @@ pub(super) fn condition(
     path: &str,
     sig: Signal,
 ) -> V<Condition> {
-    let plausible = sig.plausible();
     exactly_one(&keys, loc, path)?;
-    let hint = format!(
-        "{} ranges over [{}, {}]",
-        sig.name(),
-        plausible.lo,
-        plausible.hi
-    );
-    let plausible_value =
-        |v: &Sp<f64>, key: &str| bounded(v, &join(path, key), plausible.lo, plausible.hi, &hint);
-    if let Some(v) = keys.value {
-        let value = plausible_value(v, "value")?;
-        return near(value, v, keys.tolerance, path);
-    }
-    if let Some(t) = keys.tolerance {
+    let span = bounds::signal_range(sig);
+    let (condition, at, key) = if let Some(v) = keys.value {
+        let value = within(v, &join(path, "value"), &span)?;
+        (near(value, v, keys.tolerance, path, sig)?, v.loc, "value")
+    } else if let Some(t) = keys.tolerance {
         return Err(invalid(
             t.loc,
             &join(path, "tolerance"),
             "`tolerance` only goes with `value`".to_owned(),
             HELP,
         ));
-    }
-    if let Some(v) = keys.below {
-        return Ok(Condition::Below(plausible_value(v, "below")?));
-    }
-    if let Some(v) = keys.above {
-        return Ok(Condition::Above(plausible_value(v, "above")?));
-    }
-    match keys.between {
-        Some(r) => Ok(Condition::Between(range(
-            r,
-            &join(path, "between"),
-            plausible.lo,
-            plausible.hi,
-            &hint,
-        )?)),
-        None => Err(no_condition(loc, path)),
-    }
+    } else if let Some(v) = keys.below {
+        let x = within(v, &join(path, "below"), &span)?;
+        (Condition::Below(x), v.loc, "below")
+    } else if let Some(v) = keys.above {
+        let x = within(v, &join(path, "above"), &span)?;
+        (Condition::Above(x), v.loc, "above")
+    } else if let Some(r) = keys.between {
+        let r2 = range(r, &join(path, "between"), &span)?;
+        (Condition::Between(r2), r.loc, "between")
+    } else {
+        return Err(no_condition(loc, path));
+    };
+    can_fail(condition, &span, sig, at, &join(path, key))?;
+    Ok(condition)
 }
 
 /// Exactly one of `value`, `below`, `above` and `between` is given.
@@ -73,11 +63,12 @@ fn exactly_one(keys: &ConditionKeys<'_>, loc: Location, path: &str) -> V<()> {
     match given {
         1 => Ok(()),
         0 => Err(no_condition(loc, path)),
-        _ => Err(invalid(
+        _ => Err(issue(
+            ErrorKind::Contradiction,
             loc,
             path,
             "more than one condition given".to_owned(),
-            HELP,
+            Some(HELP.to_owned()),
         )),
     }
 }
@@ -86,8 +77,15 @@ fn no_condition(loc: Location, path: &str) -> Issue {
     invalid(loc, path, "no condition given".to_owned(), HELP)
 }
 
-/// `value` (already checked, at `v`) ± a tolerance, which must be given and > 0.
-fn near(value: f64, v: &Sp<f64>, tolerance: Option<&Sp<f64>>, path: &str) -> V<Condition> {
+/// `value` (already checked, at `v`) ± a tolerance, which must be given, > 0 and at most
+/// the signal's span.
+fn near(
+    value: f64,
+    v: &Sp<f64>,
+    tolerance: Option<&Sp<f64>>,
+    path: &str,
+    sig: Signal,
+) -> V<Condition> {
     let Some(t) = tolerance else {
         return Err(invalid(
             v.loc,
@@ -96,11 +94,41 @@ fn near(value: f64, v: &Sp<f64>, tolerance: Option<&Sp<f64>>, path: &str) -> V<C
             "e.g. `value: 60, tolerance: 1` for 60 ± 1",
         ));
     };
-    let tolerance = positive(
-        t,
-        &join(path, "tolerance"),
-        f64::MAX,
-        "a tolerance must be greater than 0",
-    )?;
+    let tolerance = within(t, &join(path, "tolerance"), &bounds::tolerance(sig))?;
     Ok(Condition::Near { value, tolerance })
+}
+
+/// A condition that every reading of the signal meets cannot fail: the step would pass
+/// without looking.
+fn can_fail(c: Condition, span: &Bound, sig: Signal, loc: Location, path: &str) -> V<()> {
+    let whole = Range {
+        lo: span.lo,
+        hi: span.hi,
+    };
+    let always = match c {
+        Condition::Near { value, tolerance } => {
+            value - tolerance <= whole.lo && value + tolerance >= whole.hi
+        }
+        Condition::Below(x) => x >= whole.hi,
+        Condition::Above(x) => x <= whole.lo,
+        Condition::Between(r) => r.lo <= whole.lo && r.hi >= whole.hi,
+    };
+    if !always {
+        return Ok(());
+    }
+    Err(issue(
+        ErrorKind::Contradiction,
+        loc,
+        path,
+        format!(
+            "`{c}` holds for every reading of {} ({}): the condition cannot fail",
+            sig.name(),
+            span.interval()
+        ),
+        Some(format!(
+            "narrow the condition inside {}; {}",
+            span.interval(),
+            span.reason
+        )),
+    ))
 }

@@ -4,14 +4,15 @@
 
 use serde_saphyr::Location;
 
-use super::values::{bounded, positive, signal};
-use super::{Issue, V, invalid, join};
+use super::values::{signal, within};
+use super::{ErrorKind, Issue, V, invalid, issue, join};
+use crate::scenario::bounds::{self, Bound};
 use twin::Injection;
 use twin::injection::InjectionKind;
 
 use crate::scenario::raw::{FaultKind, RawInject, Sp};
 use crate::scenario::steps::Fault;
-use crate::scenario::vocab::{Signal, limits};
+use crate::scenario::vocab::Signal;
 
 /// The fault of the `inject` step at key path `p`.
 pub(super) fn inject(s: &RawInject, p: &str) -> V<Fault> {
@@ -58,10 +59,10 @@ pub(super) fn inject(s: &RawInject, p: &str) -> V<Fault> {
 
 /// The fault with its parameters checked; `missing(key)` is the issue of a parameter not given.
 fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
-    // A parameter that must be given, in `(0, max]`.
-    let positive_param = |v: &Option<Sp<f64>>, key: &str, max: f64, hint: &str| {
+    // A parameter that must be given, inside its bound.
+    let param = |v: &Option<Sp<f64>>, key: &str, bound: &Bound| {
         let v = v.as_ref().ok_or_else(|| missing(key))?;
-        positive(v, &join(p, key), max, hint)
+        within(v, &join(p, key), bound)
     };
     let kind = match s.fault.value.0 {
         FaultKind::HeartbeatStop => return Ok(Fault::HeartbeatStop),
@@ -73,20 +74,10 @@ fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
         InjectionKind::GearStall => Injection::GearStall,
         InjectionKind::StageStall => Injection::StageStall,
         InjectionKind::TendonSlack => Injection::TendonSlack {
-            extra_mm: positive_param(
-                &s.extra_mm,
-                "extra_mm",
-                50.0,
-                "extra tendon length in mm, in (0, 50]",
-            )?,
+            extra_mm: param(&s.extra_mm, "extra_mm", &bounds::slack())?,
         },
         InjectionKind::SensorNoise => Injection::SensorNoise {
-            std_deg: positive_param(
-                &s.std_deg,
-                "std_deg",
-                90.0,
-                "a standard deviation in degrees, in (0, 90]",
-            )?,
+            std_deg: param(&s.std_deg, "std_deg", &bounds::noise())?,
         },
         InjectionKind::SensorOffset => sensor_offset(s, p, &missing)?,
         InjectionKind::BoardSilent => Injection::BoardSilent {
@@ -107,15 +98,19 @@ fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<
             "name a joint signal such as `left.theta2_deg`",
         ));
     };
+    let offset_deg = within(o, &join(p, "offset_deg"), &bounds::offset())?;
+    if offset_deg == 0.0 {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            o.loc,
+            &join(p, "offset_deg"),
+            "an offset of 0 injects nothing".to_owned(),
+            Some("give the offset in degrees, e.g. `offset_deg: 5`".to_owned()),
+        ));
+    }
     Ok(Injection::SensorOffset {
         finger,
         joint: joint.number(),
-        offset_deg: bounded(
-            o,
-            &join(p, "offset_deg"),
-            -limits::MAX_JOINT_DEG,
-            limits::MAX_JOINT_DEG,
-            "an offset in degrees within ±180",
-        )?,
+        offset_deg,
     })
 }

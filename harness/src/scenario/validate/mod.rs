@@ -21,8 +21,10 @@ use serde_saphyr::Location;
 
 use super::error::ErrorKind;
 use super::params::Checks;
-use super::raw::{self, Sp};
+use super::raw::{self, CheckName, Sp};
 use super::steps::{DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind};
+use super::text;
+use super::vocab::Signal;
 use values::{duration, signal};
 
 /// A validation failure before it is given its file and source text.
@@ -76,8 +78,8 @@ fn join(path: &str, key: &str) -> String {
 
 /// The validated scenario of `raw`, read from `source`; its `text` is left empty.
 pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
-    let name = text(&raw.name, "name")?;
-    let description = text(&raw.description, "description")?;
+    let name = name(&raw.name)?;
+    let description = description(&raw.description)?;
     let timeout = match &raw.timeout_s {
         Some(t) => duration(t, "timeout_s")?,
         None => DurationNs::from_secs_f64(DEFAULT_TIMEOUT_S),
@@ -86,7 +88,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
     let steps = all_steps(&raw.steps, &checks)?;
     let expected_failure = match &raw.expected_failure {
         None => None,
-        Some(f) => Some(expected_failure(&f.value, &checks)?),
+        Some(f) => Some(expected_failure(&f.value, &checks, &steps)?),
     };
     fits_timeout(&steps, timeout, raw.timeout_s.as_ref())?;
     Ok(Scenario {
@@ -103,20 +105,41 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
     })
 }
 
-/// A text field, trimmed, that must not be empty.
-fn text(v: &Sp<String>, key: &str) -> V<String> {
-    let t = v.value.trim();
-    if t.is_empty() {
-        Err(issue(
-            ErrorKind::InvalidValue,
+/// The scenario's name, which must match [`text::NAME_PATTERN`] as written.
+fn name(v: &Sp<String>) -> V<String> {
+    match text::name_problem(&v.value) {
+        None => Ok(v.value.clone()),
+        Some(problem) => Err(issue(
+            ErrorKind::InvalidText,
             v.loc,
-            key,
-            format!("`{key}` is empty"),
-            Some(format!("write a {key} for reports")),
-        ))
-    } else {
-        Ok(t.to_owned())
+            "name",
+            format!("{problem}: `{}`", text::shown(&v.value)),
+            Some(format!(
+                "a name is 1 to {} lowercase letters, digits, `.`, `_` or `-`, starting and \
+                 ending with a letter or digit (it names the recording's files), e.g. `full-cycle`",
+                text::NAME_MAX_CHARS
+            )),
+        )),
     }
+}
+
+/// The description, trimmed, on one line of text.
+fn description(v: &Sp<String>) -> V<String> {
+    text::description(&v.value)
+        .map(str::to_owned)
+        .map_err(|problem| {
+            issue(
+            ErrorKind::InvalidText,
+            v.loc,
+            "description",
+            problem,
+            Some(
+                "write what the scenario proves as one paragraph of text (a folded `>` block is \
+                 fine); reports repeat it, so it cannot hold control characters or line breaks"
+                    .to_owned(),
+            ),
+        )
+        })
 }
 
 /// Every step, each with the whole-run `checks` and its own overrides; at least one.
@@ -141,31 +164,63 @@ fn all_steps(raw: &Sp<Vec<Sp<raw::RawStep>>>, checks: &Checks) -> V<Vec<Step>> {
         .collect()
 }
 
-/// The expected failure, whose check must be enabled.
-fn expected_failure(raw: &raw::RawExpectedFailure, checks: &Checks) -> V<ExpectedFailure> {
+/// The expected failure: its check must be enabled somewhere (for the whole run, which is in
+/// force after the last step, or in a step) and able to report its signal.
+fn expected_failure(
+    raw: &raw::RawExpectedFailure,
+    checks: &Checks,
+    steps: &[Step],
+) -> V<ExpectedFailure> {
     let check = raw.check.value;
-    if !checks.is_enabled(check) {
+    let name = check.name();
+    if !checks.is_enabled(check) && steps.iter().all(|s| !s.checks.is_enabled(check)) {
         return Err(issue(
-            ErrorKind::InvalidValue,
+            ErrorKind::Contradiction,
             raw.check.loc,
             "expected_failure.check",
             format!(
-                "the expected failure names check `{}`, which is disabled",
-                check.name()
+                "the expected failure names check `{name}`, which is disabled for the whole run \
+                 and in every step"
             ),
             Some(format!(
-                "enable `checks.{}` or expect another check",
-                check.name()
+                "enable `checks.{name}` for the whole run or in the step that should fail, or \
+                 expect another check"
             )),
         ));
     }
     let signal = match &raw.signal {
         None => None,
-        Some(s) => Some(signal(s, "expected_failure.signal")?),
+        Some(s) => Some(reported_signal(check, s)?),
     };
     Ok(ExpectedFailure { check, signal })
 }
 
+/// The signal of an expected failure, which its check must be able to report.
+fn reported_signal(check: CheckName, s: &Sp<raw::SignalName>) -> V<Signal> {
+    let path = "expected_failure.signal";
+    let sig = signal(s, path)?;
+    let reported: Vec<Signal> = check.reported_signals().collect();
+    if reported.contains(&sig) {
+        return Ok(sig);
+    }
+    let help = if reported.is_empty() {
+        format!(
+            "`{}` does not name a signal in its violations (a step fails by its own \
+             message, the bus checks name messages and counters): drop `signal`",
+            check.name()
+        )
+    } else {
+        let names: Vec<String> = reported.iter().map(|r| format!("`{r}`")).collect();
+        format!("`{}` reports {}", check.name(), names.join(", "))
+    };
+    Err(issue(
+        ErrorKind::Contradiction,
+        s.loc,
+        path,
+        format!("check `{}` never reports signal `{sig}`", check.name()),
+        Some(help),
+    ))
+}
 /// The waits and holds alone must fit in the whole-run timeout.
 fn fits_timeout(steps: &[Step], timeout: DurationNs, timeout_s: Option<&Sp<f64>>) -> V<()> {
     let total: DurationNs = steps

@@ -5,12 +5,13 @@ use hil_time::DurationNs;
 use serde_saphyr::Location;
 
 use super::condition::condition;
-use super::values::{bounded, duration, positive, signal, speed};
+use super::values::{duration, signal, speed, within};
 use super::{ErrorKind, V, checks, faults, invalid, issue, join};
+use crate::scenario::bounds;
 use crate::scenario::params::Checks;
 use crate::scenario::raw::{self, ConditionKeys, RawStep, Sp};
 use crate::scenario::steps::{GraspTarget, Step, StepKind};
-use crate::scenario::vocab::{SignalCondition, limits};
+use crate::scenario::vocab::SignalCondition;
 
 /// Where a step's mapping is: its location and its key path (`steps[3].grasp`).
 #[derive(Clone, Copy)]
@@ -42,7 +43,7 @@ pub(super) fn step(raw: &Sp<RawStep>, index: usize, base: &Checks) -> V<Step> {
         RawStep::Enable(s) => enable(s, at),
         RawStep::Insert(s) => insert(s, at),
         RawStep::Rotate(s) => rotate(s, at),
-        RawStep::Grasp(s) => grasp(s, at),
+        RawStep::Grasp(s) => grasp(s, at, &checks),
         RawStep::Release(s) => release(s, at),
         RawStep::Retract(s) => retract(s, at),
         RawStep::Expect(s) => expect(s, at),
@@ -79,10 +80,27 @@ fn name_and_checks(raw: &RawStep) -> (&'static str, &Option<raw::RawChecks>) {
 }
 
 fn enable(s: &raw::RawEnable, at: At<'_>) -> V<StepKind> {
+    let (servo, gear, stage) = (
+        s.servo.unwrap_or(true),
+        s.gear.unwrap_or(true),
+        s.stage.unwrap_or(true),
+    );
+    if !(servo || gear || stage) {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            at.loc,
+            at.path,
+            "this `enable` enables no drive".to_owned(),
+            Some(
+                "leave out the drives to enable (`enable: {}` enables all), or drop the step"
+                    .to_owned(),
+            ),
+        ));
+    }
     Ok(StepKind::Enable {
-        servo: s.servo.unwrap_or(true),
-        gear: s.gear.unwrap_or(true),
-        stage: s.stage.unwrap_or(true),
+        servo,
+        gear,
+        stage,
         within: match &s.within_s {
             Some(w) => duration(w, &at.key("within_s"))?,
             None => DurationNs::from_ms(1000),
@@ -92,58 +110,81 @@ fn enable(s: &raw::RawEnable, at: At<'_>) -> V<StepKind> {
 
 fn insert(s: &raw::RawInsert, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Insert {
-        depth_mm: positive(
-            &s.depth_mm,
-            &at.key("depth_mm"),
-            limits::MAX_DEPTH_MM,
-            "the stage travels up to 250 mm past the vent; the viscera top is at 180 mm",
-        )?,
+        depth_mm: within(&s.depth_mm, &at.key("depth_mm"), &bounds::insert_depth())?,
         speed_mm_s: stage_speed(&s.speed_mm_s, at)?,
         within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
 fn rotate(s: &raw::RawRotate, at: At<'_>) -> V<StepKind> {
+    let path = at.key("speed_deg_s");
     Ok(StepKind::Rotate {
-        theta1_deg: bounded(
+        theta1_deg: within(
             &s.theta1_deg,
             &at.key("theta1_deg"),
-            -limits::MAX_THETA1_DEG,
-            limits::MAX_THETA1_DEG,
-            "theta1 is the side fingers' rotation in degrees; Table 1 allows -90…90, \
-             the grasp uses about ±60",
+            &bounds::rotate_theta1(),
         )?,
-        speed_deg_s: speed(
-            &s.speed_deg_s,
-            &at.key("speed_deg_s"),
-            90.0,
-            limits::MAX_GEAR_SPEED_DEG_S,
-            "degrees/s",
-        )?,
+        speed_deg_s: speed(&s.speed_deg_s, &path, 90.0, &bounds::rotate_speed())?,
         within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })
 }
 
-fn grasp(s: &raw::RawGrasp, at: At<'_>) -> V<StepKind> {
+fn grasp(s: &raw::RawGrasp, at: At<'_>, checks: &Checks) -> V<StepKind> {
+    let target = grasp_target(s, at)?;
+    // A grasp `until` always waits for its condition: `no_wait` would be ignored.
+    if let (GraspTarget::Until(_), Some(n)) = (&target, &s.no_wait)
+        && n.value
+    {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            n.loc,
+            &at.key("no_wait"),
+            "a grasp `until` always waits for its condition; `no_wait` would be ignored".to_owned(),
+            Some(
+                "drop `no_wait` and give `within_s`, or grasp to a `stroke_mm` with \
+                 `no_wait: true`"
+                    .to_owned(),
+            ),
+        ));
+    }
+    let within = motion_deadline(&s.within_s, &s.no_wait, at)?;
+    if let GraspTarget::Until(_) = target {
+        until_reach(checks, s, at)?;
+    }
     Ok(StepKind::Grasp {
-        target: grasp_target(s, at)?,
+        target,
         speed_mm_s: servo_speed(&s.speed_mm_s, 15.0, at)?,
-        within: motion_deadline(&s.within_s, &s.no_wait, at)?,
+        within,
     })
+}
+
+/// A grasp `until` reels towards the stroke bound in force (`checks.stroke.max_mm`): that
+/// target must be one the servo command can carry.
+fn until_reach(checks: &Checks, s: &raw::RawGrasp, at: At<'_>) -> V<()> {
+    let hi = checks.stroke.range_mm.hi;
+    let b = bounds::grasp_stroke();
+    if b.contains(hi) || hi > b.hi {
+        return Ok(());
+    }
+    let loc = s.until.as_ref().map_or(at.loc, |u| u.loc);
+    Err(issue(
+        ErrorKind::Contradiction,
+        loc,
+        &at.key("until"),
+        format!(
+            "a grasp `until` reels towards the stroke bound in force (max_mm {hi}), which is \
+             outside the servo's command range {}",
+            b.interval()
+        ),
+        Some("raise `checks.stroke.max_mm` for this step, or grasp to a `stroke_mm`".to_owned()),
+    ))
 }
 
 /// Exactly one of `stroke_mm` and `until`.
 fn grasp_target(s: &raw::RawGrasp, at: At<'_>) -> V<GraspTarget> {
     match (&s.stroke_mm, &s.until) {
         (Some(st), None) => Ok(GraspTarget::Stroke {
-            stroke_mm: bounded(
-                st,
-                &at.key("stroke_mm"),
-                limits::MIN_STROKE_MM,
-                limits::MAX_STROKE_MM,
-                "the tendon stroke runs from 0 (rest) to about 9.4 mm (full bend, \
-                 eq. 3); the roller cannot reel past 15 mm",
-            )?,
+            stroke_mm: within(st, &at.key("stroke_mm"), &bounds::grasp_stroke())?,
         }),
         (None, Some(u)) => {
             let until = At {
@@ -159,12 +200,16 @@ fn grasp_target(s: &raw::RawGrasp, at: At<'_>) -> V<GraspTarget> {
                     e
                 })
         }
-        _ => Err(invalid(
+        _ => Err(issue(
+            ErrorKind::Contradiction,
             at.loc,
             at.path,
             "a grasp needs exactly one of `stroke_mm` and `until`".to_owned(),
-            "e.g. `grasp: { stroke_mm: 7.5, within_s: 2 }` or \
-             `grasp: { until: { signal: middle.theta3_deg, below: -30 }, within_s: 3 }`",
+            Some(
+                "e.g. `grasp: { stroke_mm: 7.5, within_s: 2 }` or \
+                 `grasp: { until: { signal: middle.theta3_deg, below: -30 }, within_s: 3 }`"
+                    .to_owned(),
+            ),
         )),
     }
 }
@@ -180,13 +225,7 @@ fn retract(s: &raw::RawRetract, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Retract {
         depth_mm: match &s.depth_mm {
             None => 0.0,
-            Some(d) => bounded(
-                d,
-                &at.key("depth_mm"),
-                0.0,
-                limits::MAX_DEPTH_MM,
-                "a depth past the vent in mm, 0 (clear) to 250",
-            )?,
+            Some(d) => within(d, &at.key("depth_mm"), &bounds::retract_depth())?,
         },
         speed_mm_s: stage_speed(&s.speed_mm_s, at)?,
         within: motion_deadline(&s.within_s, &s.no_wait, at)?,
@@ -216,7 +255,7 @@ fn wait(s: &raw::RawWait, at: At<'_>) -> V<StepKind> {
 fn expect_fault(s: &raw::RawExpectFault, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::ExpectFault {
         board: s.board.0,
-        code: s.code.0,
+        code: checks::fault_code(&s.code, &at.key("code"))?,
         within: duration(&s.within_s, &at.key("within_s"))?,
     })
 }
@@ -234,14 +273,12 @@ fn signal_condition(
 
 /// A stage speed (`insert`, `retract`), 120 mm/s when not given.
 fn stage_speed(v: &Option<Sp<f64>>, at: At<'_>) -> V<f64> {
-    let max = limits::MAX_STAGE_SPEED_MM_S;
-    speed(v, &at.key("speed_mm_s"), 120.0, max, "mm/s")
+    speed(v, &at.key("speed_mm_s"), 120.0, &bounds::stage_speed())
 }
 
 /// A tendon speed (`grasp`, `release`), `default` when not given.
 fn servo_speed(v: &Option<Sp<f64>>, default: f64, at: At<'_>) -> V<f64> {
-    let max = limits::MAX_SERVO_SPEED_MM_S;
-    speed(v, &at.key("speed_mm_s"), default, max, "mm/s")
+    speed(v, &at.key("speed_mm_s"), default, &bounds::servo_speed())
 }
 
 /// A motion step's deadline: `within_s`, or `None` with `no_wait: true` — exactly one of them.

@@ -1,0 +1,343 @@
+//! The JSON Schema (draft-07) of scenario files: the shape from the raw types (schemars),
+//! then every rule of the validator that JSON Schema can state, from the same sources:
+//! numeric [`bounds`], the name and description patterns ([`text`]), keys that exclude or
+//! need each other, each fault's parameters, each check's signals, and which conditions a
+//! signal can fail.
+//!
+//! What it cannot state (a relation between two numbers, a cross-reference between the
+//! whole-run checks and the steps, limits of the file itself, uniqueness across files) is
+//! listed with the test that compares the two (`tests/python/test_scenario_schema.py`).
+
+use serde_json::{Map, Value, json};
+
+use super::bounds::{self, Bound};
+use super::raw::{self, CheckName, FaultKind, Vocabulary};
+use super::text;
+use super::vocab::Signal;
+
+/// The JSON Schema (draft-07) of scenario files, pretty-printed with a trailing newline.
+/// The committed copy is `scenarios/scenario.schema.json`.
+pub fn schema_json() -> String {
+    let mut s = serde_json::to_string_pretty(&schema().0).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+/// The schema, and the places a rule was meant for but not found (a test keeps it empty).
+pub(crate) fn schema() -> (Value, Vec<String>) {
+    let root = schemars::generate::SchemaSettings::draft07()
+        .into_generator()
+        .into_root_schema_for::<raw::RawScenario>();
+    let mut root = root.to_value();
+    let mut missing = Vec::new();
+    let mut at = |root: &mut Value, def: &str, prop: &str, f: &dyn Fn(&mut Value)| match property(
+        root, def, prop,
+    ) {
+        Some(p) => f(p),
+        None => missing.push(format!("{def}.{prop}")),
+    };
+    for (def, prop, bound) in numeric_bounds() {
+        at(&mut root, def, prop, &|p| add(p, bound.schema()));
+    }
+    for (def, prop) in [
+        ("RawFingerLimits", "theta1_deg"),
+        ("RawFingerLimits", "theta2_deg"),
+    ]
+    .into_iter()
+    .chain([("RawFingerLimits", "theta3_deg")])
+    {
+        at(&mut root, def, prop, &|p| {
+            if let Some(items) = p.get_mut("items") {
+                add(items, bounds::joint_limit().schema());
+            }
+        });
+    }
+    at(&mut root, "", "name", &|p| {
+        add(p, obj(json!({ "pattern": text::NAME_PATTERN })));
+    });
+    at(&mut root, "", "description", &|p| {
+        let rule = json!({
+            "pattern": text::description_pattern(),
+            "maxLength": text::DESCRIPTION_MAX_CHARS,
+        });
+        add(p, obj(rule));
+    });
+    at(&mut root, "", "seed", &|p| {
+        add(p, obj(json!({ "maximum": u64::MAX })));
+    });
+    at(&mut root, "RawInject", "offset_deg", &|p| {
+        add(p, obj(json!({ "not": { "const": 0 } })));
+    });
+    for def in ["RawExpectFault", "RawFaultMatch"] {
+        at(&mut root, def, "code", &|p| {
+            add(p, obj(json!({ "not": { "const": "None" } })));
+        });
+    }
+    at(&mut root, "RawJointLimits", "middle", &|p| {
+        add(
+            p,
+            obj(json!({ "properties": { "theta1_deg": { "type": "null" } } })),
+        );
+    });
+    rules(&mut root, &mut missing);
+    (root, missing)
+}
+
+/// The rules on whole mappings: exclusive and dependent keys, faults, signals.
+fn rules(root: &mut Value, missing: &mut Vec<String>) {
+    let mut all_of = |def: &str, rules: Vec<Value>| match definition(root, def) {
+        Some(d) => add(d, obj(json!({ "allOf": rules }))),
+        None => missing.push(def.to_owned()),
+    };
+    for def in ["RawInsert", "RawRotate", "RawRelease", "RawRetract"] {
+        all_of(def, vec![deadline()]);
+    }
+    let no_wait =
+        json!({ "required": ["no_wait"], "properties": { "no_wait": { "const": true } } });
+    all_of(
+        "RawGrasp",
+        vec![
+            deadline(),
+            json!({ "oneOf": [given("stroke_mm"), given("until")] }),
+            json!({ "not": { "allOf": [given("until"), no_wait] } }),
+        ],
+    );
+    let none = json!({
+        "required": ["servo", "gear", "stage"],
+        "properties": {
+            "servo": { "const": false }, "gear": { "const": false }, "stage": { "const": false }
+        }
+    });
+    all_of("RawEnable", vec![json!({ "not": none })]);
+    for def in ["RawExpect", "RawHold"] {
+        let one_of = ["value", "below", "above", "between"].map(given);
+        let mut rules = vec![
+            json!({ "oneOf": one_of }),
+            json!({ "if": given("tolerance"), "then": given("value") }),
+            json!({ "if": given("value"), "then": given("tolerance") }),
+        ];
+        rules.extend(signal_rules(true));
+        all_of(def, rules);
+    }
+    let mut until = vec![json!({ "oneOf": [given("below"), given("above")] })];
+    until.extend(signal_rules(false));
+    all_of("RawUntil", until);
+    all_of("RawInject", fault_rules());
+    all_of("RawExpectedFailure", expected_failure_rules());
+}
+
+/// Every number key with its bound, as `(definition, property, bound)`; `""` is the root.
+fn numeric_bounds() -> Vec<(&'static str, &'static str, Bound)> {
+    let d = bounds::duration;
+    let mut v = vec![
+        ("", "timeout_s", d()),
+        ("RawEnable", "within_s", d()),
+        ("RawExpect", "within_s", d()),
+        ("RawHold", "for_s", d()),
+        ("RawWait", "for_s", d()),
+        ("RawExpectFault", "within_s", d()),
+        ("RawInsert", "depth_mm", bounds::insert_depth()),
+        ("RawInsert", "speed_mm_s", bounds::stage_speed()),
+        ("RawRetract", "depth_mm", bounds::retract_depth()),
+        ("RawRetract", "speed_mm_s", bounds::stage_speed()),
+        ("RawRotate", "theta1_deg", bounds::rotate_theta1()),
+        ("RawRotate", "speed_deg_s", bounds::rotate_speed()),
+        ("RawGrasp", "stroke_mm", bounds::grasp_stroke()),
+        ("RawGrasp", "speed_mm_s", bounds::servo_speed()),
+        ("RawRelease", "speed_mm_s", bounds::servo_speed()),
+        ("RawJointLimits", "tolerance_deg", bounds::joint_tolerance()),
+        ("RawStrokeCheck", "min_mm", bounds::stroke_limit()),
+        ("RawStrokeCheck", "max_mm", bounds::stroke_limit()),
+        ("RawStrokeCheck", "max_rate_mm_s", bounds::stroke_rate()),
+        (
+            "RawInterference",
+            "min_finger_clearance_mm",
+            bounds::finger_clearance(),
+        ),
+        (
+            "RawInterference",
+            "min_carcass_clearance_mm",
+            bounds::carcass_clearance(),
+        ),
+        ("RawCycleTime", "tolerance_pct", bounds::cycle_tolerance()),
+        ("RawBusHealth", "max_load_pct", bounds::bus_load()),
+        ("RawInject", "extra_mm", bounds::slack()),
+        ("RawInject", "std_deg", bounds::noise()),
+        ("RawInject", "offset_deg", bounds::offset()),
+    ];
+    for def in [
+        "RawInsert",
+        "RawRotate",
+        "RawGrasp",
+        "RawRelease",
+        "RawRetract",
+    ] {
+        v.push((def, "within_s", d()));
+    }
+    for key in [
+        "max_error_frames",
+        "max_unknown_ids",
+        "max_counter_gaps",
+        "max_crc_failures",
+    ] {
+        v.push(("RawBusHealth", key, bounds::bus_count()));
+    }
+    v
+}
+
+/// `key` is given, and not `null`.
+fn given(key: &str) -> Value {
+    json!({ "required": [key], "properties": { key: { "not": { "type": "null" } } } })
+}
+
+/// A motion's deadline: `within_s` unless `no_wait: true`, and not with it.
+fn deadline() -> Value {
+    json!({
+        "if": { "required": ["no_wait"], "properties": { "no_wait": { "const": true } } },
+        "then": { "not": given("within_s") },
+        "else": given("within_s"),
+    })
+}
+
+/// Per group of signals that read over the same range: where each condition key must lie so
+/// that it is inside the range and can fail (`with_value`: the keys of `expect` and `hold`).
+fn signal_rules(with_value: bool) -> Vec<Value> {
+    let mut groups: Vec<(Bound, Vec<&'static str>)> = Vec::new();
+    for s in Signal::ALL {
+        let b = bounds::signal_range(s);
+        match groups
+            .iter_mut()
+            .find(|(g, _)| (g.lo, g.hi) == (b.lo, b.hi))
+        {
+            Some((_, names)) => names.push(s.name()),
+            None => groups.push((b, vec![s.name()])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(b, names)| {
+            let (lo, hi) = (bounds::number(b.lo), bounds::number(b.hi));
+            let mut props = json!({
+                "below": { "minimum": lo, "exclusiveMaximum": hi },
+                "above": { "exclusiveMinimum": lo, "maximum": hi },
+            });
+            if with_value {
+                let item = obj(json!({ "minimum": lo, "maximum": hi }));
+                props["value"] = Value::Object(item.clone());
+                props["tolerance"] =
+                    json!({ "exclusiveMinimum": 0, "maximum": bounds::number(b.hi - b.lo) });
+                props["between"] = json!({
+                    "items": [item, item],
+                    "not": { "items": [{ "maximum": lo }, { "minimum": hi }] },
+                });
+            }
+            json!({
+                "if": { "required": ["signal"], "properties": { "signal": { "enum": names } } },
+                "then": { "properties": props },
+            })
+        })
+        .collect()
+}
+
+/// Each fault takes its parameters, all of them, and no others.
+fn fault_rules() -> Vec<Value> {
+    const PARAMETERS: [&str; 5] = ["extra_mm", "std_deg", "joint", "offset_deg", "board"];
+    let joints: Vec<&str> = Signal::ALL
+        .iter()
+        .filter(|s| matches!(s, Signal::Theta { .. }))
+        .map(|s| s.name())
+        .collect();
+    FaultKind::names()
+        .iter()
+        .filter_map(|name| FaultKind::from_name(name))
+        .map(|kind| {
+            let wanted = kind.parameters();
+            let mut then: Vec<Value> = wanted.iter().map(|p| given(p)).collect();
+            let mut others = Map::new();
+            for p in PARAMETERS.iter().filter(|p| !wanted.contains(p)) {
+                others.insert((*p).to_owned(), json!({ "type": "null" }));
+            }
+            then.push(json!({ "properties": others }));
+            if wanted.contains(&"joint") {
+                then.push(json!({ "properties": { "joint": { "enum": joints } } }));
+            }
+            json!({
+                "if": { "required": ["fault"], "properties": { "fault": { "const": kind.name() } } },
+                "then": { "allOf": then },
+            })
+        })
+        .collect()
+}
+
+/// The signal of an expected failure is one its check can report.
+fn expected_failure_rules() -> Vec<Value> {
+    [
+        CheckName::JointLimits,
+        CheckName::Stroke,
+        CheckName::Interference,
+        CheckName::CycleTime,
+        CheckName::BusHealth,
+        CheckName::Faults,
+        CheckName::Step,
+    ]
+    .into_iter()
+    .map(|check| {
+        let names: Vec<&str> = check.reported_signals().map(Signal::name).collect();
+        let signal = if names.is_empty() {
+            json!({ "type": "null" })
+        } else {
+            json!({ "anyOf": [{ "type": "null" }, { "enum": names }] })
+        };
+        json!({
+            "if": { "required": ["check"], "properties": { "check": { "const": check.name() } } },
+            "then": { "properties": { "signal": signal } },
+        })
+    })
+    .collect()
+}
+
+fn obj(v: Value) -> Map<String, Value> {
+    match v {
+        Value::Object(m) => m,
+        _ => Map::new(),
+    }
+}
+
+/// The definition `def` (`""`: the root).
+fn definition<'a>(root: &'a mut Value, def: &str) -> Option<&'a mut Value> {
+    if def.is_empty() {
+        Some(root)
+    } else {
+        root.get_mut("definitions")?.get_mut(def)
+    }
+}
+
+/// The schema of property `prop` of definition `def`.
+fn property<'a>(root: &'a mut Value, def: &str, prop: &str) -> Option<&'a mut Value> {
+    definition(root, def)?.get_mut("properties")?.get_mut(prop)
+}
+
+/// Adds `rules` to schema `s`; a `$ref` (whose siblings draft-07 ignores) is wrapped first.
+fn add(s: &mut Value, rules: Map<String, Value>) {
+    let Value::Object(m) = s else { return };
+    if let Some(r) = m.remove("$ref") {
+        m.insert("allOf".to_owned(), json!([{ "$ref": r }]));
+    }
+    for (k, v) in rules {
+        match (m.get_mut(&k), v) {
+            (Some(Value::Array(have)), Value::Array(more)) => have.extend(more),
+            (_, v) => {
+                m.insert(k, v);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_rule_finds_its_place() {
+        let (_, missing) = super::schema();
+        assert!(missing.is_empty(), "not in the schema: {missing:?}");
+    }
+}
