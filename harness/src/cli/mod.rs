@@ -183,7 +183,7 @@ fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
     if bad > 0 {
         return Err(CliError::Scenarios { count: bad });
     }
-    Ok(jobs)
+    Ok(crate::suite::unique(jobs)?)
 }
 
 fn validate(paths: &[PathBuf]) -> Result<u8, CliError> {

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use miette::{Diagnostic, LabeledSpan, NamedSource, SourceCode, SourceSpan};
 use serde_saphyr::Location;
 
-use super::text::shown;
+use super::text::escaped;
 use crate::files::FileError;
 
 /// A location at `line` and `column` (1-based), for errors found outside the parser.
@@ -160,7 +160,7 @@ impl ScenarioError {
 
     /// A file that [`crate::files::read_regular`] did not read.
     pub(crate) fn unread(e: FileError) -> Self {
-        let file = shown(&e.path().display().to_string());
+        let file = escaped(&e.path().display().to_string());
         let (kind, help) = match &e {
             FileError::Io { .. } => (
                 ErrorKind::Io,
@@ -181,7 +181,7 @@ impl ScenarioError {
     pub(crate) fn io(path: PathBuf, message: &str, io: Option<std::io::Error>) -> Self {
         Self(Box::new(Inner {
             kind: ErrorKind::Io,
-            file: shown(&path.display().to_string()),
+            file: escaped(&path.display().to_string()),
             line: 0,
             column: 0,
             key_path: String::new(),

@@ -76,7 +76,7 @@ pub const MAX_ALIASES: usize = 1_000;
 /// [`SCENARIO_MAX_BYTES`]. Errors name the file as `path` is written.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     let bytes = files::read_regular(path, SCENARIO_MAX_BYTES).map_err(ScenarioError::unread)?;
-    let name = text::shown(&path.display().to_string());
+    let name = text::escaped(&path.display().to_string());
     let text = utf8(&name, bytes)?;
     load_str(&name, &text)
 }
@@ -95,7 +95,11 @@ fn utf8(name: &str, bytes: Vec<u8>) -> Result<String, ScenarioError> {
             &String::from_utf8_lossy(bytes),
             error::location(line, column),
             String::new(),
-            format!("byte {at} (0x{:02x}) is not UTF-8", bytes[at]),
+            if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
+                "the file is UTF-16, not UTF-8".to_owned()
+            } else {
+                format!("byte {at} (0x{:02x}) is not UTF-8", bytes[at])
+            },
             Some("save the file as UTF-8 text".to_owned()),
         )
     })
@@ -164,6 +168,7 @@ fn options() -> serde_saphyr::Options {
     options.allow_numeric_underscores = false;
     options.merge_keys = MergeKeyPolicy::Error;
     options.reject_unsupported_tags = true;
+    options.no_schema = true;
     options
 }
 
@@ -216,7 +221,7 @@ fn printable(path: &Path) -> Result<(), ScenarioError> {
     }
     Err(ScenarioError::plain(
         ErrorKind::InvalidText,
-        &text::shown(&s),
+        &text::escaped(&s),
         "the path contains control characters".to_owned(),
         "rename the file: reports and recordings repeat its path".to_owned(),
     ))

@@ -79,11 +79,27 @@ pub fn description(raw: &str) -> Result<&str, String> {
 
 /// A character for a message: `` `x` ``, or its code point when it is not printable.
 fn describe_char(c: char) -> String {
-    if forbidden(c) || c.is_whitespace() {
+    if forbidden(c) {
         format!("the control character U+{:04X}", c as u32)
+    } else if c.is_whitespace() {
+        format!("the space character U+{:04X}", c as u32)
     } else {
         format!("`{c}`")
     }
+}
+
+/// `s` with its forbidden characters escaped (`\n`, `\u{0}`), whole: for paths.
+pub fn escaped(s: &str) -> String {
+    s.chars()
+        .flat_map(|c| {
+            let esc: Vec<char> = if forbidden(c) {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            esc
+        })
+        .collect()
 }
 
 /// `s` as an error message may repeat it: forbidden characters escaped (`\n`, `\u{0}`),

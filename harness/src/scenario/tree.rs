@@ -194,11 +194,15 @@ pub(crate) fn classify(
     loc: Location,
     message: &str,
 ) -> Classified {
-    if let Node::Scalar(_) = root.value {
+    if !matches!(root.value, Node::Map(_)) {
+        let has = match root.value {
+            Node::Seq(_) => "a list",
+            _ => "none",
+        };
         return (
             ErrorKind::MissingKey,
             String::new(),
-            "a scenario is a mapping, and this file has none".to_owned(),
+            format!("a scenario is a mapping, and this file has {has}"),
             Some(
                 "start with `name:`, `description:`, `carcass: cherry-valley-duck` and `steps:`"
                     .to_owned(),
@@ -272,6 +276,19 @@ fn scalar_error(e: &serde_saphyr::Error, path: &[(Seg, bool)], scalar: &str) -> 
             "write `true` or `false`: YAML 1.2 (and so editors) reads `yes`, `no`, `on`, `off`, \
              `y` and `n` as strings"
                 .to_owned(),
+        ),
+        E::QuotingRequired { value, .. } => (
+            ErrorKind::WrongType,
+            format!(
+                "`{}` is a number or a boolean in YAML, not text",
+                shown(value)
+            ),
+            format!("quote it if you mean text: `\"{}\"`", shown(value)),
+        ),
+        E::NullIntoString { .. } => (
+            ErrorKind::WrongType,
+            "an empty value (`null`) where text is needed".to_owned(),
+            "write the text, in quotes if it looks like a number".to_owned(),
         ),
         E::NumericUnderscoresDisabled { .. } => (
             ErrorKind::InvalidNumber,
@@ -412,6 +429,8 @@ fn syntax_hint(message: &str) -> &'static str {
         "YAML indents with spaces, not tabs"
     } else if message.contains("multiple YAML documents") {
         "a scenario file holds one YAML document: remove the `---` and what follows, or split the file"
+    } else if message.contains("unclosed quote") {
+        "the quote opened here is not closed"
     } else if message.contains("BOM") {
         "a byte-order mark may only start the file; delete the invisible U+FEFF here"
     } else {
@@ -493,6 +512,14 @@ fn wrong_type(path: &[(Seg, bool)], message: &str) -> Classified {
         "a step must be a one-key mapping".to_owned()
     } else if message.starts_with("invalid floating point") {
         "expected a number".to_owned()
+    } else if message.contains("expected mapping start") {
+        "expected a mapping `{ … }`".to_owned()
+    } else if message.contains("expected string scalar") {
+        "expected a single value, not a list or a mapping".to_owned()
+    } else if message.starts_with("invalid length") {
+        "expected `[lo, hi]`, a list of two numbers".to_owned()
+    } else if message.contains("expected sequence start") {
+        "expected a list `[ … ]`".to_owned()
     } else {
         message.to_owned()
     };

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use super::error::{ErrorKind, ScenarioError};
 use super::steps::Scenario;
-use super::text::shown;
+use super::text::{escaped, shown};
 
 /// A file's identity: its device and inode (symbolic links followed), if it can be looked at.
 fn identity(path: &Path) -> Option<(u64, u64)> {
@@ -64,10 +64,10 @@ pub fn check_unique<'a>(
 }
 
 fn duplicate(first: &Path, second: &Path, name: &str, key: &str) -> ScenarioError {
-    let first = shown(&first.display().to_string());
+    let first = escaped(&first.display().to_string());
     ScenarioError::plain(
         ErrorKind::DuplicateName,
-        &shown(&second.display().to_string()),
+        &escaped(&second.display().to_string()),
         format!(
             "scenario name `{}` is also the name of {first}: both would record to `{key}.mcap`",
             shown(name)

@@ -1,0 +1,7 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  stroke: { enabled: Yes }
+steps:
+  - wait: { for_s: 0.1 }

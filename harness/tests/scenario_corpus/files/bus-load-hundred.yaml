@@ -1,0 +1,7 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  bus_health: { max_load_pct: 100 }
+steps:
+  - wait: { for_s: 0.1 }

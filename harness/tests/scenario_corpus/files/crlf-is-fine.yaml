@@ -1,0 +1,5 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - wait: { for_s: 1 }

@@ -1,0 +1,8 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  stroke: { max_mm: 8 }
+  stroke: { max_mm: 9 }
+steps:
+  - wait: { for_s: 0.1 }

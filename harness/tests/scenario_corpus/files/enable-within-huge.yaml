@@ -1,0 +1,6 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - enable: {}
+  - expect_fault: { board: servo, code: Watchdog, within_s: 1e12 }

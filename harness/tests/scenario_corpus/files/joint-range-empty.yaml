@@ -1,0 +1,8 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  joint_limits:
+    left: { theta1_deg: [10, 10] }
+steps:
+  - wait: { for_s: 0.1 }

@@ -1,0 +1,7 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  joint_limits: { tolerance_deg: 1e308 }
+steps:
+  - wait: { for_s: 0.1 }

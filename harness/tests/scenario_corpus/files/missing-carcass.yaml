@@ -1,0 +1,4 @@
+name: corpus-case
+description: No carcass.
+steps:
+  - wait: { for_s: 1 }

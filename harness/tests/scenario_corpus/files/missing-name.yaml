@@ -1,0 +1,4 @@
+description: No name.
+carcass: cherry-valley-duck
+steps:
+  - wait: { for_s: 1 }

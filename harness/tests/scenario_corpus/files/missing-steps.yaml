@@ -1,0 +1,3 @@
+name: corpus-case
+description: No steps.
+carcass: cherry-valley-duck

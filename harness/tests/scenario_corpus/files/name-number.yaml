@@ -1,0 +1,5 @@
+name: 123
+description: A name YAML reads as a number.
+carcass: cherry-valley-duck
+steps:
+  - wait: { for_s: 1 }

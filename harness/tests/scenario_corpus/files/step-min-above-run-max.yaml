@@ -1,0 +1,8 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - enable: {}
+  - wait:
+      for_s: 1
+      checks: { stroke: { min_mm: 9.6 } }

@@ -1,0 +1,7 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  stroke: { max_rate_mm_s: 1e9 }
+steps:
+  - wait: { for_s: 0.1 }

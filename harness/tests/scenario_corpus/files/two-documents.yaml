@@ -1,0 +1,7 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - wait: { for_s: 1 }
+---
+name: second

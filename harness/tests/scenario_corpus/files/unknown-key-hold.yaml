@@ -1,0 +1,6 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - enable: {}
+  - hold: { for_s: 1, signal: stroke_mm, below: 3, within_s: 1 }

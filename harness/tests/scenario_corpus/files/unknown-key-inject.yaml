@@ -1,0 +1,6 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - enable: {}
+  - inject: { fault: tendon_break, at_s: 1 }

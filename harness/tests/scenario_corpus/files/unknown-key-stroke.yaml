@@ -1,0 +1,7 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+checks:
+  stroke: { max: 8 }
+steps:
+  - wait: { for_s: 0.1 }
