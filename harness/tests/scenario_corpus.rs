@@ -5,8 +5,10 @@
 
 use std::path::{Path, PathBuf};
 
-use harness::scenario::{self, ScenarioError};
-use miette::{GraphicalReportHandler, GraphicalTheme};
+mod common;
+
+use common::render;
+use harness::scenario;
 use serde_json::Value;
 
 fn dir() -> PathBuf {
@@ -30,15 +32,6 @@ fn words(v: &Value) -> Vec<String> {
                 .collect()
         })
         .unwrap_or_default()
-}
-
-fn render(e: &ScenarioError) -> String {
-    let mut out = String::new();
-    GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
-        .with_width(120)
-        .render_report(&mut out, e)
-        .expect("rendering to a String cannot fail");
-    out
 }
 
 /// What is wrong with the outcome of one case, if anything.

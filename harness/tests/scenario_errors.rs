@@ -3,22 +3,15 @@
 
 use std::path::{Path, PathBuf};
 
-use harness::scenario::{self, ErrorKind, ScenarioError};
-use miette::{GraphicalReportHandler, GraphicalTheme};
+mod common;
+
+use common::render;
+use harness::scenario::{self, ErrorKind};
 
 fn bad(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/bad_scenarios")
         .join(name)
-}
-
-fn render(e: &ScenarioError) -> String {
-    let mut out = String::new();
-    GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
-        .with_width(120)
-        .render_report(&mut out, e)
-        .expect("rendering to a String cannot fail");
-    out
 }
 
 struct Case {

@@ -51,4 +51,43 @@ proptest! {
     fn random_text_never_panics(text in "\\PC{0,200}") {
         check(&text);
     }
+
+    /// Tokens of the classes the validator tells apart (numbers YAML reads but the harness
+    /// refuses, YAML 1.1 forms, aliases, tags, control characters) put anywhere in a good file.
+    #[test]
+    fn adversarial_tokens_never_panic(
+        edits in proptest::collection::vec((0usize..GOOD.len(), 0usize..TOKENS.len()), 1..6),
+    ) {
+        let mut text = GOOD.to_owned();
+        for (at, t) in edits {
+            let at = (0..=at.min(text.len())).rev().find(|i| text.is_char_boundary(*i)).unwrap_or(0);
+            text.insert_str(at, TOKENS[t]);
+        }
+        check(&text);
+    }
 }
+
+const TOKENS: &[&str] = &[
+    ".nan",
+    "-.inf",
+    "1e400",
+    "18446744073709551616",
+    "-1",
+    "yes",
+    "off",
+    "1_0",
+    "<<: ",
+    "&a ",
+    "*a",
+    "!tag ",
+    "!!str ",
+    "\t",
+    "\u{feff}",
+    "\0",
+    "\n---\n",
+    "[[[[",
+    "{",
+    "\"",
+    "\u{202e}",
+    "~",
+];

@@ -427,80 +427,34 @@ pub fn offset() -> Bound {
 /// The range a signal can read, from the status frame that carries it (or, for what only the
 /// twin computes, from its model): thresholds on it must lie inside.
 pub fn signal_range(signal: Signal) -> Bound {
-    let frame = |lo: f32, hi: f32, unit: &'static str, frame: &str| {
-        let (lo, hi) = (dbc(lo), dbc(hi));
-        Bound::closed(
-            lo,
-            hi,
-            unit,
-            format!("{frame} carries it in [{lo}, {hi}] {unit}"),
-        )
-    };
-    match signal {
-        Signal::Theta { .. } => frame(
-            JointAnglesLeft::THETA1_DEG_MIN,
-            JointAnglesLeft::THETA1_DEG_MAX,
-            "deg",
-            "JointAngles*",
-        ),
-        Signal::GearAngleDeg => frame(
-            GearStatus::ANGLE_DEG_MIN,
-            GearStatus::ANGLE_DEG_MAX,
-            "deg",
-            "GearStatus",
-        ),
-        Signal::GearSpeedDegS => frame(
-            GearStatus::SPEED_DEG_S_MIN,
-            GearStatus::SPEED_DEG_S_MAX,
+    use {GearStatus as G, JointAnglesLeft as J, ServoStatus as S, StageStatus as T};
+    let (lo, hi, unit, frame) = match signal {
+        Signal::Theta { .. } => (J::THETA1_DEG_MIN, J::THETA1_DEG_MAX, "deg", "JointAngles*"),
+        Signal::GearAngleDeg => (G::ANGLE_DEG_MIN, G::ANGLE_DEG_MAX, "deg", "GearStatus"),
+        Signal::GearSpeedDegS => (
+            G::SPEED_DEG_S_MIN,
+            G::SPEED_DEG_S_MAX,
             "deg/s",
             "GearStatus",
         ),
-        Signal::GearCurrentA => frame(
-            GearStatus::CURRENT_A_MIN,
-            GearStatus::CURRENT_A_MAX,
-            "A",
-            "GearStatus",
-        ),
-        Signal::StrokeMm => frame(
-            ServoStatus::STROKE_MM_MIN,
-            ServoStatus::STROKE_MM_MAX,
-            "mm",
-            "ServoStatus",
-        ),
-        Signal::ServoSpeedMmS => frame(
-            ServoStatus::SPEED_MM_S_MIN,
-            ServoStatus::SPEED_MM_S_MAX,
-            "mm/s",
-            "ServoStatus",
-        ),
-        Signal::ServoCurrentA => frame(
-            ServoStatus::CURRENT_A_MIN,
-            ServoStatus::CURRENT_A_MAX,
-            "A",
-            "ServoStatus",
-        ),
-        Signal::StageDepthMm => frame(
-            StageStatus::DEPTH_MM_MIN,
-            StageStatus::DEPTH_MM_MAX,
-            "mm",
-            "StageStatus",
-        ),
-        Signal::StageSpeedMmS => frame(
-            StageStatus::SPEED_MM_S_MIN,
-            StageStatus::SPEED_MM_S_MAX,
-            "mm/s",
-            "StageStatus",
-        ),
-        Signal::StageCurrentA => frame(
-            StageStatus::CURRENT_A_MIN,
-            StageStatus::CURRENT_A_MAX,
-            "A",
-            "StageStatus",
-        ),
+        Signal::GearCurrentA => (G::CURRENT_A_MIN, G::CURRENT_A_MAX, "A", "GearStatus"),
+        Signal::StrokeMm => (S::STROKE_MM_MIN, S::STROKE_MM_MAX, "mm", "ServoStatus"),
+        Signal::ServoSpeedMmS => (S::SPEED_MM_S_MIN, S::SPEED_MM_S_MAX, "mm/s", "ServoStatus"),
+        Signal::ServoCurrentA => (S::CURRENT_A_MIN, S::CURRENT_A_MAX, "A", "ServoStatus"),
+        Signal::StageDepthMm => (T::DEPTH_MM_MIN, T::DEPTH_MM_MAX, "mm", "StageStatus"),
+        Signal::StageSpeedMmS => (T::SPEED_MM_S_MIN, T::SPEED_MM_S_MAX, "mm/s", "StageStatus"),
+        Signal::StageCurrentA => (T::CURRENT_A_MIN, T::CURRENT_A_MAX, "A", "StageStatus"),
         Signal::TensionN | Signal::FingerClearanceMm | Signal::CarcassClearanceMm => {
-            twin_range(signal)
+            return twin_range(signal);
         }
-    }
+    };
+    let (lo, hi) = (dbc(lo), dbc(hi));
+    Bound::closed(
+        lo,
+        hi,
+        unit,
+        format!("{frame} carries it in [{lo}, {hi}] {unit}"),
+    )
 }
 
 /// The ranges of what only the twin computes.
