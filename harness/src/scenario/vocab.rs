@@ -13,15 +13,13 @@ pub use can_protocol::vocab::FaultCode;
 pub use twin::Finger;
 pub use twin::boards::BoardId;
 
-/// Physical envelope of the machine, used to reject impossible commands with a hint.
+/// Physical envelope of the machine; `super::bounds` cuts the DBC's command ranges to it.
 pub mod limits {
     /// Tendon stroke from rest to full bend by eq. 3 of the paper, mm.
     pub const FULL_BEND_STROKE_MM: f64 = 9.4;
     /// Largest tendon stroke a command may ask for, mm (full bend plus margin for
     /// over-stroke tests; beyond this the roller cannot reel).
     pub const MAX_STROKE_MM: f64 = 15.0;
-    /// Smallest stroke a command may ask for, mm (eq. 3 lengthens slightly near rest).
-    pub const MIN_STROKE_MM: f64 = -1.0;
     /// Stage travel, mm.
     pub const MAX_DEPTH_MM: f64 = 250.0;
     /// Fastest stage speed, mm/s.
@@ -32,8 +30,6 @@ pub mod limits {
     pub const MAX_GEAR_SPEED_DEG_S: f64 = 720.0;
     /// Largest theta1 the gears can be commanded to, degrees.
     pub const MAX_THETA1_DEG: f64 = 180.0;
-    /// Largest magnitude of any joint angle or joint-limit bound, degrees.
-    pub const MAX_JOINT_DEG: f64 = 180.0;
     /// Largest overlap with soft tissue a scenario may allow, mm (the cavity is 73 mm wide).
     pub const MAX_TISSUE_OVERLAP_MM: f64 = 50.0;
     /// Largest clearance a scenario may demand, mm.
