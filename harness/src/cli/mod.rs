@@ -184,7 +184,7 @@ fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
                 .join(", ")
         )));
     }
-    Ok(jobs)
+    Ok(crate::suite::unique(jobs)?)
 }
 
 fn validate(paths: &[PathBuf]) -> Result<u8, CliError> {
