@@ -327,3 +327,40 @@ fn trace_comparison_accepts_a_rerun_and_rejects_another_scenario() {
         let _ = std::fs::remove_dir_all(dir(n));
     }
 }
+
+/// Every servo command the harness sent: (target stroke, speed limit).
+#[derive(Default)]
+struct SentServo(Vec<(f64, f64)>);
+
+impl harness::runner::Sink for SentServo {
+    fn frame(&mut self, f: &transport::TimedFrame) {
+        if f.dir == transport::Direction::Tx
+            && let Ok(d) = can_protocol::decode(&f.frame)
+            && let (Some(t), Some(v)) = (
+                d.message.signal("TargetStroke_mm"),
+                d.message.signal("SpeedLimit_mm_s"),
+            )
+        {
+            self.0.push((t, v));
+        }
+    }
+}
+
+#[test]
+fn the_targets_on_the_bus_are_the_scenarios_not_truncated_or_clamped() {
+    // grasp.yaml reels to 2.1 mm at 35 mm/s, then to 7.5 mm at 15 mm/s: those numbers go
+    // out as written (the DBC's step is 0.001 mm and 0.01 mm/s; a truncating encoder would
+    // send 7.499).
+    let job = job("grasp");
+    let twin = twin::Twin::new(twin::Config::default(), 1);
+    let mut bus = transport::inprocess::InProcessBus::new(twin, hil_time::DurationNs::from_ms(1));
+    let mut sent = SentServo::default();
+    harness::runner::run_twin(&job.scenario, 1, &mut bus, &mut sent).unwrap();
+    for (stroke, speed) in [(2.1, 35.0), (7.5, 15.0)] {
+        assert!(
+            sent.0.iter().any(|&(t, v)| t == stroke && v == speed),
+            "no ServoCommand for {stroke} mm at {speed} mm/s; the first: {:?}",
+            &sent.0[..sent.0.len().min(20)]
+        );
+    }
+}

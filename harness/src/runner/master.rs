@@ -4,10 +4,10 @@
 
 use can_protocol::catalog;
 use can_protocol::e2e::Sequencer;
-use can_protocol::messages::{GearCommand, Messages, ServoCommand, StageCommand};
+use can_protocol::messages::Messages;
 use can_protocol::vocab::{
-    DriveControlValues, DriveRequest, EStopActive, EStopSource, EStopValues, MasterHeartbeatValues,
-    MasterState,
+    DriveControlValues, DriveRequest, EStopActive, EStopSource, EStopValues, GearCommandValues,
+    MasterHeartbeatValues, MasterState, ServoCommandValues, StageCommandValues,
 };
 use can_protocol::{CanFrame, encode};
 use hil_time::{DurationNs, TimeNs};
@@ -53,6 +53,7 @@ pub(crate) struct Master {
     pub servo: Setpoint,
     pub gear: Setpoint,
     pub stage: Setpoint,
+    refused: Option<String>,
 }
 
 impl Master {
@@ -66,6 +67,7 @@ impl Master {
             servo: Setpoint::default(),
             gear: Setpoint::default(),
             stage: Setpoint::default(),
+            refused: None,
         }
     }
 
@@ -103,40 +105,44 @@ impl Master {
         }
     }
 
-    /// The three position commands from the setpoints. Setpoints are clamped into the
-    /// DBC ranges: the harness never puts a command on the bus that a board must reject.
+    /// The three position commands from the setpoints, exactly as set (rounded to the
+    /// signal's step as the DBC scales it, never clamped): validation keeps every scenario
+    /// target inside the DBC's command ranges, so a setpoint outside one is a harness bug —
+    /// it is not sent, and [`Master::refused`] says why (the run then aborts with the stop).
     fn commands(&mut self, out: &mut Vec<CanFrame>) {
         let (s, g, d) = (self.servo, self.gear, self.stage);
-        use {GearCommand as G, ServoCommand as S, StageCommand as D};
-        let servo = S::new(
-            fit(s.target, S::TARGET_STROKE_MM_MIN, S::TARGET_STROKE_MM_MAX),
-            fit(s.speed, S::SPEED_LIMIT_MM_S_MIN, S::SPEED_LIMIT_MM_S_MAX),
-            SERVO_CURRENT_A as f32,
-            0,
-            0,
-        );
-        let gear = G::new(
-            fit(g.target, G::TARGET_ANGLE_DEG_MIN, G::TARGET_ANGLE_DEG_MAX),
-            fit(g.speed, G::SPEED_LIMIT_DEG_S_MIN, G::SPEED_LIMIT_DEG_S_MAX),
-            GEAR_CURRENT_A as f32,
-            0,
-            0,
-        );
-        let stage = D::new(
-            fit(d.target, D::TARGET_DEPTH_MM_MIN, D::TARGET_DEPTH_MM_MAX),
-            fit(d.speed, D::SPEED_LIMIT_MM_S_MIN, D::SPEED_LIMIT_MM_S_MAX),
-            0,
-            0,
-        );
-        if let Ok(m) = servo {
-            out.extend(self.frame(Messages::ServoCommand(m)));
+        let commands = [
+            ServoCommandValues {
+                target_stroke_mm: s.target,
+                speed_limit_mm_s: s.speed,
+                current_limit_a: SERVO_CURRENT_A,
+            }
+            .build(),
+            GearCommandValues {
+                target_angle_deg: g.target,
+                speed_limit_deg_s: g.speed,
+                current_limit_a: GEAR_CURRENT_A,
+            }
+            .build(),
+            StageCommandValues {
+                target_depth_mm: d.target,
+                speed_limit_mm_s: d.speed,
+            }
+            .build(),
+        ];
+        for command in commands {
+            match command {
+                Ok(m) => out.extend(self.frame(m)),
+                Err(e) => {
+                    self.refused.get_or_insert_with(|| e.to_string());
+                }
+            }
         }
-        if let Ok(m) = gear {
-            out.extend(self.frame(Messages::GearCommand(m)));
-        }
-        if let Ok(m) = stage {
-            out.extend(self.frame(Messages::StageCommand(m)));
-        }
+    }
+
+    /// Why a command was not sent (a setpoint outside its DBC range), once it happened.
+    pub fn refused(&self) -> Option<&str> {
+        self.refused.as_deref()
     }
 
     /// A `DriveControl` request to the addressed drives.
@@ -171,9 +177,4 @@ impl Master {
         let m = EStopValues { active, source }.build().ok()?;
         self.frame(m)
     }
-}
-
-/// `v` clamped into a signal's DBC range `[min, max]`.
-fn fit(v: f64, min: f32, max: f32) -> f32 {
-    v.clamp(f64::from(min), f64::from(max)) as f32
 }

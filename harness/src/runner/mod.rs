@@ -368,6 +368,11 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         if seen.fatal {
             self.abort("a safety check failed".into(), EStopSource::CheckFailed);
         }
+        if let Some(why) = self.master.refused() {
+            self.failed = true;
+            let why = format!("a command was not sent: {why}");
+            self.abort(why, EStopSource::HarnessAbort);
+        }
     }
 
     /// After an abort the E-stop keeps going and the recording shows the boards stopping;
