@@ -1,7 +1,8 @@
 //! `twin model …` in-process and as a binary.
 
 use clap::Parser;
-use std::io::Cursor;
+use std::io::{BufRead, BufReader, Cursor, Write};
+use std::process::{Command, Stdio};
 use twin::cli::{Cli, CliError, run};
 
 fn call(args: &[&str], stdin: &str) -> Result<Vec<serde_json::Value>, CliError> {
@@ -175,4 +176,65 @@ fn the_binary_exits_2_on_a_bad_row() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 2"));
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1);
+}
+
+#[test]
+fn nan_infinite_and_absurd_values_are_refused_in_flags_and_rows() {
+    for bad in ["nan", "inf", "-inf", "1e300", "361"] {
+        let cli = Cli::try_parse_from([
+            "twin",
+            "model",
+            "fk",
+            "--theta1-deg",
+            bad,
+            "--theta2-deg",
+            "90",
+            "--theta3-deg",
+            "0",
+        ]);
+        assert!(cli.is_err(), "--theta1-deg {bad} was accepted");
+        let rows = call(&["model", "fk"], &format!("0,90,{bad}\n"));
+        match rows {
+            Err(CliError::Input { line: 1, message }) => {
+                assert!(message.contains("theta3_deg"), "{message}")
+            }
+            other => panic!("row with {bad}: {other:?}"),
+        }
+    }
+    let far = call(&["model", "ik"], "0,0,5000\n");
+    assert!(
+        matches!(far, Err(CliError::Input { line: 1, .. })),
+        "{far:?}"
+    );
+    for bad in ["nan", "0", "-1", "inf"] {
+        let serve = Cli::try_parse_from(["twin", "serve", "--bus", "vcan0", "--for-s", bad]);
+        assert!(serve.is_err(), "--for-s {bad} was accepted");
+    }
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    // Far more rows than a pipe buffers: the writer meets the closed pipe.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args(["model", "fk"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || {
+        let rows = "0,90,0\n".repeat(50_000);
+        let _ = stdin.write_all(rows.as_bytes());
+    });
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.contains("theta_deg"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    let _ = feeder.join();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
 }

@@ -100,8 +100,13 @@ pub fn main() -> ExitCode {
     let result = run(cli, &mut input, &mut out).and_then(|()| out.flush().map_err(CliError::from));
     match result {
         Ok(()) => ExitCode::from(EXIT_OK),
+        // The reader went away (`twin model … | head -1`): nothing left to do, quietly.
+        Err(CliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            ExitCode::from(EXIT_OK)
+        }
         Err(e) => {
-            eprintln!("error: {e}");
+            // A closed stderr too: the exit code still says what happened.
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             ExitCode::from(e.exit_code())
         }
     }

@@ -31,45 +31,76 @@ pub enum ModelCommand {
     /// Stdin CSV columns: theta1_deg,theta2_deg,theta3_deg.
     Fk {
         /// θ1, deg (D-H).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = degrees)]
         theta1_deg: Option<f64>,
         /// θ2, deg (D-H).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = degrees)]
         theta2_deg: Option<f64>,
         /// θ3, deg (D-H).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = degrees)]
         theta3_deg: Option<f64>,
     },
     /// Inverse kinematics of the tip (finger frame 0): every solution.
     /// Stdin CSV columns: x_mm,y_mm,z_mm.
     Ik {
         /// Tip x, mm.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = millimetres)]
         x_mm: Option<f64>,
         /// Tip y, mm.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = millimetres)]
         y_mm: Option<f64>,
         /// Tip z, mm.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = millimetres)]
         z_mm: Option<f64>,
     },
     /// Eq. 3 for inclination angles (β outward; θ2, θ3 inward; missing = 0), plus the
     /// twin's stroke of the matching D-H pose. Stdin CSV columns: beta_deg,theta2_deg,theta3_deg.
     Stroke {
         /// Outward rest tilt β, deg.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = degrees)]
         beta_deg: Option<f64>,
         /// Inward tilt θ2 of the middle knuckle, deg.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = degrees)]
         theta2_deg: Option<f64>,
         /// Inward tilt θ3 of the distal knuckle, deg.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, value_parser = degrees)]
         theta3_deg: Option<f64>,
     },
     /// Grasp envelope V1 against the viscera volume V0 at the characteristic poses.
     Envelope,
     /// The Table 2 chamfer study, one line per group.
     Chamfers,
+}
+
+/// Largest angle and length a case may name: a turn either way, and a metre (the finger
+/// is 150 mm long); anything beyond is a typo, not a pose.
+const MAX_DEG: f64 = 360.0;
+const MAX_MM: f64 = 1000.0;
+
+fn degrees(s: &str) -> Result<f64, String> {
+    plausible(s, MAX_DEG, "deg")
+}
+
+fn millimetres(s: &str) -> Result<f64, String> {
+    plausible(s, MAX_MM, "mm")
+}
+
+/// A finite number within ±`max`; NaN, infinities and absurd values are refused.
+fn plausible(s: &str, max: f64, unit: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v.abs() <= max => Ok(v),
+        Ok(v) if v.is_finite() => Err(format!("{v:.3e} {unit} is outside ±{max} {unit}")),
+        _ => Err(format!("`{s}` is not a finite number")),
+    }
+}
+
+/// The bound of a CSV column by its unit suffix.
+fn column_bound(name: &str) -> (f64, &'static str) {
+    if name.ends_with("_mm") {
+        (MAX_MM, "mm")
+    } else {
+        (MAX_DEG, "deg")
+    }
 }
 
 fn load_config(path: &Option<PathBuf>) -> Result<TwinConfig, CliError> {
@@ -132,19 +163,11 @@ fn cases<const N: usize>(
         }
         let mut row = [0.0; N];
         for (k, f) in fields.iter().enumerate() {
-            row[k] = match f.parse::<f64>() {
-                Ok(v) if v.is_finite() => v,
-                _ => {
-                    return Err(CliError::Input {
-                        line: lineno,
-                        message: format!(
-                            "field {} ({}): `{f}` is not a finite number",
-                            k + 1,
-                            names[k]
-                        ),
-                    });
-                }
-            };
+            let (max, unit) = column_bound(names[k]);
+            row[k] = plausible(f, max, unit).map_err(|why| CliError::Input {
+                line: lineno,
+                message: format!("field {} ({}): {why}", k + 1, names[k]),
+            })?;
         }
         each(row)?;
     }

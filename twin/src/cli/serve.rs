@@ -22,6 +22,22 @@ use crate::injection::{control_line, read_control};
 use crate::{Injection, Twin};
 use hil_time::DurationNs;
 
+/// `eprintln!` that survives a closed stderr (the serve loop must not die for it).
+macro_rules! warn {
+    ($($arg:tt)*) => {{
+        let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("{}\n", format_args!($($arg)*)));
+    }};
+}
+
+/// Seconds in (0, 604 800]: NaN, infinities, zero and negatives are refused.
+fn run_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 604_800.0 => Ok(v),
+        Ok(v) if v.is_finite() => Err(format!("{v:.3e} s is outside (0, 604800] s")),
+        _ => Err(format!("`{s}` is not a finite number of seconds")),
+    }
+}
+
 /// The firmware's loop period.
 const TICK: Duration = Duration::from_millis(1);
 
@@ -37,8 +53,9 @@ pub struct ServeArgs {
     /// Twin configuration (YAML: `model`, `boards`, `faults`); defaults otherwise.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
-    #[arg(long, value_name = "S")]
+    /// Stop after this many seconds, more than 0 and at most a week (default: until
+    /// SIGINT/SIGTERM).
+    #[arg(long, value_name = "S", value_parser = run_seconds)]
     pub for_s: Option<f64>,
     /// Read fault injections from stdin, one JSON per line (`"tendon_break"`,
     /// `{"tendon_slack":{"extra_mm":1.5}}`), each applied in the tick it arrives in.
@@ -118,7 +135,7 @@ pub fn serve(
         for injection in control.into_iter().flat_map(Receiver::try_iter) {
             twin.inject(&injection);
             stats.injections += 1;
-            eprintln!(
+            warn!(
                 "twin serve: injected {} at {:.3} s",
                 control_line(&injection),
                 twin.now().0 as f64 * 1e-9
@@ -154,7 +171,7 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     // The loop that sends stays on one CPU, so that vcan keeps its frames in order
     // (can_socket::PinnedThread); the control reader above is free to run elsewhere.
     let _pinned = can_socket::PinnedThread::here()
-        .map_err(|e| eprintln!("twin serve: warning: {e}; frames on vcan may arrive out of order"))
+        .map_err(|e| warn!("twin serve: warning: {e}; frames on vcan may arrive out of order"))
         .ok();
     let mut twin = Twin::new(cfg, args.seed);
     writeln!(

@@ -1,0 +1,4 @@
+name: bad
+description: A deliberately broken scenario for the error tests.
+carcass: cherry-valley-duck
+steps: []

@@ -1,0 +1,6 @@
+name: bad
+description: A deliberately broken scenario for the error tests.
+carcass: cherry-valley-duck
+steps:
+  - enable: {}
+  - inject: { fault: tendon_slack }

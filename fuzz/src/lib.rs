@@ -1,0 +1,54 @@
+//! The fuzz targets: what each one feeds arbitrary bytes to, and what must hold for every
+//! input (no panic, no hang; where the input round-trips, the round trip agrees). The
+//! AFL++ binaries in `src/bin/` call these; `tests/replay.rs` runs every file of
+//! `corpus/<target>/` through them in CI, so an input that once broke something stays a
+//! regression test. How to fuzz: `fuzz/README.md`.
+
+use can_protocol::CanFrame;
+use embedded_can::{ExtendedId, Frame, Id, StandardId};
+
+/// A scenario file: loaded and validated, an error rendered as the CLI renders it.
+pub fn scenario(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Err(e) = harness::scenario::load_str("fuzz.yaml", text) {
+        let _ = format!("{:?}", miette::Report::new(e));
+    }
+}
+
+/// A CAN frame: the first 4 bytes its ID (bit 31 extended, bit 30 remote), then up to 8
+/// data bytes. Decoding never panics; a frame that decodes re-encodes to the same bytes.
+pub fn codec(data: &[u8]) {
+    let Some((head, payload)) = data.split_first_chunk::<4>() else {
+        return;
+    };
+    let raw = u32::from_le_bytes(*head);
+    let id: Id = if raw & (1 << 31) != 0 {
+        match ExtendedId::new(raw & 0x1FFF_FFFF) {
+            Some(id) => id.into(),
+            None => return,
+        }
+    } else {
+        match StandardId::new((raw & 0x7FF) as u16) {
+            Some(id) => id.into(),
+            None => return,
+        }
+    };
+    let payload = &payload[..payload.len().min(8)];
+    let frame = if raw & (1 << 30) != 0 {
+        CanFrame::new_remote(id, payload.len())
+    } else {
+        CanFrame::new(id, payload)
+    };
+    let Some(frame) = frame else { return };
+    if let Ok(d) = can_protocol::decode(&frame) {
+        let again: CanFrame = can_protocol::encode(&d.message, d.counter).expect("re-encodes");
+        assert_eq!(
+            again.data(),
+            frame.data(),
+            "decode → encode changed the payload"
+        );
+        let _ = d.message.signals().count();
+    }
+}

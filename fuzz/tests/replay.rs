@@ -1,0 +1,42 @@
+//! Every file of `corpus/<target>/` through its target: the seeds, and every input AFL++
+//! found that once crashed or hung something (kept as regressions). Runs in CI with the
+//! workspace's tests; fuzzing itself runs outside CI (`fuzz/README.md`).
+
+use std::path::PathBuf;
+
+fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("corpus")
+        .join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "{} is empty", dir.display());
+    files
+        .into_iter()
+        .map(|p| {
+            let bytes = std::fs::read(&p).expect("readable");
+            (p, bytes)
+        })
+        .collect()
+}
+
+fn replay(target: &str, run: fn(&[u8])) {
+    for (path, bytes) in corpus(target) {
+        let outcome = std::panic::catch_unwind(|| run(&bytes));
+        assert!(outcome.is_ok(), "{} panicked", path.display());
+    }
+}
+
+#[test]
+fn scenario_corpus_replays() {
+    replay("scenario", effector_fuzz::scenario);
+}
+
+#[test]
+fn codec_corpus_replays() {
+    replay("codec", effector_fuzz::codec);
+}
