@@ -257,8 +257,9 @@ impl std::fmt::Debug for Recording {
 }
 
 /// The scenario name made safe as a file name: anything but ASCII letters, digits, `-`,
-/// `_` and `.` becomes `_`, so a name can never point outside the output folder.
-fn file_stem(name: &str) -> String {
+/// `_` and `.` becomes `_`, so a name can never point outside the output folder. The
+/// recording of `name` is `<dir>/<file_stem(name)>.mcap` (and `.candump.log`, `.svg`).
+pub fn file_stem(name: &str) -> String {
     let stem: String = name
         .chars()
         .map(|c| match c {

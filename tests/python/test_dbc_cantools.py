@@ -12,6 +12,7 @@ from pathlib import Path
 
 import cantools
 import pytest
+from conftest import built
 
 ROOT = Path(__file__).resolve().parents[2]
 DBC = ROOT / "can-protocol" / "effector.dbc"
@@ -40,13 +41,7 @@ def db():
 
 @pytest.fixture(scope="module")
 def peer():
-    exe = os.environ.get("DBC_PEER")
-    if not exe:
-        subprocess.run(
-            ["cargo", "build", "-q", "-p", "can-protocol", "--example", "dbc_peer"], cwd=ROOT, check=True
-        )
-        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-        exe = str(target / "debug" / "examples" / "dbc_peer")
+    exe = built("DBC_PEER", "can-protocol", "dbc_peer", example=True)
 
     def run(mode: str, lines: list[str]) -> list[str]:
         out = subprocess.run([exe, mode], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True)

@@ -28,13 +28,8 @@ SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml"))
 
 
 @pytest.fixture(scope="module")
-def exe():
-    exe = os.environ.get("HARNESS_BIN")
-    if not exe:
-        subprocess.run(["cargo", "build", "-q", "-p", "harness"], cwd=ROOT, check=True)
-        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-        exe = str(target / "debug" / "harness")
-    return exe
+def exe(harness_exe):
+    return harness_exe
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import can
 import pytest
+from conftest import built
 from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
@@ -38,13 +39,7 @@ def rotate(q, v):
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
     out = tmp_path_factory.mktemp("recording")
-    exe = os.environ.get("DEMO_RECORDING")
-    if not exe:
-        subprocess.run(
-            ["cargo", "build", "-q", "-p", "recorder", "--example", "demo_recording"], cwd=ROOT, check=True
-        )
-        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-        exe = str(target / "debug" / "examples" / "demo_recording")
+    exe = built("DEMO_RECORDING", "recorder", "demo_recording", example=True)
     printed = subprocess.run([exe, str(out)], check=True, capture_output=True, text=True).stdout.split()
     mcap_path, candump_path, svg_path = (Path(p) for p in printed)
     assert mcap_path == out / "demo.mcap" and candump_path == out / "demo.candump.log"

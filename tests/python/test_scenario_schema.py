@@ -193,13 +193,8 @@ def schema_verdict(path):
 
 
 @pytest.fixture(scope="module")
-def harness():
-    exe = os.environ.get("HARNESS_BIN")
-    if not exe:
-        subprocess.run(["cargo", "build", "-q", "-p", "harness"], cwd=ROOT, check=True)
-        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-        exe = str(target / "debug" / "harness")
-    return exe
+def harness(harness_exe):
+    return harness_exe
 
 
 def harness_verdict(exe, path):

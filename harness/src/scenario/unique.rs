@@ -24,18 +24,7 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 /// (`<out>/<stem>.mcap`, …), lowercased: two names with the same key would overwrite each
 /// other's recordings, on a case-insensitive file system too.
 pub fn recording_key(name: &str) -> String {
-    let stem: String = name
-        .chars()
-        .map(|c| match c {
-            'a'..='z' | '0'..='9' | '-' | '_' | '.' => c,
-            'A'..='Z' => c.to_ascii_lowercase(),
-            _ => '_',
-        })
-        .collect();
-    match stem.trim_start_matches('.') {
-        "" => "recording".to_owned(),
-        _ => stem,
-    }
+    recorder::file_stem(name).to_ascii_lowercase()
 }
 
 /// Of `scenarios` (each with the file it was loaded from), the indices to run: every file
