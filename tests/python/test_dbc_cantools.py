@@ -5,7 +5,6 @@ Rust must decode to the same values in cantools. The E2E CRC is computed here wi
 independent bitwise CRC-8 SAE J1850 (checked against the catalogue check value).
 """
 
-import os
 import random
 import subprocess
 from pathlib import Path

@@ -9,7 +9,6 @@ package opens with the Foxglove channels and the scenario attached, and a candum
 python-can's LogReader reads with exactly the frames of the MCAP's raw CAN channel.
 """
 
-import os
 import shutil
 import subprocess
 import sys

@@ -8,7 +8,6 @@ candump reader must see the same frames, in the same order, as the MCAP's raw ch
 """
 
 import json
-import os
 import subprocess
 from pathlib import Path
 

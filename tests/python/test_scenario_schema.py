@@ -15,7 +15,6 @@ does a listed one that went away.
 
 import json
 import math
-import os
 import re
 import subprocess
 from pathlib import Path
