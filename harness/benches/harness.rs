@@ -132,7 +132,7 @@ fn main() {
     let (wall_write, _) = best_of(5, || {
         let mut rec = Recorder::create(&out, &full, 1, "bench", "twin0").expect("creates");
         tape.replay(&mut rec);
-        rec.finish().expect("finishes")
+        rec.finish(None).expect("finishes")
     });
     println!(
         "full-cycle, recording alone: {} events ({n_frames} frames) written in {:.1} ms = {:.0} ns/event",
@@ -141,15 +141,19 @@ fn main() {
         wall_write * 1e9 / tape.events.len() as f64
     );
 
-    let frames: Vec<TimedFrame> = recorder::read_candump(&out.join("full-cycle.candump.log"))
-        .expect("candump log written")
-        .into_iter()
-        .map(|(t, _, frame)| TimedFrame {
-            at: TimeNs(t),
-            dir: Direction::Rx,
-            frame,
-        })
-        .collect();
+    let frames: Vec<TimedFrame> =
+        recorder::CandumpReader::open(&out.join("full-cycle.candump.log"))
+            .expect("candump log written")
+            .map(|line| line.expect("a valid line"))
+            .filter_map(|line| match line.frame {
+                recorder::LogFrame::Can(frame) => Some(TimedFrame {
+                    at: TimeNs(line.t_ns),
+                    dir: Direction::Rx,
+                    frame,
+                }),
+                _ => None,
+            })
+            .collect();
     let _ = std::fs::remove_dir_all(&out);
 
     // Decode, update the measured state and run the frame checks: the runner's frame path.

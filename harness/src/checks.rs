@@ -198,10 +198,7 @@ impl Monitor {
             Direction::Tx => self.counters.tx_frames += 1,
             Direction::Rx => self.counters.rx_frames += 1,
         }
-        let n = tf.frame.data().len() as u64;
-        // Worst-case stuffed length of a standard data frame (see `MessageSpec::worst_case_bits`).
-        self.counters.bits += 47 + 8 * n + (34 + 8 * n - 1) / 4;
-        let bus = &checks.bus_health;
+        self.counters.bits += worst_case_bits(tf.frame.data().len() as u64);
         if let (Ok(d), Direction::Rx) = (decoded, tf.dir) {
             self.check_cycle(tf.at, d.message.id(), checks);
         }
@@ -222,10 +219,26 @@ impl Monitor {
             Err(DecodeError::Crc { .. }) => c.crc_failures += 1,
             Err(_) => c.malformed += 1,
         }
+        self.check_counters(tf.at, tf.frame.raw_id(), checks);
+    }
+
+    /// A frame that is not classic CAN (CAN FD or XL, read from a bench log) with `len`
+    /// data bytes: foreign to this protocol, a malformed frame to bus health, and bus
+    /// load as a classic frame of that length would be.
+    pub fn on_foreign(&mut self, at: TimeNs, raw_id: u32, len: usize, checks: &Checks) {
+        self.counters.rx_frames += 1;
+        self.counters.bits += worst_case_bits(len as u64);
+        self.counters.malformed += 1;
+        self.check_counters(at, raw_id, checks);
+    }
+
+    /// Whether a bus-health counter passed its limit at the frame `frame_id` at `at`.
+    fn check_counters(&mut self, at: TimeNs, frame_id: u32, checks: &Checks) {
+        let bus = &checks.bus_health;
         if bus.enabled {
             self.bus_health.enabled = true;
             let c = self.counters;
-            let at = tf.at.0;
+            let at = at.0;
             let over = [
                 ("unknown_ids", c.unknown_ids, bus.max_unknown_ids),
                 ("crc_failures", c.crc_failures, bus.max_crc_failures),
@@ -242,12 +255,11 @@ impl Monitor {
             ];
             for (name, count, max) in over {
                 if count > u64::from(max) {
-                    let id = tf.frame.raw_id();
                     self.bus_health.violate(|| Violation {
                         t_ns: at,
                         signal: Quantity::BusCounter {
                             counter: name,
-                            frame_id: id,
+                            frame_id,
                         },
                         value: count as f64,
                         limit: format!("≤ {max}"),
@@ -427,6 +439,12 @@ impl Monitor {
         }
         (out, self.counters)
     }
+}
+
+/// Worst-case stuffed length of a standard data frame of `n` bytes (see
+/// `MessageSpec::worst_case_bits`).
+fn worst_case_bits(n: u64) -> u64 {
+    47 + 8 * n + (34 + 8 * n - 1) / 4
 }
 
 fn joint_limits(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Checks) {

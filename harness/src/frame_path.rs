@@ -99,6 +99,12 @@ impl FramePath {
         }
     }
 
+    /// A frame that is not classic CAN (CAN FD or XL, in a bench log): foreign to this
+    /// protocol, counted by bus health as malformed (`Monitor::on_foreign`).
+    pub fn on_foreign(&mut self, at: TimeNs, raw_id: u32, len: usize, checks: &Checks) {
+        self.monitor.on_foreign(at, raw_id, len, checks);
+    }
+
     /// The end of a tick at `t`: clearances from the measured pose, then the samples
     /// checked — the measured state, and the twin's ground truth when there is one (its
     /// tendon tension becomes the measured `tension_n`, which no bench sensor gives).

@@ -5,12 +5,14 @@
 use std::path::Path;
 
 use hil_time::TimeNs;
-use recorder::{BackgroundRecording, Pose, RecordingFiles, RecordingMeta, Subject, Verdict};
+use recorder::{
+    BackgroundRecording, Pose, RecordingFiles, RecordingMeta, RunEnd, Subject, Verdict,
+};
 use transport::{Direction, TimedFrame};
 use twin::model::HandGeometry;
 
 use crate::observe::Observed;
-use crate::runner::{Judged, Sink};
+use crate::runner::{Judged, ScenarioReport, Sink};
 use crate::suite::Job;
 
 /// A [`Sink`] that records. Errors while recording are kept, not fatal to the run: the
@@ -18,6 +20,8 @@ use crate::suite::Job;
 pub struct Recorder {
     rec: BackgroundRecording,
     geometry: HandGeometry,
+    /// When the last verdict was given: the end of the run, once it has ended.
+    last_verdict_ns: u64,
 }
 
 impl Recorder {
@@ -41,11 +45,24 @@ impl Recorder {
         Ok(Self {
             rec: BackgroundRecording::create(dir, &meta)?,
             geometry: crate::kin::default_geometry(),
+            last_verdict_ns: 0,
         })
     }
 
-    /// Waits for the writer: index, summary and plot written; the first error met.
-    pub fn finish(self) -> Result<RecordingFiles, recorder::RecordError> {
+    /// Waits for the writer: index, summary and plot written; the first error met. `run`
+    /// is the run's report when it reached its end (its final verdicts recorded): then the
+    /// end-of-run record goes in first; without it the recording reads back incomplete.
+    pub fn finish(
+        mut self,
+        run: Option<&ScenarioReport>,
+    ) -> Result<RecordingFiles, recorder::RecordError> {
+        if let Some(report) = run {
+            self.rec.end_run(RunEnd {
+                t_ns: self.last_verdict_ns,
+                outcome: report.outcome.label().trim_end().to_string(),
+                aborted: report.aborted.clone(),
+            });
+        }
         self.rec.finish()
     }
 }
@@ -72,6 +89,7 @@ impl Sink for Recorder {
     }
 
     fn verdict(&mut self, t: TimeNs, judged: Judged<'_>) {
+        self.last_verdict_ns = t.0;
         let (subject, failure) = match judged {
             Judged::Step(s) => (
                 Subject::Step {

@@ -72,7 +72,7 @@ pub fn run_in_process(
                 crate::record::Recorder::create(dir, job, seed, &bus.describe(), "twin0")?;
             let report = runner::run_twin(&job.scenario, seed, &mut bus, &mut rec);
             // Finish the recording whatever the run did: it is most needed after a failure.
-            let files = rec.finish();
+            let files = rec.finish(report.as_ref().ok());
             let mut report = report?;
             match files {
                 Ok(f) => report.recording = Some(f.mcap.display().to_string()),

@@ -36,6 +36,10 @@ pub struct TraceArgs {
     /// Allowed time offset within a step.
     #[arg(long, default_value_t = 60.0)]
     pub time_ms: f64,
+    /// Compare recordings that end early (cut, or without their end-of-run record) as far
+    /// as they go; the result says `INCOMPLETE`.
+    #[arg(long)]
+    pub allow_incomplete: bool,
 }
 
 /// The tolerances of a trace comparison.
@@ -62,24 +66,26 @@ const TRACED: [(&str, &str); 9] = [
     ("ServoStatus", "Stroke_mm"),
 ];
 
-/// One recording's traces: per traced signal, `(t_ns, value)`; the step start times; and
-/// when the harness first sent an emergency stop.
+/// One recording's traces: per traced signal, `(t_ns, value)`; the step start times;
+/// when the harness first sent an emergency stop; the scenario it names; and what the
+/// recording lacks (it ends early).
 struct Traces {
     signals: Vec<Vec<(u64, f64)>>,
     step_starts: Vec<u64>,
     estop_at: Option<u64>,
+    scenario: Option<String>,
+    incomplete: Option<String>,
 }
 
 fn read(path: &Path) -> Result<Traces, String> {
-    let frames = recorder::read_mcap_frames(path).map_err(|e| e.to_string())?;
-    let verdicts = recorder::read_mcap_verdicts(path).map_err(|e| e.to_string())?;
+    let recording = recorder::read_mcap(path).map_err(|e| e.to_string())?;
     let mut signals = vec![Vec::new(); TRACED.len()];
     let mut estop_at = None;
-    for (t, tx, f) in &frames {
-        let Ok(d) = decode(f) else { continue };
-        if *tx {
+    for f in &recording.frames {
+        let Ok(d) = decode(&f.frame) else { continue };
+        if f.tx {
             if d.message.name() == "EStop" && d.message.signal("Active") == Some(1.0) {
-                estop_at.get_or_insert(*t);
+                estop_at.get_or_insert(f.t_ns);
             }
             continue;
         }
@@ -87,24 +93,34 @@ fn read(path: &Path) -> Result<Traces, String> {
             if d.message.name() == *msg
                 && let Some(v) = d.message.signal(sig)
             {
-                signals[i].push((*t, v));
+                signals[i].push((f.t_ns, v));
             }
         }
     }
+    let verdicts = &recording.verdicts;
+    let frames = &recording.frames;
     // Step i starts when step i-1 ended; step 0 at the first frame.
     let mut ends: Vec<(u64, usize)> = verdicts
         .iter()
         .filter_map(|v| Some((v.t_ns, v.subject.step_index()?)))
         .collect();
     ends.sort_unstable_by_key(|e| e.1);
-    let first = frames.first().map_or(0, |f| f.0);
+    let first = frames.first().map_or(0, |f| f.t_ns);
     let step_starts = std::iter::once(first)
         .chain(ends.iter().map(|e| e.0))
         .collect();
+    let incomplete = (!recording.shortfalls.is_empty()).then(|| {
+        let last = recording
+            .frame_span_ns
+            .map_or(0, |(a, b)| b.saturating_sub(a));
+        recorder::incomplete_summary(recording.frame_count, last, &recording.shortfalls)
+    });
     Ok(Traces {
         signals,
         step_starts,
         estop_at,
+        scenario: recording.scenario_name().map(str::to_owned),
+        incomplete,
     })
 }
 
@@ -178,16 +194,78 @@ fn compare(reference: &Traces, other: &Traces, tol: TraceTolerance) -> Result<us
     Ok(checked)
 }
 
+/// What a trace comparison found.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Agreement {
+    /// Reference samples checked.
+    pub samples: usize,
+    /// For recordings that end early (compared with `allow_incomplete`): how much was
+    /// there and what is missing, per recording.
+    pub incomplete: Vec<String>,
+}
+
+/// Why two recordings' traces do not agree, or cannot be compared.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TraceError {
+    /// A recording is unreadable, damaged, incomplete (without `allow_incomplete`), or
+    /// of another scenario than its reference: nothing was compared (exit code 2).
+    #[error("{0}")]
+    Unusable(String),
+    /// The traces disagree (exit code 1): the first disagreement.
+    #[error("{0}")]
+    Disagree(String),
+}
+
+impl TraceError {
+    /// The exit code this error calls for.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Unusable(_) => exit::INVALID,
+            Self::Disagree(_) => exit::CHECK_FAILED,
+        }
+    }
+}
+
 /// Compares the recording at `path` with the reference recording at `reference`: the
-/// number of reference samples checked, or the first disagreement.
+/// number of reference samples checked, or the first disagreement. Both must be of the
+/// same scenario, and whole unless `allow_incomplete`.
+///
+/// # Errors
+/// [`TraceError::Disagree`] with the first disagreement; [`TraceError::Unusable`] when the
+/// recordings cannot be compared (unreadable, damaged, of different scenarios, incomplete).
 pub fn compare_recordings(
     reference: &Path,
     path: &Path,
     tol: TraceTolerance,
-) -> Result<usize, String> {
-    let r = read(reference).map_err(|e| format!("{}: {e}", reference.display()))?;
-    let o = read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    compare(&r, &o, tol)
+    allow_incomplete: bool,
+) -> Result<Agreement, TraceError> {
+    let unusable = |p: &Path, e: String| TraceError::Unusable(format!("{}: {e}", p.display()));
+    let r = read(reference).map_err(|e| unusable(reference, e))?;
+    let o = read(path).map_err(|e| unusable(path, e))?;
+    if r.scenario != o.scenario {
+        let name = |s: &Option<String>| s.clone().unwrap_or_else(|| "(none)".into());
+        return Err(TraceError::Unusable(format!(
+            "the reference records scenario `{}`, the run `{}`",
+            name(&r.scenario),
+            name(&o.scenario)
+        )));
+    }
+    let mut incomplete = Vec::new();
+    for (p, t) in [(reference, &r), (path, &o)] {
+        if let Some(what) = &t.incomplete {
+            if !allow_incomplete {
+                let why =
+                    format!("incomplete: {what}; `--allow-incomplete` compares what is there");
+                return Err(unusable(p, why));
+            }
+            incomplete.push(format!("{}: {what}", p.display()));
+        }
+    }
+    let samples = compare(&r, &o, tol).map_err(TraceError::Disagree)?;
+    Ok(Agreement {
+        samples,
+        incomplete,
+    })
 }
 
 /// Runs `harness compare-traces`.
@@ -197,33 +275,39 @@ pub fn main(args: &TraceArgs) -> u8 {
         stroke_mm: args.stroke_mm,
         time_ms: args.time_ms,
     };
-    let mut failed = 0;
+    let mut code = exit::OK;
     for path in &args.recordings {
         let Some(name) = path.file_name() else {
             continue;
         };
         let ref_path = args.reference.join(name);
-        let result = compare_recordings(&ref_path, path, tol);
+        let result = compare_recordings(&ref_path, path, tol, args.allow_incomplete);
         match result {
-            Ok(n) => println!(
-                "ok   {}: {n} samples agree with {} (±{}°, ±{} mm, ±{} ms into each step)",
+            Ok(a) => println!(
+                "ok{}   {}: {} samples agree with {} (±{}°, ±{} mm, ±{} ms into each step)",
+                if a.incomplete.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (INCOMPLETE: {})", a.incomplete.join("; "))
+                },
                 path.display(),
+                a.samples,
                 ref_path.display(),
                 tol.angle_deg,
                 tol.stroke_mm,
                 tol.time_ms
             ),
             Err(e) => {
-                failed += 1;
-                println!("FAIL {}: {e}", path.display());
+                // Nothing compared outranks a disagreement.
+                code = code.max(e.exit_code());
+                match e {
+                    TraceError::Disagree(why) => println!("FAIL {}: {why}", path.display()),
+                    TraceError::Unusable(why) => println!("ERROR {why}"),
+                }
             }
         }
     }
-    if failed > 0 {
-        exit::CHECK_FAILED
-    } else {
-        exit::OK
-    }
+    code
 }
 
 #[cfg(test)]
@@ -244,6 +328,8 @@ mod tests {
             signals: vec![samples; TRACED.len()],
             step_starts: vec![0, 600_000_000],
             estop_at: None,
+            scenario: Some("snap".into()),
+            incomplete: None,
         }
     }
 

@@ -60,8 +60,11 @@ fn a_negative_scenario_checked_offline_passes_only_with_its_failure() {
         );
         assert!(text.contains("✗ stroke"), "{text}");
     }
-    // A rotation's log (no grasp) passes every check: the negative scenario is not met.
+    // An MCAP says which scenario it recorded: checked against another, it is refused.
     let (code, text) = check("rotation.mcap", &over_stroke);
+    assert_eq!(code, Some(2), "{text}");
+    // A rotation's log (no grasp) passes every check: the negative scenario is not met.
+    let (code, text) = check("rotation.candump.log", &over_stroke);
     assert_eq!(code, Some(1), "{text}");
     assert!(
         text.starts_with("XPASS") && text.contains("expected `stroke` to fail"),
@@ -69,7 +72,7 @@ fn a_negative_scenario_checked_offline_passes_only_with_its_failure() {
     );
     // A grasp's log, inserted into the carcass, fails for another reason (over-stroke has
     // no step that allows the grasp's carcass contact).
-    let (code, text) = check("grasp.mcap", &over_stroke);
+    let (code, text) = check("grasp.candump.log", &over_stroke);
     assert_eq!(code, Some(1), "{text}");
     assert!(
         text.starts_with("FAIL") && text.contains("but: interference"),

@@ -145,7 +145,9 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
         };
         for ext in logs {
             let log = dir.join(format!("{name}.{ext}"));
-            let offline = harness::offline::check_log(&log, &job.scenario).unwrap();
+            let offline =
+                harness::offline::check_log(&log, &job.scenario, &Default::default()).unwrap();
+            assert!(offline.shortfalls.is_empty(), "{name}.{ext}");
             assert!(
                 offline.overrides_skipped.is_empty() || !overrides,
                 "{name}.{ext}"
@@ -310,16 +312,25 @@ fn trace_comparison_accepts_a_rerun_and_rejects_another_scenario() {
         &dir("a").join("full-cycle.mcap"),
         &dir("b").join("full-cycle.mcap"),
         tol,
+        false,
     );
-    assert!(same.as_ref().is_ok_and(|n| *n > 1000), "{same:?}");
+    assert!(
+        same.as_ref()
+            .is_ok_and(|a| a.samples > 1000 && a.incomplete.is_empty()),
+        "{same:?}"
+    );
     let other = harness::traces::compare_recordings(
         &dir("a").join("full-cycle.mcap"),
         &dir("b").join("grasp.mcap"),
         tol,
+        false,
     );
     assert!(
-        other.is_err(),
-        "a different scenario's traces must not agree"
+        other.as_ref().is_err_and(|e| {
+            let e = e.to_string();
+            e.contains("`full-cycle`") && e.contains("`grasp`")
+        }),
+        "a different scenario's traces must not agree: {other:?}"
     );
     for n in ["a", "b"] {
         let _ = std::fs::remove_dir_all(dir(n));

@@ -210,6 +210,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })?;
         }
     }
+    rec.end_run(&recorder::RunEnd {
+        t_ns: seconds as u64 * 1_000_000_000,
+        outcome: "FAIL".into(),
+        aborted: None,
+    })?;
     let files = rec.finish()?;
     let wall = start.elapsed();
     let size = |p: &PathBuf| std::fs::metadata(p).map_or(0, |m| m.len());

@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 use can_protocol::CanFrame;
 
 use crate::plot::Plot;
-use crate::{Pose, RecordError, Recording, RecordingFiles, RecordingMeta, Verdict, plot_for};
+use crate::{
+    Pose, RecordError, Recording, RecordingFiles, RecordingMeta, RunEnd, Verdict, plot_for,
+};
 
 /// Items are handed over in batches of at most this many…
 const BATCH_ITEMS: usize = 256;
@@ -32,6 +34,7 @@ enum Item {
     },
     Pose(Box<Pose>),
     Verdict(Verdict),
+    End(RunEnd),
 }
 
 /// A [`Recording`] on a writer thread. The methods only queue (in order, never dropping:
@@ -123,6 +126,14 @@ impl BackgroundRecording {
         self.after_verdict = true;
     }
 
+    /// Queues [`Recording::end_run`] and hands the batch over: the end of the run.
+    pub fn end_run(&mut self, end: RunEnd) {
+        self.start_batch();
+        self.batch.push(Item::End(end));
+        self.after_verdict = false;
+        self.send();
+    }
+
     fn start_batch(&mut self) {
         if self.batch.is_empty() {
             self.batch_started = Instant::now();
@@ -204,6 +215,7 @@ fn write_all(mut rec: Recording, rx: &Receiver<Vec<Item>>) -> Result<RecordingFi
                 Item::Frame { t_ns, tx, frame } => rec.frame(t_ns, tx, &frame),
                 Item::Pose(p) => rec.pose(&p),
                 Item::Verdict(v) => rec.verdict(&v),
+                Item::End(end) => rec.end_run(&end),
             };
             if let Err(e) = r {
                 first.get_or_insert(e);

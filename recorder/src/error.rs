@@ -37,21 +37,26 @@ pub enum RecordError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// A file is not an MCAP file at all (bad magic), or a message in it is malformed.
-    #[error("failed to read MCAP file {path}: {reason}")]
-    McapRead {
+    /// An MCAP file is damaged, or not an MCAP file: where (byte offset, and which record,
+    /// chunk and record in it) and what is wrong.
+    #[error("corrupt MCAP file {path} at byte {offset} ({place}): {reason}")]
+    McapCorrupt {
         /// The MCAP file.
         path: PathBuf,
+        /// Byte offset of the damaged record (or field) in the file.
+        offset: u64,
+        /// Which record: `record 37 (chunk 12), its record 45 (message)`.
+        place: String,
         /// What is wrong.
         reason: String,
     },
-    /// A candump log line does not parse.
+    /// A candump log line does not parse (the reason quotes at most a short excerpt).
     #[error("failed to parse candump log {path} line {line}: {reason}")]
     Candump {
         /// The log file.
         path: PathBuf,
         /// 1-based line number.
-        line: usize,
+        line: u64,
         /// What is wrong with the line.
         reason: String,
     },

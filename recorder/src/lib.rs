@@ -3,11 +3,11 @@
 //!
 //! # Files
 //! - `<scenario>.mcap`: everything, for [Foxglove](https://foxglove.dev) and for offline
-//!   re-checking ([`read_mcap_frames`]). Open it in Foxglove: the 3D panel shows the
+//!   re-checking ([`McapReader`], [`read_mcap`]). Open it in Foxglove: the 3D panel shows the
 //!   fingers in the carcass, the Plot panel takes `/joints.middle.theta2_deg` or
 //!   `/can/ServoStatus.Stroke_mm`, the Log panel shows the verdicts.
 //! - `<scenario>.candump.log`: the raw frames in `candump -L` format, for can-utils
-//!   (`canplayer`, `log2asc`), python-can and [`read_candump`].
+//!   (`canplayer`, `log2asc`), python-can and [`CandumpReader`].
 //! - `<scenario>.svg`: joint angles, gear angle, stroke and depth vs time, failed checks
 //!   marked; drawn by [`Recording::finish`] (or on drop).
 //!
@@ -29,11 +29,25 @@
 //! | `/verdicts` | JSON | `effector.Verdict` | [`Recording::verdict`] |
 //! | `/log` | JSON | `foxglove.Log` | [`Recording::verdict`] (INFO passed, ERROR failed) |
 //!
-//! Plus an attachment (the scenario YAML, named by its path, `application/yaml`) and a
-//! metadata record `effector-hil` (scenario, seed, version, target, …) written first,
-//! and a metadata record `effector-hil.result` (counts, checks passed/failed) written
-//! by [`Recording::finish`]. Message log times are the run's time in ns (virtual time
-//! for the in-process twin); candump times are the same with an epoch of 0.
+//! Plus an attachment (the scenario YAML, named by its path, `application/yaml`), a
+//! metadata record `effector-hil` ([`RUN_METADATA`]: scenario, seed, version, target, …)
+//! written first, the end-of-run record `effector-hil.end` ([`END_OF_RUN`]: outcome,
+//! time, frames) written by [`Recording::end_run`] once the run has given its final
+//! verdicts, and a metadata record `effector-hil.result` ([`RESULT_METADATA`]: counts,
+//! checks passed/failed) written by [`Recording::finish`]. Message log times are the
+//! run's time in ns (virtual time for the in-process twin); candump times are the same
+//! with an epoch of 0.
+//!
+//! # Reading back
+//! [`McapReader`] and [`CandumpReader`] stream a recording (or a bench log) back in
+//! bounded memory and check everything the formats allow: every MCAP CRC (chunks, data
+//! section, summary, attachments), every record's framing, kind and place, every
+//! `/can/raw` frame; every candump line against can-utils' grammar. Damage is a
+//! [`RecordError`] saying where (byte offset and record, or line). A log that merely
+//! ends early — an MCAP cut inside a record or without its summary, one without the
+//! end-of-run record, a candump log whose last line has no line end or that says
+//! `DROPCOUNT` — is read as far as it goes and its [`Shortfall`]s are listed: whoever
+//! checks it must say it is incomplete.
 //!
 //! # Crash safety
 //! A run that fails a check, panics or is interrupted must still leave its evidence:
@@ -42,21 +56,23 @@
 //!   pose is recorded (a burst of verdicts, as at the end of a run, is one flush, and
 //!   which records share a chunk depends only on what was recorded), so a killed process
 //!   leaves a candump log complete up to the last flush and an MCAP without summary that
-//!   [`read_mcap_frames`] (and any linear MCAP reader) reads up to the last flush;
+//!   [`McapReader`] (and any linear MCAP reader) reads up to the last flush, as
+//!   incomplete;
 //! - [`Drop`] finishes the recording (summary, index, plot), so an unwinding panic or an
 //!   early `return` leaves complete files. Ctrl-C kills without unwinding unless the
 //!   harness catches SIGINT and drops the recording: it should.
 #![deny(missing_docs)]
 
 mod background;
-mod candump;
+pub mod candump;
 pub mod carcass;
 mod error;
 mod foxglove;
 mod mcap_writer;
 mod plot;
 pub mod proto;
-mod read;
+pub mod read;
+mod shortfall;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
@@ -69,13 +85,23 @@ use serde::Serialize;
 use mcap_writer::McapWriter;
 
 pub use background::BackgroundRecording;
-pub use candump::read_candump;
+pub use candump::{CandumpLine, CandumpReader, LogFrame};
 pub use error::RecordError;
 pub use foxglove::{CARCASS_FRAME, FINGERS, HAND_FRAME, KNUCKLES};
-pub use read::{read_mcap_frames, read_mcap_verdicts};
+pub use read::{McapFrame, McapItem, McapReader, McapRecording, read_mcap, scan_mcap};
+pub use shortfall::{Shortfall, human_bytes, incomplete_summary};
 
 /// Topic of the raw CAN frames.
 pub const RAW_TOPIC: &str = "/can/raw";
+/// Name of the metadata record written first: what ran (`scenario`, `seed`, …).
+pub const RUN_METADATA: &str = "effector-hil";
+/// Name of the end-of-run record ([`Recording::end_run`]): written once the run has
+/// given its final verdicts, whether it ended normally or by an abort. A recording
+/// without it is incomplete, however whole its MCAP structure.
+pub const END_OF_RUN: &str = "effector-hil.end";
+/// Name of the metadata record [`Recording::finish`] writes (counts of frames, poses and
+/// verdicts), whatever the run did.
+pub const RESULT_METADATA: &str = "effector-hil.result";
 /// The MCAP is flushed at least this often, in recorded time: what a SIGKILL can lose.
 pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
 /// `/tf` is written at most this often (50 Hz): smooth in the 3D panel, and it keeps a
@@ -185,6 +211,17 @@ pub struct Verdict {
     pub passed: bool,
     /// What the check saw.
     pub message: String,
+}
+
+/// How a run ended: the end-of-run record ([`END_OF_RUN`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunEnd {
+    /// When, ns (the time of the final verdicts).
+    pub t_ns: u64,
+    /// The run's outcome (`PASS`, `FAIL`, `XFAIL`, …).
+    pub outcome: String,
+    /// Why the run was aborted, if it was.
+    pub aborted: Option<String>,
 }
 
 /// The files of a finished recording.
@@ -353,7 +390,7 @@ impl Opened {
             ("target".to_owned(), meta.target.clone()),
             ("iface".to_owned(), meta.iface.clone()),
         ]);
-        mcap.metadata("effector-hil", &metadata).map_err(mcap_err)?;
+        mcap.metadata(RUN_METADATA, &metadata).map_err(mcap_err)?;
 
         let channels = (|| {
             let m = &mut mcap;
@@ -610,6 +647,29 @@ impl Recording {
         Ok(())
     }
 
+    /// Records the end of the run ([`END_OF_RUN`]): call it once the run has given its
+    /// final verdicts, normal end or abort, and record nothing after it. Both files are
+    /// flushed. A recording finished without it (a panic, a run that failed to reach its
+    /// end) reads back as incomplete.
+    ///
+    /// # Errors
+    /// [`RecordError::McapWrite`] or [`RecordError::Write`] naming the file.
+    pub fn end_run(&mut self, end: &RunEnd) -> Result<(), RecordError> {
+        let inner = self.inner();
+        let entries = BTreeMap::from([
+            ("t_ns".to_owned(), end.t_ns.to_string()),
+            ("outcome".to_owned(), end.outcome.clone()),
+            (
+                "aborted".to_owned(),
+                end.aborted.clone().unwrap_or_default(),
+            ),
+            ("frames".to_owned(), inner.frames.to_string()),
+        ]);
+        let written = inner.mcap.metadata(END_OF_RUN, &entries);
+        written.map_err(inner.mcap_err())?;
+        inner.flush()
+    }
+
     /// Closes the current MCAP chunk and writes everything out, so that a reader (or a
     /// crash) sees all records so far. [`Recording::frame`] and friends do this
     /// periodically; call it before something risky.
@@ -728,7 +788,7 @@ impl Inner {
             source,
         };
         let mut first = mcap
-            .metadata("effector-hil.result", &metadata)
+            .metadata(RESULT_METADATA, &metadata)
             .map_err(mcap_err)
             .err();
         // The summary goes on even after a failed write: the file's end is what makes it

@@ -1,5 +1,6 @@
 //! A recording written with synthetic frames, poses and verdicts reads back the same,
-//! from both files, whether it was finished, dropped in a panic, killed or truncated.
+//! from both files, whether it was finished, dropped in a panic, killed or truncated —
+//! and a recording that was not finished says so.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -10,8 +11,8 @@ use can_protocol::{CanFrame, encode};
 use embedded_can::{ExtendedId, Frame as _, StandardId};
 use prost::Message as _;
 use recorder::{
-    BackgroundRecording, FLUSH_PERIOD_NS, Pose, RecordError, Recording, RecordingMeta, Verdict,
-    proto, read_candump, read_mcap_frames, read_mcap_verdicts,
+    BackgroundRecording, CandumpReader, FLUSH_PERIOD_NS, LogFrame, Pose, RecordError, Recording,
+    RecordingMeta, RunEnd, Shortfall, Verdict, proto, read_mcap,
 };
 
 fn out_dir(test: &str) -> PathBuf {
@@ -31,6 +32,38 @@ fn meta(name: &str) -> RecordingMeta {
         target: "in-process twin".into(),
         harness_version: "0.1.0-test".into(),
         iface: "twin0".into(),
+    }
+}
+
+/// The `/can/raw` frames of an MCAP, as (time, tx, frame), and what it lacks.
+fn mcap_frames(path: &Path) -> (Vec<(u64, bool, CanFrame)>, Vec<Shortfall>) {
+    let r = read_mcap(path).unwrap();
+    let frames = r.frames.iter().map(|f| (f.t_ns, f.tx, f.frame)).collect();
+    (frames, r.shortfalls)
+}
+
+/// A candump log's (time, iface, frame) lines.
+type Lines = Vec<(u64, String, CanFrame)>;
+
+/// A candump log's (time, iface, frame), and what it lacks.
+fn candump_frames(path: &Path) -> Result<(Lines, Vec<Shortfall>), RecordError> {
+    let mut reader = CandumpReader::open(path)?;
+    let mut out = Vec::new();
+    for line in &mut reader {
+        let line = line?;
+        let LogFrame::Can(f) = line.frame else {
+            panic!("line {}: not a classic frame", line.line);
+        };
+        out.push((line.t_ns, line.iface.to_string(), f));
+    }
+    Ok((out, reader.shortfalls().to_vec()))
+}
+
+fn end() -> RunEnd {
+    RunEnd {
+        t_ns: 10_000_000_000,
+        outcome: "PASS".into(),
+        aborted: None,
     }
 }
 
@@ -126,13 +159,18 @@ fn assert_complete(dir: &Path, name: &str, frames: &[(u64, bool, CanFrame)]) {
         mcap::Summary::read(&bytes).unwrap().is_some(),
         "drop wrote the summary"
     );
-    assert_eq!(read_mcap_frames(&mcap_path).unwrap(), frames);
+    // Whole, but the run never reached its end (no `end_run`).
+    assert_eq!(
+        mcap_frames(&mcap_path),
+        (frames.to_vec(), vec![Shortfall::NoEndOfRun])
+    );
     assert_candump(&dir.join(format!("{name}.candump.log")), frames);
     assert!(dir.join(format!("{name}.svg")).exists());
 }
 
 fn assert_candump(path: &Path, frames: &[(u64, bool, CanFrame)]) {
-    let back = read_candump(path).unwrap();
+    let (back, short) = candump_frames(path).unwrap();
+    assert!(short.is_empty(), "{short:?}");
     assert_eq!(back.len(), frames.len());
     for ((t, iface, f), (t0, _, f0)) in back.iter().zip(frames) {
         assert_eq!((t, iface.as_str(), f), (t0, "twin0", f0));
@@ -158,8 +196,9 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
     let frames = frames(2500);
     let mut rec = Recording::create(&dir, &meta("mcap")).unwrap();
     record(&mut rec, &frames);
+    rec.end_run(&end()).unwrap();
     let files = rec.finish().unwrap();
-    assert_eq!(read_mcap_frames(&files.mcap).unwrap(), frames);
+    assert_eq!(mcap_frames(&files.mcap), (frames.clone(), vec![]));
 
     let bytes = std::fs::read(&files.mcap).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
@@ -218,6 +257,11 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
     assert_eq!(run["version"], "0.1.0-test");
     assert_eq!(run["target"], "in-process twin");
     assert_eq!(run["scenario"], "mcap");
+    let end = &metadata["effector-hil.end"];
+    assert_eq!(
+        (end["outcome"].as_str(), end["frames"].as_str()),
+        ("PASS", "2500")
+    );
     let result = &metadata["effector-hil.result"];
     assert_eq!(result["frames"], "2500");
     // Two bursts of three (after frames 999 and 1999): only `check 999.0` passes.
@@ -301,13 +345,21 @@ fn a_killed_recording_keeps_the_log_and_the_mcap_up_to_the_last_flush() {
     record(&mut rec, &frames);
     // Neither finish nor Drop runs, as under SIGKILL.
     std::mem::forget(rec);
-    let logged = read_candump(&dir.join("killed.candump.log")).unwrap();
+    let (logged, _) = candump_frames(&dir.join("killed.candump.log")).unwrap();
     assert!(logged.len() < frames.len(), "buffered since the last flush");
     assert_candump(&dir.join("killed.candump.log"), &frames[..logged.len()]);
     let last = frames.last().unwrap().0;
     assert!(last - logged.last().unwrap().0 <= FLUSH_PERIOD_NS);
-    let back = read_mcap_frames(&dir.join("killed.mcap")).unwrap();
+    let (back, short) = mcap_frames(&dir.join("killed.mcap"));
     assert_eq!(back[..], frames[..back.len()]);
+    // Cut after a flush: between records, and without the end of the run.
+    assert!(
+        matches!(
+            short[..],
+            [Shortfall::McapCut { into: 0, .. }, Shortfall::NoEndOfRun]
+        ),
+        "{short:?}"
+    );
     let last = frames.last().unwrap().0;
     let flushed_until = back.last().unwrap().0;
     assert!(
@@ -332,19 +384,20 @@ fn verdicts_are_flushed_before_the_next_frame() {
     }
     let path = dir.join("verdicts.mcap");
     assert!(
-        read_mcap_verdicts(&path).unwrap().is_empty(),
+        read_mcap(&path).unwrap().verdicts.is_empty(),
         "not flushed yet"
     );
     let (t, tx, f) = &frames[200];
     rec.frame(*t, *tx, f).unwrap();
     std::mem::forget(rec);
-    let back: Vec<String> = read_mcap_verdicts(&path)
+    let back: Vec<String> = read_mcap(&path)
         .unwrap()
+        .verdicts
         .into_iter()
         .map(|v| v.subject.to_string())
         .collect();
     assert_eq!(back, ["check 199.0", "check 199.1", "check 199.2"]);
-    assert_eq!(read_mcap_frames(&path).unwrap()[..], frames[..200]);
+    assert_eq!(mcap_frames(&path).0[..], frames[..200]);
 }
 
 #[test]
@@ -360,8 +413,14 @@ fn a_truncated_mcap_is_read_as_far_as_it_goes() {
     for k in 1..100 {
         let cut = bytes.len() * k / 100 + k % 7;
         std::fs::write(&cut_path, &bytes[..cut.min(bytes.len())]).unwrap();
-        let back = read_mcap_frames(&cut_path).unwrap();
+        let (back, short) = mcap_frames(&cut_path);
         assert_eq!(back[..], frames[..back.len()], "cut at {cut}");
+        if cut < bytes.len() {
+            assert!(
+                matches!(short.first(), Some(Shortfall::McapCut { .. })),
+                "cut at {cut}: {short:?}"
+            );
+        }
         assert!(
             back.len() >= longest,
             "a longer prefix never reads fewer frames"
@@ -370,9 +429,22 @@ fn a_truncated_mcap_is_read_as_far_as_it_goes() {
     }
     assert!(longest > 2000, "{longest}");
     std::fs::write(&cut_path, &bytes[..4]).unwrap();
+    let short = read_mcap(&cut_path).unwrap().shortfalls;
+    assert!(
+        matches!(
+            short[0],
+            Shortfall::McapCut {
+                offset: 0,
+                into: 4,
+                ..
+            }
+        ),
+        "{short:?}"
+    );
+    std::fs::write(&cut_path, b"not an MCAP file").unwrap();
     assert!(matches!(
-        read_mcap_frames(&cut_path),
-        Err(RecordError::McapRead { .. })
+        read_mcap(&cut_path),
+        Err(RecordError::McapCorrupt { offset: 0, .. })
     ));
 }
 
@@ -384,8 +456,9 @@ fn times_stay_monotonic_and_errors_name_the_file() {
     rec.frame(5_000_000, true, &f).unwrap();
     rec.frame(3_000_000, false, &f).unwrap();
     let files = rec.finish().unwrap();
-    let times: Vec<u64> = read_candump(&files.candump)
+    let times: Vec<u64> = candump_frames(&files.candump)
         .unwrap()
+        .0
         .iter()
         .map(|x| x.0)
         .collect();
@@ -397,9 +470,9 @@ fn times_stay_monotonic_and_errors_name_the_file() {
         "(0000000000.000001) vcan0 110#00\n\n(1.0) vcan0 110#XYZ\n",
     )
     .unwrap();
-    let err = read_candump(&bad).unwrap_err().to_string();
+    let err = candump_frames(&bad).unwrap_err().to_string();
     assert!(err.contains("bad.log line 3"), "{err}");
-    let err = read_candump(&dir.join("missing.log"))
+    let err = candump_frames(&dir.join("missing.log"))
         .unwrap_err()
         .to_string();
     assert!(
@@ -421,11 +494,14 @@ fn a_background_recording_writes_the_same_files() {
     let direct = out_dir("direct");
     let mut rec = Recording::create(&direct, &meta("same")).unwrap();
     record(&mut rec, &frames);
+    rec.end_run(&end()).unwrap();
     let a = rec.finish().unwrap();
     let background = out_dir("background");
     let mut rec = BackgroundRecording::create(&background, &meta("same")).unwrap();
     record_in_background(&mut rec, &frames);
+    rec.end_run(end());
     let b = rec.finish().unwrap();
+    assert!(read_mcap(&b.mcap).unwrap().shortfalls.is_empty());
     for (x, y) in [
         (&a.mcap, &b.mcap),
         (&a.candump, &b.candump),

@@ -83,6 +83,9 @@ def test_mcap_opens_with_foxglove_channels_and_the_scenario(run, name):
     assert len(raw) > 1000
     assert any(f"name: {name}" in a.data.decode() for a in attachments)
     assert metadata["effector-hil"]["seed"] == "1"
+    # The end-of-run record: the run reached its final verdicts (normal end or abort).
+    assert metadata["effector-hil.end"]["outcome"] == ("XFAIL" if name == "over-rotation" else "PASS")
+    assert int(metadata["effector-hil.end"]["frames"]) == len(raw)
 
 
 @pytest.mark.parametrize("name", ["full-cycle", "estop-mid-grasp"])

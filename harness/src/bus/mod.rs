@@ -227,7 +227,7 @@ fn run_watched(
     let pinned = bus.pin_sender();
     let report = runner::run(&job.scenario, seed, watched, &mut rec as &mut dyn Sink);
     drop(pinned);
-    let files = rec.finish();
+    let files = rec.finish(report.as_ref().ok());
     let mut report = report?;
     report.recording = Some(files?.mcap.display().to_string());
     Ok(report)

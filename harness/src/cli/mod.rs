@@ -45,6 +45,13 @@ enum Command {
         /// The scenario whose checks apply.
         #[arg(long)]
         scenario: PathBuf,
+        /// Check a log that ends early (cut, without its end-of-run record, with frames
+        /// the logger dropped) as far as it goes; the verdict says `INCOMPLETE`.
+        #[arg(long)]
+        allow_incomplete: bool,
+        /// In a log holding several runs (a whole-bus log of a session), check run N.
+        #[arg(long, value_name = "N")]
+        run: Option<usize>,
     },
     /// Validate scenario files without running them.
     Validate {
@@ -74,6 +81,16 @@ pub enum CliError {
     /// An offline check could not run on its log.
     #[error(transparent)]
     Offline(#[from] crate::offline::OfflineError),
+    /// A log that ends early, given without `--allow-incomplete` (to `compare-log`).
+    #[error("{} is incomplete: {} ({frames} frames read); `--allow-incomplete` compares what is there", .path.display(), recorder::Shortfall::list(.shortfalls))]
+    Incomplete {
+        /// The log.
+        path: PathBuf,
+        /// Frames read.
+        frames: u64,
+        /// What it lacks.
+        shortfalls: Vec<recorder::Shortfall>,
+    },
     /// The command line asks for something that cannot be done.
     #[error("{0}")]
     Usage(String),
@@ -91,6 +108,7 @@ impl CliError {
             | Self::Scenario(_)
             | Self::Read(_)
             | Self::Offline(_)
+            | Self::Incomplete { .. }
             | Self::Usage(_) => exit::INVALID,
         }
     }
@@ -110,7 +128,18 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run::run(args),
         Command::Validate { paths } => validate(&paths),
-        Command::Check { log, scenario } => check(&log, &scenario),
+        Command::Check {
+            log,
+            scenario,
+            allow_incomplete,
+            run,
+        } => {
+            let options = crate::offline::CheckOptions {
+                allow_incomplete,
+                run,
+            };
+            check(&log, &scenario, &options)
+        }
         Command::CompareLog(args) => crate::compare::main(&args),
         Command::DecodeLog(args) => crate::compare::decode_log(&args),
         Command::CompareTraces(args) => Ok(crate::traces::main(&args)),
@@ -127,27 +156,46 @@ pub fn main() -> ExitCode {
     }))
 }
 
-fn check(log: &Path, scenario_path: &Path) -> Result<u8, CliError> {
+fn check(
+    log: &Path,
+    scenario_path: &Path,
+    options: &crate::offline::CheckOptions,
+) -> Result<u8, CliError> {
+    use std::fmt::Write as _;
     let scenario = scenario::load(scenario_path)?;
-    let report = crate::offline::check_log(log, &scenario)?;
+    let report = crate::offline::check_log(log, &scenario, options)?;
     let (outcome, summary) = report.outcome(&scenario);
-    println!(
-        "{} {}: {} frames over {:.3} s against scenario `{}`: {summary}",
-        outcome.label().trim_end(),
+    let run = match report.run.checked_sub(1).and_then(|i| report.runs.get(i)) {
+        Some(start) if report.runs.len() > 1 => {
+            format!(" (run {} of {}, {start})", report.run, report.runs.len())
+        }
+        _ => String::new(),
+    };
+    let mut out = format!(
+        "{} {}{run}: {} frames over {:.3} s against scenario `{}`: {summary}\n",
+        report.label(outcome),
         log.display(),
         report.frames,
         report.span.as_secs_f64(),
         scenario.name
     );
     for c in report.checks.iter().filter(|c| c.enabled) {
-        match &c.first {
-            Some(v) => println!(
+        let _ = match &c.first {
+            Some(v) => writeln!(
+                out,
                 "      ✗ {}: {} violation(s), first {v}",
                 c.check.name(),
                 c.violations
             ),
-            None => println!("      ✓ {}", c.check.name()),
-        }
+            None => writeln!(out, "      ✓ {}", c.check.name()),
+        };
+    }
+    if report.error_frames + report.foreign_frames > 0 {
+        let _ = writeln!(
+            out,
+            "note: {} error frame(s) and {} CAN FD/XL frame(s) (foreign to this classic-CAN protocol) counted by bus health",
+            report.error_frames, report.foreign_frames
+        );
     }
     if !report.overrides_skipped.is_empty() {
         let steps: Vec<String> = report
@@ -155,11 +203,14 @@ fn check(log: &Path, scenario_path: &Path) -> Result<u8, CliError> {
             .iter()
             .map(|(i, k)| format!("{i} ({k})"))
             .collect();
-        println!(
+        let _ = writeln!(
+            out,
             "note: a log has no step timeline, so the check overrides of steps {} were not applied",
             steps.join(", ")
         );
     }
+    // A closed pipe (`… | head -1`) is not an error of the check.
+    let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
     Ok(if outcome.ok() {
         exit::OK
     } else {
