@@ -4,8 +4,13 @@
 //! `corpus/<target>/` through them in CI, so an input that once broke something stays a
 //! regression test. How to fuzz: `fuzz/README.md`.
 
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
 use can_protocol::CanFrame;
 use embedded_can::{ExtendedId, Frame, Id, StandardId};
+use harness::offline::{CheckOptions, check_log};
+use harness::scenario::Scenario;
 
 /// A scenario file: loaded and validated, an error rendered as the CLI renders it.
 pub fn scenario(data: &[u8]) {
@@ -51,4 +56,56 @@ pub fn codec(data: &[u8]) {
         );
         let _ = d.message.signals().count();
     }
+}
+
+/// A candump log, checked offline against `scenarios/release.yaml` as `harness check` does
+/// (strict grammar, error and FD frames, several runs, incomplete logs): never a panic.
+pub fn candump(data: &[u8]) {
+    offline_check(data, "fuzz.candump.log");
+}
+
+/// An MCAP file, checked offline against `scenarios/release.yaml` as `harness check` does
+/// (CRCs, record framing, the end-of-run record): never a panic.
+pub fn mcap(data: &[u8]) {
+    offline_check(data, "fuzz.mcap");
+}
+
+/// The readers take files: `data` is written to a file of this process (in a RAM-backed
+/// folder where there is one) and checked twice, as a whole and as incomplete.
+fn offline_check(data: &[u8], name: &str) {
+    let path = scratch().join(name);
+    if std::fs::write(&path, data).is_err() {
+        return;
+    }
+    for allow_incomplete in [false, true] {
+        let options = CheckOptions {
+            allow_incomplete,
+            run: None,
+        };
+        if let Ok(report) = check_log(&path, release(), &options) {
+            let _ = report.outcome(release());
+        }
+    }
+}
+
+fn scratch() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let base = ["/dev/shm", "/tmp"]
+            .into_iter()
+            .map(PathBuf::from)
+            .find(|d| d.is_dir())
+            .unwrap_or_else(std::env::temp_dir);
+        let dir = base.join(format!("effector-fuzz-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        dir
+    })
+}
+
+fn release() -> &'static Scenario {
+    static SCENARIO: OnceLock<Scenario> = OnceLock::new();
+    SCENARIO.get_or_init(|| {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/release.yaml");
+        harness::scenario::load(&path).expect("the shipped release scenario loads")
+    })
 }

@@ -40,3 +40,13 @@ fn scenario_corpus_replays() {
 fn codec_corpus_replays() {
     replay("codec", effector_fuzz::codec);
 }
+
+#[test]
+fn candump_corpus_replays() {
+    replay("candump", effector_fuzz::candump);
+}
+
+#[test]
+fn mcap_corpus_replays() {
+    replay("mcap", effector_fuzz::mcap);
+}
