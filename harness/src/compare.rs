@@ -301,7 +301,7 @@ pub fn main(args: &CompareArgs) -> Result<u8, CliError> {
         return Err(refuse_incomplete(&args.bus_log, bus_frames, &bus_short));
     }
     let bus_note = incomplete_note(bus_frames, &bus_short);
-    println!(
+    crate::say!(
         "bus log {}{bus_note}: {bus_frames} frames ({} from the harness's IDs, {} others{})",
         args.bus_log.display(),
         counts[0],
@@ -317,7 +317,7 @@ pub fn main(args: &CompareArgs) -> Result<u8, CliError> {
         let note = incomplete_note(log.frames as u64, &log.shortfalls);
         let name = &log.name;
         match judge(log) {
-            Ok(reordered) => println!(
+            Ok(reordered) => crate::say!(
                 "ok{note}{}  {name}: {} sent + {} received frames identical (IDs, data, order) to the bus log{}; {reordered} direction change(s) recorded one tick late",
                 if bus_note.is_empty() {
                     ""
@@ -334,11 +334,11 @@ pub fn main(args: &CompareArgs) -> Result<u8, CliError> {
             ),
             Err(problems) => {
                 bad += 1;
-                println!("MISMATCH  {name}{note}: {}", problems.join("; "));
+                crate::say!("MISMATCH  {name}{note}: {}", problems.join("; "));
             }
         }
     }
-    println!(
+    crate::say!(
         "{} of {} harness log(s) match the bus log",
         logs.len() - bad,
         logs.len()
@@ -428,13 +428,20 @@ pub struct SealArgs {
     pub id: u32,
     /// 8 data bytes, hex (counter and CRC bytes are overwritten).
     pub data: String,
-    /// Rolling counter.
-    #[arg(long, default_value_t = 0)]
+    /// Rolling counter, 0 to 15.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=15))]
     pub counter: u8,
 }
 
+/// A CAN ID in hex, at most 29 bits.
 fn parse_hex(s: &str) -> Result<u32, String> {
-    u32::from_str_radix(s.trim_start_matches("0x"), 16).map_err(|e| format!("{s}: {e}"))
+    let id =
+        u32::from_str_radix(s.trim_start_matches("0x"), 16).map_err(|e| format!("{s}: {e}"))?;
+    if id <= 0x1FFF_FFFF {
+        Ok(id)
+    } else {
+        Err(format!("{s}: more than 29 bits, not a CAN ID"))
+    }
 }
 
 /// Prints each frame of a candump log decoded: `t_s ID Name Signal=value …`, or why not;
@@ -470,7 +477,7 @@ pub fn decode_log(args: &DecodeArgs) -> Result<u8, CliError> {
     }
     let _ = out.flush();
     if !reader.shortfalls().is_empty() {
-        eprintln!(
+        crate::warn!(
             "INCOMPLETE: {} ({} frames listed)",
             Shortfall::list(reader.shortfalls()),
             reader.frames()
@@ -514,6 +521,6 @@ pub fn seal(args: &SealArgs) -> Result<u8, CliError> {
     };
     can_protocol::e2e::seal(id, &mut data, args.counter);
     let hex: String = data.iter().map(|b| format!("{b:02X}")).collect();
-    println!("{id:03X}#{hex}");
+    crate::say!("{id:03X}#{hex}");
     Ok(exit::OK)
 }

@@ -16,7 +16,6 @@ pub mod checks;
 pub mod cli;
 pub mod compare;
 pub mod exit;
-pub mod files;
 pub mod frame_path;
 pub mod kin;
 pub mod observe;

@@ -28,18 +28,29 @@ pub struct TraceArgs {
     pub recordings: Vec<PathBuf>,
     /// Allowed joint-angle difference (defaults: what a real-time run in a software-emulated
     /// VM, with ticks up to ~30 ms late, holds against virtual time, with margin).
-    #[arg(long, default_value_t = 3.0)]
+    /// Degrees, more than 0 and at most 30.
+    #[arg(long, default_value_t = 3.0, value_parser = tolerance(30.0))]
     pub angle_deg: f64,
-    /// Allowed stroke difference.
-    #[arg(long, default_value_t = 0.3)]
+    /// Allowed stroke difference, mm, more than 0 and at most 5.
+    #[arg(long, default_value_t = 0.3, value_parser = tolerance(5.0))]
     pub stroke_mm: f64,
-    /// Allowed time offset within a step.
-    #[arg(long, default_value_t = 60.0)]
+    /// Allowed time offset within a step, ms, more than 0 and at most 1000.
+    #[arg(long, default_value_t = 60.0, value_parser = tolerance(1000.0))]
     pub time_ms: f64,
     /// Compare recordings that end early (cut, or without their end-of-run record) as far
     /// as they go; the result says `INCOMPLETE`.
     #[arg(long)]
     pub allow_incomplete: bool,
+}
+
+/// A tolerance in (0, `max`]: a tolerance of 0 fails every sample, an unbounded one passes
+/// every run (NaN and infinities are refused).
+fn tolerance(max: f64) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s| match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= max => Ok(v),
+        Ok(v) if v.is_finite() => Err(format!("{v} is outside (0, {max}]")),
+        _ => Err(format!("`{s}` is not a finite number")),
+    }
 }
 
 /// The tolerances of a trace comparison.
@@ -283,7 +294,7 @@ pub fn main(args: &TraceArgs) -> u8 {
         let ref_path = args.reference.join(name);
         let result = compare_recordings(&ref_path, path, tol, args.allow_incomplete);
         match result {
-            Ok(a) => println!(
+            Ok(a) => crate::say!(
                 "ok{}   {}: {} samples agree with {} (±{}°, ±{} mm, ±{} ms into each step)",
                 if a.incomplete.is_empty() {
                     String::new()
@@ -301,8 +312,8 @@ pub fn main(args: &TraceArgs) -> u8 {
                 // Nothing compared outranks a disagreement.
                 code = code.max(e.exit_code());
                 match e {
-                    TraceError::Disagree(why) => println!("FAIL {}: {why}", path.display()),
-                    TraceError::Unusable(why) => println!("ERROR {why}"),
+                    TraceError::Disagree(why) => crate::say!("FAIL {}: {why}", path.display()),
+                    TraceError::Unusable(why) => crate::say!("ERROR {why}"),
                 }
             }
         }

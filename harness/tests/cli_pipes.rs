@@ -37,3 +37,34 @@ fn decode_log_into_a_closed_pipe_exits_cleanly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(out.status.success(), "{:?}: {stderr}", out.status);
 }
+
+/// Runs the harness with stdout and stderr closed before it writes a byte (the reader gone,
+/// as after `| head -1`): it must not panic, and its exit code must still be the command's.
+fn with_closed_pipes(args: &[&str]) -> std::process::ExitStatus {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    child.wait().unwrap()
+}
+
+#[test]
+fn closed_stdout_and_stderr_end_quietly_with_the_commands_exit_code() {
+    // A panic exits 101; each of these must give its own code.
+    assert_eq!(
+        with_closed_pipes(&["validate", "scenarios"]).code(),
+        Some(0)
+    );
+    assert_eq!(with_closed_pipes(&["schema"]).code(), Some(0));
+    let bad = "harness/tests/bad_scenarios/unknown-signal.yaml";
+    assert_eq!(with_closed_pipes(&["validate", bad]).code(), Some(2));
+    assert_eq!(
+        with_closed_pipes(&["run", "scenarios/grasp.yaml", "--no-record"]).code(),
+        Some(0)
+    );
+}

@@ -6,9 +6,9 @@ use std::os::unix::net::UnixListener;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use harness::files::SCENARIO_MAX_BYTES;
 use harness::scenario::{self, ErrorKind};
 use harness::suite::{self, Job};
+use recorder::files::SCENARIO_MAX_BYTES;
 
 const GOOD: &str = include_str!("../../scenarios/grasp.yaml");
 

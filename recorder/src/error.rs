@@ -29,6 +29,9 @@ pub enum RecordError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// A log is not a regular file (a directory, a FIFO, a device), or cannot be opened.
+    #[error("{0}")]
+    File(#[from] crate::files::FileError),
     /// A file could not be read.
     #[error("failed to read {path}: {source}")]
     Read {

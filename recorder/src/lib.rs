@@ -67,6 +67,7 @@ mod background;
 pub mod candump;
 pub mod carcass;
 mod error;
+pub mod files;
 mod foxglove;
 mod mcap_writer;
 mod plot;

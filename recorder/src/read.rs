@@ -206,7 +206,7 @@ impl McapReader {
             path: path.to_owned(),
             source,
         };
-        let mut file = File::open(path).map_err(io)?;
+        let mut file = crate::files::open_regular(path)?;
         let len = file.metadata().map_err(io)?.len();
         let mut start = [0u8; 8];
         let n = read_up_to(&mut file, &mut start).map_err(io)?;

@@ -479,7 +479,7 @@ fn times_stay_monotonic_and_errors_name_the_file() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.starts_with("failed to read") && err.contains("missing.log"),
+        err.contains("missing.log") && err.contains("No such file"),
         "{err}"
     );
 }

@@ -116,8 +116,8 @@ impl CliError {
     /// Prints the error on stderr: scenario errors with their source snippet.
     fn print(self) {
         match self {
-            Self::Scenario(e) => eprintln!("{:?}", miette::Report::new(e)),
-            e => eprintln!("error: {e}"),
+            Self::Scenario(e) => crate::warn!("{:?}", miette::Report::new(e)),
+            e => crate::warn!("error: {e}"),
         }
     }
 }
@@ -145,7 +145,7 @@ pub fn main() -> ExitCode {
         Command::CompareTraces(args) => Ok(crate::traces::main(&args)),
         Command::Seal(args) => crate::compare::seal(&args),
         Command::Schema => {
-            println!("{}", scenario::schema_json());
+            crate::say!("{}", scenario::schema_json());
             Ok(exit::OK)
         }
     };
@@ -219,7 +219,7 @@ fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
             Ok(scenario) => jobs.push(Job { path, scenario }),
             Err(e) => {
                 bad += 1;
-                eprintln!("{:?}", miette::Report::new(e));
+                crate::warn!("{:?}", miette::Report::new(e));
             }
         }
     }
@@ -242,12 +242,12 @@ fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
 fn validate(paths: &[PathBuf]) -> Result<u8, CliError> {
     let jobs = load_all(paths)?;
     for j in &jobs {
-        println!(
+        crate::say!(
             "ok  {}  ({} steps)",
             j.path.display(),
             j.scenario.steps.len()
         );
     }
-    println!("{} scenario(s) valid", jobs.len());
+    crate::say!("{} scenario(s) valid", jobs.len());
     Ok(exit::OK)
 }

@@ -8,7 +8,7 @@ use miette::{Diagnostic, LabeledSpan, NamedSource, SourceCode, SourceSpan};
 use serde_saphyr::Location;
 
 use super::text::escaped;
-use crate::files::FileError;
+use recorder::files::FileError;
 
 /// A location at `line` and `column` (1-based), for errors found outside the parser.
 pub(crate) fn location(line: u64, column: u64) -> Location {
@@ -158,7 +158,7 @@ impl ScenarioError {
         }))
     }
 
-    /// A file that [`crate::files::read_regular`] did not read.
+    /// A file that [`recorder::files::read_regular`] did not read.
     pub(crate) fn unread(e: FileError) -> Self {
         let file = escaped(&e.path().display().to_string());
         let (kind, help) = match &e {

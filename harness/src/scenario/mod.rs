@@ -46,7 +46,7 @@ mod vocab;
 
 use std::path::{Path, PathBuf};
 
-use crate::files::{self, SCENARIO_MAX_BYTES};
+use recorder::files::{self, SCENARIO_MAX_BYTES};
 
 pub use error::{ErrorKind, ScenarioError};
 pub use model::{

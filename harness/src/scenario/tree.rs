@@ -384,7 +384,7 @@ fn too_large(message: String) -> Classified {
          and {} bytes (README, \"Writing scenarios\")",
         super::MAX_NODES,
         super::MAX_DEPTH,
-        crate::files::SCENARIO_MAX_BYTES
+        recorder::files::SCENARIO_MAX_BYTES
     );
     (ErrorKind::TooLarge, String::new(), message, Some(help))
 }
@@ -413,7 +413,7 @@ fn limit(breach: &serde_saphyr::budget::BudgetBreach) -> Classified {
         }
         B::ScalarBytes { total_scalar_bytes } => format!(
             "too large: {total_scalar_bytes} bytes of text, limit {}",
-            crate::files::SCENARIO_MAX_BYTES
+            recorder::files::SCENARIO_MAX_BYTES
         ),
         B::Documents { documents } => {
             format!("{documents} YAML documents: a scenario file holds one")

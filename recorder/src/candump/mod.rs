@@ -146,10 +146,7 @@ impl CandumpReader {
     /// # Errors
     /// [`RecordError::Read`] if it cannot be opened.
     pub fn open(path: &Path) -> Result<Self, RecordError> {
-        let file = File::open(path).map_err(|source| RecordError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let file = crate::files::open_regular(path)?;
         Ok(Self {
             path: path.to_owned(),
             input: BufReader::with_capacity(64 * 1024, file),

@@ -156,7 +156,7 @@ static STOP: AtomicBool = AtomicBool::new(false);
 pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError> {
     let cfg = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = crate::model::config::read_config_file(path)
                 .map_err(|e| CliError::Usage(format!("cannot read {}: {e}", path.display())))?;
             serde_saphyr::from_str::<crate::Config>(&text)
                 .map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?

@@ -443,6 +443,32 @@ fn range(field: &'static str, r: &JointRange) -> Result<(), ConfigError> {
     }
 }
 
+/// Largest configuration file read, bytes: a full configuration is a few kB.
+pub const CONFIG_MAX_BYTES: u64 = 1 << 20;
+
+/// The text of a configuration file: a regular file (a directory, a FIFO or a device such
+/// as `/dev/zero` is refused before it is opened, so nothing blocks or reads forever) of at
+/// most [`CONFIG_MAX_BYTES`].
+pub fn read_config_file(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::other(
+            "not a regular file (a directory, a FIFO or a device?)",
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(CONFIG_MAX_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > CONFIG_MAX_BYTES {
+        return Err(std::io::Error::other(format!(
+            "larger than {CONFIG_MAX_BYTES} bytes: not a configuration"
+        )));
+    }
+    Ok(text)
+}
+
 impl TwinConfig {
     /// Parses YAML (a superset of JSON) and validates.
     pub fn from_yaml_str(text: &str, path_for_errors: &str) -> Result<Self, ConfigError> {
@@ -457,7 +483,7 @@ impl TwinConfig {
     /// Reads a YAML or JSON file. This is the only I/O in the model, kept for the CLI edge.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = read_config_file(path).map_err(|source| ConfigError::Io {
             path: shown.clone(),
             source,
         })?;

@@ -7,8 +7,9 @@
 //! FIFO between the look and the open cannot block the open), checks the opened file again,
 //! and reads at most `cap + 1` bytes, so memory stays bounded whatever the file is.
 //!
-//! The caps in use: [`SCENARIO_MAX_BYTES`] for scenario files. The module uses only `std`
-//! and `nix`, so it can move to a lower crate (for the twin's configuration files) as it is.
+//! The caps in use: [`SCENARIO_MAX_BYTES`] for scenario files. Logs are streamed, so they
+//! have no cap: [`open_regular`] only refuses what is not a regular file. It lives in the
+//! recorder, the lowest crate that reads logs; the harness reads its scenarios through it.
 
 use std::fmt;
 use std::fs::{File, Metadata};
