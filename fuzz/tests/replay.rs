@@ -32,21 +32,14 @@ fn replay(target: &str, run: fn(&[u8])) {
 }
 
 #[test]
-fn scenario_corpus_replays() {
-    replay("scenario", effector_fuzz::scenario);
-}
-
-#[test]
-fn codec_corpus_replays() {
-    replay("codec", effector_fuzz::codec);
-}
-
-#[test]
-fn candump_corpus_replays() {
-    replay("candump", effector_fuzz::candump);
-}
-
-#[test]
-fn mcap_corpus_replays() {
-    replay("mcap", effector_fuzz::mcap);
+fn every_corpus_replays() {
+    let targets: [(&str, fn(&[u8])); 4] = [
+        ("scenario", effector_fuzz::scenario),
+        ("codec", effector_fuzz::codec),
+        ("candump", effector_fuzz::candump),
+        ("mcap", effector_fuzz::mcap),
+    ];
+    for (target, run) in targets {
+        replay(target, run);
+    }
 }

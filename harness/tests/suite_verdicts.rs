@@ -78,34 +78,33 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
 }
 
 #[test]
-fn a_negative_scenario_that_does_not_fail_is_reported() {
-    // over-rotation with a target inside its own envelope must not pass as "expected failure".
-    let job = edited(
-        "over-rotation",
-        "theta1_deg: 80",
-        "theta1_deg: 50",
-        "over-rotation-tame.yaml",
-    );
-    let report = suite::run_in_process(&job, 1, None).unwrap();
-    assert_eq!(
-        report.outcome,
-        Outcome::UnexpectedPass,
-        "{}",
-        report.summary
-    );
-}
-
-#[test]
-fn a_failure_for_another_reason_is_not_an_expected_failure() {
-    // over-stroke expects the stroke check; tightening the joint limits makes it fail there first.
-    let job = edited(
-        "over-stroke",
-        "  stroke: { max_mm: 8.0 }",
-        "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }",
-        "over-stroke-wrong.yaml",
-    );
-    let report = suite::run_in_process(&job, 1, None).unwrap();
-    assert_eq!(report.outcome, Outcome::WrongFailure, "{}", report.summary);
+fn negative_scenarios_that_do_not_fail_as_stated_are_failures() {
+    let cases = [
+        // over-rotation with a target inside its own envelope must not pass as "expected".
+        (
+            edited(
+                "over-rotation",
+                "theta1_deg: 80",
+                "theta1_deg: 50",
+                "tame.yaml",
+            ),
+            Outcome::UnexpectedPass,
+        ),
+        // over-stroke expects the stroke check; tighter joint limits make it fail there first.
+        (
+            edited(
+                "over-stroke",
+                "  stroke: { max_mm: 8.0 }",
+                "  stroke: { max_mm: 8.0 }\n  joint_limits:\n    middle: { theta3_deg: [-10, 0] }",
+                "wrong.yaml",
+            ),
+            Outcome::WrongFailure,
+        ),
+    ];
+    for (job, outcome) in cases {
+        let report = suite::run_in_process(&job, 1, None).unwrap();
+        assert_eq!(report.outcome, outcome, "{}", report.summary);
+    }
 }
 
 #[test]

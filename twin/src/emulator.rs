@@ -558,30 +558,28 @@ impl Finger {
 /// The drive a command message is for and its setpoint (target, speed limit, current
 /// limit); the stage's command carries no current limit, its board has one configured.
 fn command_setpoint(m: &Messages, stage_current_a: f64) -> Option<(BoardId, (f64, f64, f64))> {
-    let f = f64::from;
-    Some(match m {
-        Messages::ServoCommand(c) => {
-            let (t, v, i) = (
-                c.target_stroke_mm(),
-                c.speed_limit_mm_s(),
-                c.current_limit_a(),
-            );
-            (BoardId::Servo, (f(t), f(v), f(i)))
-        }
-        Messages::GearCommand(c) => {
-            let (t, v, i) = (
-                c.target_angle_deg(),
-                c.speed_limit_deg_s(),
-                c.current_limit_a(),
-            );
-            (BoardId::Gear, (f(t), f(v), f(i)))
-        }
-        Messages::StageCommand(c) => {
-            let (t, v) = (c.target_depth_mm(), c.speed_limit_mm_s());
-            (BoardId::Stage, (f(t), f(v), stage_current_a))
-        }
+    let (board, target, speed, current_a) = match m {
+        Messages::ServoCommand(c) => (
+            BoardId::Servo,
+            c.target_stroke_mm(),
+            c.speed_limit_mm_s(),
+            c.current_limit_a().into(),
+        ),
+        Messages::GearCommand(c) => (
+            BoardId::Gear,
+            c.target_angle_deg(),
+            c.speed_limit_deg_s(),
+            c.current_limit_a().into(),
+        ),
+        Messages::StageCommand(c) => (
+            BoardId::Stage,
+            c.target_depth_mm(),
+            c.speed_limit_mm_s(),
+            stage_current_a,
+        ),
         _ => return None,
-    })
+    };
+    Some((board, (target.into(), speed.into(), current_a)))
 }
 
 /// The drive a command frame (by ID) is for.

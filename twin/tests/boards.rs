@@ -187,11 +187,17 @@ fn an_enabled_servo_follows_the_stroke_command_and_the_fingers_bend() {
     );
 }
 
-#[test]
-fn heartbeat_loss_trips_the_watchdog_and_the_springs_return_the_fingers() {
+/// Booted, enabled, and the tendon reeled to 6 mm (the fingers bent, settled).
+fn bent_by_6_mm() -> (Twin, Master) {
     let (mut twin, mut m) = booted_enabled();
     m.stroke_mm = 6.0;
     m.run(&mut twin, 1500);
+    (twin, m)
+}
+
+#[test]
+fn heartbeat_loss_trips_the_watchdog_and_the_springs_return_the_fingers() {
+    let (mut twin, mut m) = bent_by_6_mm();
     let rest_theta2 = twin.config().model.rest_theta23_deg()[0];
     m.heartbeat = false;
     let before = m.rx.len();
@@ -284,9 +290,7 @@ fn corrupted_out_of_range_and_stale_commands_are_not_acted_on() {
 
 #[test]
 fn a_tendon_break_is_reported_and_the_fingers_return() {
-    let (mut twin, mut m) = booted_enabled();
-    m.stroke_mm = 6.0;
-    m.run(&mut twin, 1500);
+    let (mut twin, mut m) = bent_by_6_mm();
     twin.inject(&Injection::TendonBreak);
     m.stroke_mm = 15.0;
     m.run(&mut twin, 2000);

@@ -155,17 +155,20 @@ fn config_files_yaml_and_errors() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-#[test]
-fn the_binary_exits_2_on_a_bad_row() {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
-        .args(["model", "stroke"])
+/// The `twin` binary with `args`, all three standard streams piped.
+fn spawn(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn the_binary_exits_2_on_a_bad_row() {
+    let mut child = spawn(&["model", "stroke"]);
     child
         .stdin
         .take()
@@ -215,13 +218,7 @@ fn nan_infinite_and_absurd_values_are_refused_in_flags_and_rows() {
 #[test]
 fn a_closed_stdout_ends_quietly() {
     // Far more rows than a pipe buffers: the writer meets the closed pipe.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
-        .args(["model", "fk"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(&["model", "fk"]);
     let mut stdin = child.stdin.take().unwrap();
     let feeder = std::thread::spawn(move || {
         let rows = "0,90,0\n".repeat(50_000);
