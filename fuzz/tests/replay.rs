@@ -24,16 +24,19 @@ fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
         .collect()
 }
 
-fn replay(target: &str, run: fn(&[u8])) {
+fn replay(target: &str, run: Target) {
     for (path, bytes) in corpus(target) {
         let outcome = std::panic::catch_unwind(|| run(&bytes));
         assert!(outcome.is_ok(), "{} panicked", path.display());
     }
 }
 
+/// A fuzz target.
+type Target = fn(&[u8]);
+
 #[test]
 fn every_corpus_replays() {
-    let targets: [(&str, fn(&[u8])); 4] = [
+    let targets: [(&str, Target); 4] = [
         ("scenario", effector_fuzz::scenario),
         ("codec", effector_fuzz::codec),
         ("candump", effector_fuzz::candump),

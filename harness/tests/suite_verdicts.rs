@@ -309,23 +309,16 @@ fn trace_comparison_accepts_a_rerun_and_rejects_another_scenario() {
         stroke_mm: 0.25,
         time_ms: 40.0,
     };
-    let same = harness::traces::compare_recordings(
-        &dir("a").join("full-cycle.mcap"),
-        &dir("b").join("full-cycle.mcap"),
-        tol,
-        false,
-    );
+    let compare = |a: &str, b: &str| {
+        harness::traces::compare_recordings(&dir("a").join(a), &dir("b").join(b), tol, false)
+    };
+    let same = compare("full-cycle.mcap", "full-cycle.mcap");
     assert!(
         same.as_ref()
             .is_ok_and(|a| a.samples > 1000 && a.incomplete.is_empty()),
         "{same:?}"
     );
-    let other = harness::traces::compare_recordings(
-        &dir("a").join("full-cycle.mcap"),
-        &dir("b").join("grasp.mcap"),
-        tol,
-        false,
-    );
+    let other = compare("full-cycle.mcap", "grasp.mcap");
     assert!(
         other.as_ref().is_err_and(|e| {
             let e = e.to_string();

@@ -227,20 +227,16 @@ fn estop_latches_and_needs_release_and_reset() {
         assert_eq!(state(m.last(name)), ESTOP, "{name}");
     }
     assert!(m.faults("ServoFault").contains(&(6, true)));
-    m.enable(&mut twin);
-    m.run(&mut twin, 20);
-    assert_eq!(
-        state(m.last("ServoStatus")),
-        ESTOP,
-        "enable is refused while latched"
-    );
-    m.reset(&mut twin);
-    m.run(&mut twin, 20);
-    assert_eq!(
-        state(m.last("ServoStatus")),
-        ESTOP,
-        "reset is refused until the stop is released"
-    );
+    // Enable is refused while latched; so is a reset until the stop is released.
+    for request in [DriveRequest::Enable, DriveRequest::FaultReset] {
+        m.drive_control(&mut twin, request);
+        m.run(&mut twin, 20);
+        assert_eq!(
+            state(m.last("ServoStatus")),
+            ESTOP,
+            "{request:?} while latched"
+        );
+    }
     let release = m.named("EStop", &[("Active", 0.0), ("Source", 0.0)]);
     twin.handle(&release);
     m.reset(&mut twin);

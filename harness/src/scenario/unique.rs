@@ -73,9 +73,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn recording_keys_follow_the_recorders_file_names() {
-        assert_eq!(recording_key("full-cycle"), "full-cycle");
-        assert_eq!(recording_key("Full Cycle"), "full_cycle");
-        assert_eq!(recording_key("..."), "recording");
+    fn recording_keys_are_the_recorders_file_names_in_lower_case() {
+        for name in ["full-cycle", "Full Cycle", "...", "A/b"] {
+            let stem = recorder::file_stem(name);
+            assert_eq!(recording_key(name), stem.to_lowercase(), "{name}");
+        }
+        assert_eq!(recording_key("Grasp"), recording_key("grasp"));
     }
 }
