@@ -30,6 +30,17 @@ fn frame(name: &str, counter: u8, values: &[(&str, f64)]) -> CanFrame {
     encode(&message, counter).expect("standard frame")
 }
 
+/// A joint-angle frame: θ1 (side fingers only; the middle finger has none), θ2, θ3.
+fn joints(name: &str, counter: u8, theta_deg: [f64; 3]) -> CanFrame {
+    let skip = usize::from(name == "JointAnglesMiddle");
+    let values: Vec<(&str, f64)> = ["Theta1_deg", "Theta2_deg", "Theta3_deg"]
+        .into_iter()
+        .zip(theta_deg)
+        .skip(skip)
+        .collect();
+    frame(name, counter, &values)
+}
+
 /// Smooth 0 → 1 between `t0` and `t1` seconds.
 fn ramp(t: f64, t0: f64, t1: f64) -> f64 {
     let x = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
@@ -140,38 +151,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ),
             (false, frame("GearStatus", c, &[("Angle_deg", p.gear_deg)])),
             (false, frame("StageStatus", c, &[("Depth_mm", p.depth_mm)])),
-            (
-                false,
-                frame(
-                    "JointAnglesMiddle",
-                    c,
-                    &[("Theta2_deg", m[1]), ("Theta3_deg", m[2])],
-                ),
-            ),
-            (
-                false,
-                frame(
-                    "JointAnglesLeft",
-                    c,
-                    &[
-                        ("Theta1_deg", l[0]),
-                        ("Theta2_deg", l[1]),
-                        ("Theta3_deg", l[2]),
-                    ],
-                ),
-            ),
-            (
-                false,
-                frame(
-                    "JointAnglesRight",
-                    c,
-                    &[
-                        ("Theta1_deg", r[0]),
-                        ("Theta2_deg", r[1]),
-                        ("Theta3_deg", r[2]),
-                    ],
-                ),
-            ),
+            (false, joints("JointAnglesMiddle", c, m)),
+            (false, joints("JointAnglesLeft", c, l)),
+            (false, joints("JointAnglesRight", c, r)),
         ];
         if ms % 100 == 0 {
             batch.push((
