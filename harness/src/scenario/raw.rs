@@ -260,20 +260,33 @@ pub struct RawChecks {
     pub faults: Option<Sp<RawFaults>>,
 }
 
-/// Joint limit check. Ranges are `[lo, hi]` in degrees, per finger and joint.
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawJointLimits {
-    /// Set `false` to disable this check.
-    pub enabled: Option<bool>,
-    /// Slack allowed beyond a limit before it counts as violated, degrees (default 0.5).
-    pub tolerance_deg: Option<Sp<f64>>,
-    /// The middle finger (fixed; it has no theta1).
-    pub middle: Option<Sp<RawFingerLimits>>,
-    /// The left side finger.
-    pub left: Option<Sp<RawFingerLimits>>,
-    /// The right side finger.
-    pub right: Option<Sp<RawFingerLimits>>,
+/// A check's parameters: `enabled` (every check can be switched off), then its own keys,
+/// in the order written (serde lists them in "expected one of" hints, the schema shows them).
+macro_rules! check_params {
+    ($(#[$meta:meta])* pub struct $name:ident { $($(#[$fmeta:meta])* pub $field:ident: $ty:ty,)* }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// Set `false` to disable this check.
+            pub enabled: Option<bool>,
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+    };
+}
+
+check_params! {
+    /// Joint limit check. Ranges are `[lo, hi]` in degrees, per finger and joint.
+    pub struct RawJointLimits {
+        /// Slack allowed beyond a limit before it counts as violated, degrees (default 0.5).
+        pub tolerance_deg: Option<Sp<f64>>,
+        /// The middle finger (fixed; it has no theta1).
+        pub middle: Option<Sp<RawFingerLimits>>,
+        /// The left side finger.
+        pub left: Option<Sp<RawFingerLimits>>,
+        /// The right side finger.
+        pub right: Option<Sp<RawFingerLimits>>,
+    }
 }
 
 /// Joint ranges of one finger, `[lo, hi]` in degrees (D-H angles).
@@ -288,71 +301,61 @@ pub struct RawFingerLimits {
     pub theta3_deg: Option<Sp<[f64; 2]>>,
 }
 
-/// Tendon stroke check (0 = rest posture, positive = reeled in).
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawStrokeCheck {
-    /// Set `false` to disable this check.
-    pub enabled: Option<bool>,
-    /// Lowest allowed stroke, mm (default -0.5).
-    pub min_mm: Option<Sp<f64>>,
-    /// Highest allowed stroke, mm (default 9.5; full bend is about 9.4).
-    pub max_mm: Option<Sp<f64>>,
-    /// Highest allowed stroke rate, mm/s (default 40).
-    pub max_rate_mm_s: Option<Sp<f64>>,
+check_params! {
+    /// Tendon stroke check (0 = rest posture, positive = reeled in).
+    pub struct RawStrokeCheck {
+        /// Lowest allowed stroke, mm (default -0.5).
+        pub min_mm: Option<Sp<f64>>,
+        /// Highest allowed stroke, mm (default 9.5; full bend is about 9.4).
+        pub max_mm: Option<Sp<f64>>,
+        /// Highest allowed stroke rate, mm/s (default 40).
+        pub max_rate_mm_s: Option<Sp<f64>>,
+    }
 }
 
-/// Interference check: minimum distances, mm.
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawInterference {
-    /// Set `false` to disable this check.
-    pub enabled: Option<bool>,
-    /// Smallest allowed distance between knuckles of different fingers (default 0.5;
-    /// fingertip contact at the grasp pose is intended and not counted).
-    pub min_finger_clearance_mm: Option<Sp<f64>>,
-    /// Smallest allowed distance between a finger and the carcass (vent rim, cavity wall), mm
-    /// (default 0). Negative allows that much overlap with soft tissue, e.g. while the vent
-    /// cut stretches around grasped viscera on the way out.
-    pub min_carcass_clearance_mm: Option<Sp<f64>>,
+check_params! {
+    /// Interference check: minimum distances, mm.
+    pub struct RawInterference {
+        /// Smallest allowed distance between knuckles of different fingers (default 0.5;
+        /// fingertip contact at the grasp pose is intended and not counted).
+        pub min_finger_clearance_mm: Option<Sp<f64>>,
+        /// Smallest allowed distance between a finger and the carcass (vent rim, cavity wall), mm
+        /// (default 0). Negative allows that much overlap with soft tissue, e.g. while the vent
+        /// cut stretches around grasped viscera on the way out.
+        pub min_carcass_clearance_mm: Option<Sp<f64>>,
+    }
 }
 
-/// Cycle time check of cyclic CAN messages.
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawCycleTime {
-    /// Set `false` to disable this check.
-    pub enabled: Option<bool>,
-    /// Allowed deviation from the DBC cycle time, percent (default 50).
-    pub tolerance_pct: Option<Sp<f64>>,
+check_params! {
+    /// Cycle time check of cyclic CAN messages.
+    pub struct RawCycleTime {
+        /// Allowed deviation from the DBC cycle time, percent (default 50).
+        pub tolerance_pct: Option<Sp<f64>>,
+    }
 }
 
-/// Bus health check: counts over the run (or the step).
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawBusHealth {
-    /// Set `false` to disable this check.
-    pub enabled: Option<bool>,
-    /// Error frames allowed (default 0).
-    pub max_error_frames: Option<Sp<u32>>,
-    /// Frames with ids not in the DBC allowed (default 0).
-    pub max_unknown_ids: Option<Sp<u32>>,
-    /// Gaps in rolling message counters allowed (default 0).
-    pub max_counter_gaps: Option<Sp<u32>>,
-    /// Frames failing their CRC allowed (default 0).
-    pub max_crc_failures: Option<Sp<u32>>,
-    /// Highest bus load, percent (default 50).
-    pub max_load_pct: Option<Sp<f64>>,
+check_params! {
+    /// Bus health check: counts over the run (or the step).
+    pub struct RawBusHealth {
+        /// Error frames allowed (default 0).
+        pub max_error_frames: Option<Sp<u32>>,
+        /// Frames with ids not in the DBC allowed (default 0).
+        pub max_unknown_ids: Option<Sp<u32>>,
+        /// Gaps in rolling message counters allowed (default 0).
+        pub max_counter_gaps: Option<Sp<u32>>,
+        /// Frames failing their CRC allowed (default 0).
+        pub max_crc_failures: Option<Sp<u32>>,
+        /// Highest bus load, percent (default 50).
+        pub max_load_pct: Option<Sp<f64>>,
+    }
 }
 
-/// Board fault check.
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RawFaults {
-    /// Set `false` to disable this check.
-    pub enabled: Option<bool>,
-    /// Faults that may appear without failing the run.
-    pub allowed: Option<Vec<RawFaultMatch>>,
+check_params! {
+    /// Board fault check.
+    pub struct RawFaults {
+        /// Faults that may appear without failing the run.
+        pub allowed: Option<Vec<RawFaultMatch>>,
+    }
 }
 
 /// A board fault: a code, optionally on one board only.
