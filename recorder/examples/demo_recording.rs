@@ -175,21 +175,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             frame_time += t0.elapsed();
             frames += 1;
         }
-        if ms == 1500 {
+        let verdicts = [
+            (1500, "depth reached", true, "depth 180.0 mm within 3 s"),
+            (
+                2500,
+                "stroke rate",
+                false,
+                "stroke rate 16.2 mm/s exceeds 15 mm/s (synthetic)",
+            ),
+        ];
+        for (at_ms, check, passed, message) in verdicts.into_iter().filter(|v| v.0 == ms) {
             rec.verdict(&Verdict {
                 t_ns,
-                subject: recorder::Subject::Check("depth reached".into()),
-                passed: true,
-                message: "depth 180.0 mm within 3 s".into(),
+                subject: recorder::Subject::Check(check.into()),
+                passed,
+                message: message.into(),
             })?;
-        }
-        if ms == 2500 {
-            rec.verdict(&Verdict {
-                t_ns,
-                subject: recorder::Subject::Check("stroke rate".into()),
-                passed: false,
-                message: "stroke rate 16.2 mm/s exceeds 15 mm/s (synthetic)".into(),
-            })?;
+            debug_assert_eq!(at_ms, ms);
         }
     }
     rec.end_run(&recorder::RunEnd {

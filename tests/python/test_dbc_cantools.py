@@ -82,6 +82,14 @@ def test_dbc_loads_with_the_protocol_facts(db):
             assert s.minimum is not None and s.maximum is not None, f"{m.name}.{s.name} has no range"
 
 
+def assert_same_values(msg, got, values, counter, who):
+    """`got` holds `values` to half a step of each signal's scale, and the counter."""
+    assert got["Counter"] == counter
+    for k, v in values.items():
+        sig = msg.get_signal_by_name(k)
+        assert abs(got[k] - v) <= sig.scale / 2 + 1e-9, f"{msg.name}.{k}: {who} {got[k]}, sent {v}"
+
+
 def test_frames_encoded_by_cantools_decode_to_the_same_values_in_rust(db, peer):
     rng = random.Random(7)
     cases, lines = [], []
@@ -100,10 +108,7 @@ def test_frames_encoded_by_cantools_decode_to_the_same_values_in_rust(db, peer):
         name, *pairs = reply.split()
         assert name == msg.name
         got = {k: float(v) for k, v in (p.split("=") for p in pairs)}
-        assert got["Counter"] == counter
-        for k, v in values.items():
-            sig = msg.get_signal_by_name(k)
-            assert abs(got[k] - v) <= sig.scale / 2 + 1e-9, f"{msg.name}.{k}: rust {got[k]} cantools {v}"
+        assert_same_values(msg, got, values, counter, "rust decoded")
 
 
 def test_frames_encoded_in_rust_decode_to_the_same_values_in_cantools(db, peer):
@@ -124,10 +129,7 @@ def test_frames_encoded_in_rust_decode_to_the_same_values_in_cantools(db, peer):
         data = bytes.fromhex(hexdata)
         assert data[7] == crc8_j1850(msg.frame_id.to_bytes(2, "big") + data[:7]), "Rust CRC differs"
         decoded = msg.decode(data, decode_choices=False)
-        assert decoded["Counter"] == counter
-        for k, v in values.items():
-            sig = msg.get_signal_by_name(k)
-            assert abs(decoded[k] - v) <= sig.scale / 2 + 1e-9, f"{msg.name}.{k}: cantools {decoded[k]} sent {v}"
+        assert_same_values(msg, decoded, values, counter, "cantools decoded")
 
 
 def test_corrupted_and_misaddressed_frames_are_rejected_by_rust(db, peer):

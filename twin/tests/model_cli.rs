@@ -1,7 +1,7 @@
 //! `twin model …` in-process and as a binary.
 
 use clap::Parser;
-use std::io::{BufRead, BufReader, Cursor, Write};
+use std::io::{Cursor, Write};
 use std::process::{Command, Stdio};
 use twin::cli::{Cli, CliError, run};
 
@@ -217,21 +217,15 @@ fn nan_infinite_and_absurd_values_are_refused_in_flags_and_rows() {
 
 #[test]
 fn a_closed_stdout_ends_quietly() {
-    // Far more rows than a pipe buffers: the writer meets the closed pipe.
+    // The reader is gone before the first line is written (as after `| head -1`).
     let mut child = spawn(&["model", "fk"]);
-    let mut stdin = child.stdin.take().unwrap();
-    let feeder = std::thread::spawn(move || {
-        let rows = "0,90,0\n".repeat(50_000);
-        let _ = stdin.write_all(rows.as_bytes());
-    });
-    let mut first = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut first)
-        .unwrap();
-    assert!(first.contains("theta_deg"), "{first}");
+    drop(child.stdout.take());
+    if let Some(mut stdin) = child.stdin.take() {
+        // The twin may already have stopped reading: a failed write is expected then.
+        let _ = stdin.write_all("0,90,0\n".repeat(1000).as_bytes());
+    }
     let out = child.wait_with_output().unwrap();
-    let _ = feeder.join();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
 }
