@@ -622,9 +622,6 @@ impl Plant {
             kinetic_n_mm: kinetic,
         };
         let inp = &self.last_inputs;
-        let stalled = |fault: bool, en: bool, effort: f64, emax: f64, vel: f64| {
-            fault || (en && emax > 0.0 && effort.abs() >= 0.999 * emax && vel.abs() < 1e-3)
-        };
         let s_tmax = p
             .servo_tmax
             .min(p.servo_kt * inp.servo.current_limit_a.max(0.0));
@@ -642,33 +639,28 @@ impl Plant {
             ),
         };
         self.state.servo_angle_deg = self.servo.pos.to_degrees();
-        let g_tmax = p.gear_kt_out * inp.gear.current_limit_a.max(0.0);
-        self.state.gear = DriveReading {
-            position: self.gear.pos,
-            speed: self.gear.vel,
-            current_a: self.gear.effort / p.gear_kt_out,
-            enabled: inp.gear.enabled,
-            stalled: stalled(
-                self.faults.gear_stall,
-                inp.gear.enabled,
-                self.gear.effort,
-                g_tmax,
-                self.gear.vel,
-            ),
-        };
-        let fmax = p.stage_kf * inp.stage.current_limit_a.max(0.0);
-        self.state.stage = DriveReading {
-            position: self.stage.pos,
-            speed: self.stage.vel,
-            current_a: self.stage.effort / p.stage_kf,
-            enabled: inp.stage.enabled,
-            stalled: stalled(
-                self.faults.stage_stall,
-                inp.stage.enabled,
-                self.stage.effort,
-                fmax,
-                self.stage.vel,
-            ),
-        };
+        self.state.gear =
+            linear_reading(&self.gear, &inp.gear, p.gear_kt_out, self.faults.gear_stall);
+        self.state.stage =
+            linear_reading(&self.stage, &inp.stage, p.stage_kf, self.faults.stage_stall);
     }
+}
+
+/// What the gear or the stage drive reports: its axis, the current its effort draws (`k`:
+/// torque or force per ampere), and whether it is stalled at its current limit.
+fn linear_reading(ax: &Axis, input: &DriveInput, k: f64, stall_fault: bool) -> DriveReading {
+    let effort_max = k * input.current_limit_a.max(0.0);
+    DriveReading {
+        position: ax.pos,
+        speed: ax.vel,
+        current_a: ax.effort / k,
+        enabled: input.enabled,
+        stalled: stalled(stall_fault, input.enabled, ax.effort, effort_max, ax.vel),
+    }
+}
+
+/// A drive is stalled when told to (an injected fault), or when it pushes at its current
+/// limit and does not move.
+fn stalled(fault: bool, enabled: bool, effort: f64, effort_max: f64, vel: f64) -> bool {
+    fault || (enabled && effort_max > 0.0 && effort.abs() >= 0.999 * effort_max && vel.abs() < 1e-3)
 }
