@@ -21,6 +21,16 @@ fn temp(name: &str) -> PathBuf {
     dir
 }
 
+/// The stderr of a run as one line: miette wraps long messages (long paths) at its width,
+/// with `│` at the start of each continued line.
+fn flat(stderr: &[u8]) -> String {
+    String::from_utf8_lossy(stderr)
+        .replace('│', " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 fn harness(args: &[&std::ffi::OsStr]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_harness"))
         .args(args)
@@ -59,7 +69,7 @@ fn only_regular_files_are_read_and_never_block() {
     // The CLI: a FIFO given by name is an invalid file (exit 2), at once.
     let out = harness(&["validate".as_ref(), fifo.as_os_str()]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("named pipe"));
+    assert!(flat(&out.stderr).contains("named pipe"));
 }
 
 #[test]
@@ -134,7 +144,7 @@ fn two_scenarios_with_one_name_are_an_error_naming_both_files() {
             .collect::<Vec<_>>(),
         );
         assert_eq!(out.status.code(), Some(2), "{cmd}");
-        let err = String::from_utf8_lossy(&out.stderr);
+        let err = flat(&out.stderr);
         assert!(err.contains("is also the name of"), "{cmd}: {err}");
     }
 }
