@@ -5,8 +5,8 @@
 use can_protocol::messages::Messages;
 use can_protocol::vocab::{BoardState, ValueTable};
 
+use crate::scenario::model::Signal;
 use crate::scenario::model::{BoardId, FaultCode};
-use crate::scenario::model::{Finger, Joint, Signal};
 
 /// State of a drive board as reported in its status frames.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -94,9 +94,7 @@ impl Observed {
     /// The current value of a scenario signal.
     pub fn get(&self, signal: Signal) -> f64 {
         match signal {
-            Signal::Theta { finger, joint } => {
-                self.theta_deg[finger_index(finger)][joint_index(joint)]
-            }
+            Signal::Theta { finger, joint } => self.theta_deg[finger.index()][joint.index()],
             Signal::StrokeMm => self.servo.position,
             Signal::TensionN => self.tension_n,
             Signal::ServoSpeedMmS => self.servo.speed,
@@ -162,22 +160,4 @@ fn fault_event(message: &Messages) -> Option<FaultEvent> {
         code: FaultCode::from_raw(code).unwrap_or(FaultCode::None),
         active,
     })
-}
-
-/// Index of a finger in `theta_deg`.
-pub fn finger_index(f: Finger) -> usize {
-    match f {
-        Finger::Middle => 0,
-        Finger::Left => 1,
-        Finger::Right => 2,
-    }
-}
-
-/// Index of a joint in `theta_deg[f]`.
-pub fn joint_index(j: Joint) -> usize {
-    match j {
-        Joint::Theta1 => 0,
-        Joint::Theta2 => 1,
-        Joint::Theta3 => 2,
-    }
 }

@@ -19,7 +19,7 @@ pub struct JointLimits {
 impl JointLimits {
     /// The range of one joint.
     pub fn range(&self, finger: Finger, joint: Joint) -> Range {
-        self.ranges[finger as usize][joint as usize]
+        self.ranges[finger.index()][joint.index()]
     }
 }
 

@@ -48,6 +48,11 @@ pub enum Joint {
 }
 
 impl Joint {
+    /// Index in a finger's `[θ1, θ2, θ3]` arrays.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
     /// Its D-H number, 1 to 3 (how the twin's sensor offset names it).
     pub const fn number(self) -> u8 {
         self as u8 + 1
