@@ -116,6 +116,7 @@ impl FramePath {
         self.monitor.on_sample(t, &self.measured, truth, checks);
         if let Some(truth) = truth {
             self.measured.tension_n = truth.tension_n;
+            self.measured.grasp = truth.grasp;
         }
         TickSeen {
             moved,

@@ -5,7 +5,7 @@
 use twin::Twin;
 use twin::model::{ClearanceTracker, HandGeometry, TwinConfig};
 
-use crate::observe::Observed;
+use crate::observe::{GraspObserved, Observed};
 
 /// Clearances from a pose: finger–finger and the nearer of vent rim and cavity wall.
 pub fn clearances_mm(
@@ -50,6 +50,7 @@ pub fn truth(twin: &Twin, tracker: &mut ClearanceTracker, floor_mm: f64) -> Obse
         d.seen = true;
     }
     o.tension_n = s.fingers.iter().map(|f| f.tension_n).fold(0.0, f64::max);
+    o.grasp = grasp(&s.grasp);
     let c = tracker.update(
         twin.plant().geometry(),
         &o.theta_deg,
@@ -67,5 +68,22 @@ fn carcass_mm(vent_mm: Option<f64>, cavity_mm: Option<f64>) -> f64 {
         (Some(a), Some(b)) => a.min(b),
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => f64::INFINITY,
+    }
+}
+
+/// The twin's grasp state as the harness observes it.
+fn grasp(g: &twin::model::GraspState) -> GraspObserved {
+    let add = |a: [f64; 3], b: [f64; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+    GraspObserved {
+        grip_n: g.grip_n,
+        contact_n: g.contact_n,
+        torque_n_mm: g.joint_torque_n_mm,
+        viscera_depth_mm: g.viscera_depth_mm,
+        slip_mm: g.viscera_slip_mm,
+        held: g.held,
+        known: true,
+        arrows: g
+            .knuckles
+            .map(|f| f.map(|k| (k.point_mm, add(k.viscera_force_n, k.wall_force_n)))),
     }
 }

@@ -53,6 +53,46 @@ pub struct Observed {
     pub carcass_clearance_mm: f64,
     /// Tendon tension (twin ground truth only; NaN on real boards).
     pub tension_n: f64,
+    /// Contact and grip (twin ground truth only; NaN / false on real boards).
+    pub grasp: GraspObserved,
+}
+
+/// The grasp as the twin's ground truth gives it: no board reports it (README § Signals says
+/// what a bench could measure instead). NaN when unknown.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GraspObserved {
+    /// Total grip force on the viscera, N.
+    pub grip_n: f64,
+    /// Per finger (middle, left, right): normal force on the viscera, N.
+    pub contact_n: [f64; 3],
+    /// Per finger: contact torque on θ2, θ3, N·mm.
+    pub torque_n_mm: [[f64; 2]; 3],
+    /// Depth of the viscera's top below the vent plane, mm (negative: out).
+    pub viscera_depth_mm: f64,
+    /// Axial distance the hand moved against the held viscera, mm.
+    pub slip_mm: f64,
+    /// The viscera are held (two fingers or more press on them).
+    pub held: bool,
+    /// Whether the values come from a twin (false: unknown, on real boards).
+    pub known: bool,
+    /// Per finger and knuckle: contact point (hand frame, mm) and force on the knuckle
+    /// (viscera and wall, N), for the 3D view.
+    pub arrows: [[([f64; 3], [f64; 3]); 3]; 3],
+}
+
+impl Default for GraspObserved {
+    fn default() -> Self {
+        Self {
+            grip_n: f64::NAN,
+            contact_n: [f64::NAN; 3],
+            torque_n_mm: [[f64::NAN; 2]; 3],
+            viscera_depth_mm: f64::NAN,
+            slip_mm: f64::NAN,
+            held: false,
+            known: false,
+            arrows: [[([0.0; 3], [0.0; 3]); 3]; 3],
+        }
+    }
 }
 
 impl Observed {

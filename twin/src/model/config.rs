@@ -288,8 +288,8 @@ impl Default for GearConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StageConfig {
-    /// Travel, mm. Chosen: 0…200: the tips go 20 mm past the top of the viscera
-    /// (180 mm, §1.1) to close over the gullet.
+    /// Travel, mm. Chosen: 0…250: the splayed tips reach 50 mm down the flank of the
+    /// viscera (top at 180 mm, §1.1), where a friction grip can hold them (MODEL.md § Contact).
     pub depth_max_mm: f64,
     /// Moving mass, kg. Chosen: 2 kg (hand + carriage).
     pub mass_kg: f64,
@@ -307,7 +307,7 @@ pub struct StageConfig {
 impl Default for StageConfig {
     fn default() -> Self {
         Self {
-            depth_max_mm: 200.0,
+            depth_max_mm: 250.0,
             mass_kg: 2.0,
             force_per_amp_n: 200.0,
             max_speed_mm_s: 200.0,
@@ -362,6 +362,58 @@ pub struct CarcassConfig {
     /// Hand-frame height of the vent plane at stage depth 0, mm. Chosen: 211 = L1+L2+L3,
     /// so at depth 0 the straight fingertips just touch the vent plane.
     pub vent_z_at_zero_depth_mm: f64,
+    /// Whether the cavity holds viscera (false: an empty, already eviscerated carcass).
+    pub viscera_present: bool,
+}
+
+/// The carcass presets: the paper's bird and two others. The vent is the line's vent cut
+/// (35 mm, §1.1) for every bird: its size is set by the cutter, not by the bird.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CarcassPreset {
+    /// Cherry Valley duck: the paper's bird (§1.1, §2.3).
+    CherryValleyDuck,
+    /// A small broiler. Chosen: the duck's cavity and viscera scaled by 0.82 (a ~2.4 kg
+    /// broiler against a ~3.5 kg duck at slaughter; length scales as mass^(1/3)).
+    Broiler,
+    /// A large duck. Chosen: the duck's cavity and viscera scaled by 1.12 (a ~5 kg Muscovy
+    /// drake against ~3.5 kg; length scales as mass^(1/3)).
+    LargeDuck,
+}
+
+impl CarcassPreset {
+    /// Every preset.
+    pub const ALL: [CarcassPreset; 3] = [Self::CherryValleyDuck, Self::Broiler, Self::LargeDuck];
+
+    /// The name scenarios and the CLI use.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::CherryValleyDuck => "cherry-valley-duck",
+            Self::Broiler => "broiler",
+            Self::LargeDuck => "large-duck",
+        }
+    }
+
+    /// Length scale of this bird against the paper's duck.
+    pub const fn scale(self) -> f64 {
+        match self {
+            Self::CherryValleyDuck => 1.0,
+            Self::Broiler => 0.82,
+            Self::LargeDuck => 1.12,
+        }
+    }
+
+    /// The carcass of this preset, its viscera scaled by a further `viscera_scale`.
+    pub fn carcass(self, viscera_scale: f64) -> CarcassConfig {
+        let duck = CarcassConfig::default();
+        let k = self.scale();
+        CarcassConfig {
+            cavity_width_mm: duck.cavity_width_mm * k,
+            vent_to_viscera_top_mm: duck.vent_to_viscera_top_mm * k,
+            viscera_semi_axes_mm: duck.viscera_semi_axes_mm.map(|a| a * k * viscera_scale),
+            ..duck
+        }
+    }
 }
 
 impl Default for CarcassConfig {
@@ -372,6 +424,72 @@ impl Default for CarcassConfig {
             vent_to_viscera_top_mm: 180.0,
             viscera_semi_axes_mm: [36.5, 36.5, 90.0],
             vent_z_at_zero_depth_mm: 211.0,
+            viscera_present: true,
+        }
+    }
+}
+
+/// The tissue the hand touches: the viscera (a compliant body) and the carcass walls (vent
+/// rim, cavity wall), with the connective tissue that holds the viscera in. Sources and
+/// reasons: `twin/MODEL.md` § Contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TissueConfig {
+    /// Hunt–Crossley stiffness of a knuckle pressing into the viscera, N/mm^1.5: F = k·δ^1.5·(1
+    /// + α·δ̇). Chosen: 0.18, Hertz (4/3·E*·√R) for a 4 mm knuckle on the 36.5 mm body with
+    /// E* ≈ 70 kPa (soft organ moduli are a few kPa, muscle tens of kPa; MODEL.md).
+    pub viscera_stiffness_n_per_mm1_5: f64,
+    /// Hunt–Crossley damping α, s/mm. Chosen: 0.02 (restitution ≈ 0.3 at 50 mm/s: α = 3(1−e)/2v).
+    pub viscera_damping_s_per_mm: f64,
+    /// Knuckle–viscera friction coefficient. Chosen: 0.3 (wet tissue on smooth metal or
+    /// plastic, the order Özin et al. 2019 report for graspers on tissue).
+    pub friction_coefficient: f64,
+    /// Tangential stiffness of a sticking contact (the friction bristle), N/mm. Chosen: 20:
+    /// 0.1 mm of give per 2 N, and below the ~90 N/mm where explicit 200 µs sub-steps of the
+    /// middle knuckle would go unstable.
+    pub friction_stiffness_n_per_mm: f64,
+    /// Viscera density, kg/m³. Chosen: 1050, soft tissue (the mass is this times V0).
+    pub viscera_density_kg_m3: f64,
+    /// Drag on the viscera moving in the cavity, N·s/mm. Chosen: 0.02.
+    pub viscera_drag_n_s_per_mm: f64,
+    /// Stiffness of the connective tissue that holds the viscera in the cavity, N/mm.
+    /// Chosen: 0.4 (the pack gives ~15 mm before it tears loose).
+    pub attachment_stiffness_n_per_mm: f64,
+    /// Pull at which the connective tissue tears loose, N. Chosen: 6 (Buhr & Dickens 2001
+    /// measured 34–46 N to pull a broiler's crop out by hand, most of it adhesion to the skin;
+    /// on the line the viscera pack is loosened by the vent cut and the preceding steps).
+    pub attachment_detach_n: f64,
+    /// Radial stiffness of the vent rim stretched by the viscera, N/mm. Chosen: 0.25: the
+    /// 73 mm pack through the 35 mm cut resists with up to ~5 N (MODEL.md).
+    pub vent_stiffness_n_per_mm: f64,
+    /// Friction of the viscera sliding through the stretched vent. Chosen: 0.2.
+    pub vent_friction_coefficient: f64,
+    /// Stiffness of the cavity wall and vent rim against a knuckle, N/mm (Kelvin–Voigt).
+    /// Chosen: 0.5.
+    pub wall_stiffness_n_per_mm: f64,
+    /// Damping of the cavity wall and vent rim against a knuckle, N·s/mm. Chosen: 0.005.
+    pub wall_damping_n_s_per_mm: f64,
+    /// Normal force from which a finger counts as holding the viscera, N; the viscera are held
+    /// while at least two fingers hold. Chosen: 0.2.
+    pub hold_min_n: f64,
+}
+
+impl Default for TissueConfig {
+    fn default() -> Self {
+        Self {
+            viscera_stiffness_n_per_mm1_5: 0.18,
+            viscera_damping_s_per_mm: 0.001,
+            friction_coefficient: 0.5,
+            friction_stiffness_n_per_mm: 20.0,
+            viscera_density_kg_m3: 1050.0,
+            viscera_drag_n_s_per_mm: 0.005,
+            attachment_stiffness_n_per_mm: 0.4,
+            attachment_detach_n: 3.0,
+            vent_stiffness_n_per_mm: 0.25,
+            vent_friction_coefficient: 0.2,
+            wall_stiffness_n_per_mm: 0.5,
+            wall_damping_n_s_per_mm: 0.005,
+            hold_min_n: 0.2,
         }
     }
 }
@@ -417,6 +535,8 @@ pub struct TwinConfig {
     pub knuckles: KnuckleConfig,
     /// Carcass preset.
     pub carcass: CarcassConfig,
+    /// Viscera, walls and connective tissue (contact).
+    pub tissue: TissueConfig,
     /// Integration.
     pub sim: SimConfig,
 }
@@ -428,6 +548,17 @@ fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
         Err(ConfigError::Invalid {
             field,
             reason: format!("must be a positive number, got {v}"),
+        })
+    }
+}
+
+fn non_negative(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            field,
+            reason: format!("must be a number ≥ 0, got {v}"),
         })
     }
 }
@@ -535,6 +666,39 @@ impl TwinConfig {
         positive("stage.depth_max_mm", self.stage.depth_max_mm)?;
         positive("carcass.vent_width_mm", self.carcass.vent_width_mm)?;
         positive("carcass.cavity_width_mm", self.carcass.cavity_width_mm)?;
+        let c = &self.carcass;
+        for (field, v) in [
+            ("carcass.viscera_semi_axes_mm[0]", c.viscera_semi_axes_mm[0]),
+            ("carcass.viscera_semi_axes_mm[1]", c.viscera_semi_axes_mm[1]),
+            ("carcass.viscera_semi_axes_mm[2]", c.viscera_semi_axes_mm[2]),
+        ] {
+            positive(field, v)?;
+        }
+        positive("carcass.vent_to_viscera_top_mm", c.vent_to_viscera_top_mm)?;
+        let t = &self.tissue;
+        positive(
+            "tissue.viscera_stiffness_n_per_mm1_5",
+            t.viscera_stiffness_n_per_mm1_5,
+        )?;
+        positive("tissue.friction_stiffness_n_per_mm", t.friction_stiffness_n_per_mm)?;
+        positive("tissue.viscera_density_kg_m3", t.viscera_density_kg_m3)?;
+        positive("tissue.attachment_detach_n", t.attachment_detach_n)?;
+        for (field, v) in [
+            ("tissue.viscera_damping_s_per_mm", t.viscera_damping_s_per_mm),
+            ("tissue.friction_coefficient", t.friction_coefficient),
+            ("tissue.viscera_drag_n_s_per_mm", t.viscera_drag_n_s_per_mm),
+            (
+                "tissue.attachment_stiffness_n_per_mm",
+                t.attachment_stiffness_n_per_mm,
+            ),
+            ("tissue.vent_stiffness_n_per_mm", t.vent_stiffness_n_per_mm),
+            ("tissue.vent_friction_coefficient", t.vent_friction_coefficient),
+            ("tissue.wall_stiffness_n_per_mm", t.wall_stiffness_n_per_mm),
+            ("tissue.wall_damping_n_s_per_mm", t.wall_damping_n_s_per_mm),
+            ("tissue.hold_min_n", t.hold_min_n),
+        ] {
+            non_negative(field, v)?;
+        }
         if self.sim.max_substep_ns == 0 {
             return Err(ConfigError::Invalid {
                 field: "sim.max_substep_ns",

@@ -33,6 +33,7 @@
 //! no tension.
 
 use super::config::TwinConfig;
+use super::contact::{Bristles, ContactForces, ContactModel, HandPose, KnuckleContact, VisceraState};
 use super::geometry::{Clearances, HandGeometry};
 use super::kinematics::HandKinematics;
 use super::tendon::TendonModel;
@@ -129,15 +130,48 @@ pub struct Energy {
     pub spring_n_mm: f64,
     /// Elastic tendon stretch.
     pub tendon_n_mm: f64,
-    /// Kinetic energy of joints, roller, gear train and stage.
+    /// Kinetic energy of joints, roller, gear train, stage and viscera.
     pub kinetic_n_mm: f64,
+    /// Elastic energy of the contacts (knuckles in viscera and walls), the connective
+    /// tissue and the stretched vent.
+    pub contact_n_mm: f64,
 }
 
 impl Energy {
     /// Sum.
     pub fn total_n_mm(&self) -> f64 {
-        self.spring_n_mm + self.tendon_n_mm + self.kinetic_n_mm
+        self.spring_n_mm + self.tendon_n_mm + self.kinetic_n_mm + self.contact_n_mm
     }
+}
+
+/// The grasp: contact forces, the viscera and whether they are held (see
+/// [`contact`](super::contact)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GraspState {
+    /// Whether the cavity holds viscera.
+    pub viscera_present: bool,
+    /// Total grip force: the fingers' normal forces on the viscera, N.
+    pub grip_n: f64,
+    /// Per finger (middle, left, right): normal force on the viscera, N.
+    pub contact_n: [f64; 3],
+    /// Per finger: force of the carcass wall and vent rim, N.
+    pub wall_n: [f64; 3],
+    /// Contact torque on θ2, θ3 of each finger (the paper's M1–M3, live), N·mm.
+    pub joint_torque_n_mm: [[f64; 2]; 3],
+    /// Axial load of the contacts on the stage (+ = pushing the hand deeper), N.
+    pub stage_load_n: f64,
+    /// Carcass depth of the viscera's top below the vent plane, mm (negative: out).
+    pub viscera_depth_mm: f64,
+    /// The viscera's speed along the insertion axis (+ = deeper), mm/s.
+    pub viscera_speed_mm_s: f64,
+    /// Axial distance the hand moved against the held viscera, mm.
+    pub viscera_slip_mm: f64,
+    /// At least two fingers hold the viscera.
+    pub held: bool,
+    /// The connective tissue still holds the viscera in the cavity.
+    pub attached: bool,
+    /// Per finger and knuckle: contact point and forces.
+    pub knuckles: [[KnuckleContact; 3]; 3],
 }
 
 /// Everything observable about the plant.
@@ -158,6 +192,8 @@ pub struct PlantState {
     pub stage: DriveReading,
     /// Stored energy.
     pub energy: Energy,
+    /// Contact, viscera and grip.
+    pub grasp: GraspState,
 }
 
 fn ser_time<S: serde::Serializer>(t: &TimeNs, s: S) -> Result<S::Ok, S::Error> {
@@ -216,6 +252,10 @@ struct Params {
     stage_kv: f64,
     stage_max: f64,
     max_substep_ns: u64,
+    /// L1 + L2 + L3: no hand point is farther up the hand frame.
+    reach_mm: f64,
+    /// Hand-frame height of the vent plane at depth 0.
+    vent_z0_mm: f64,
 }
 
 /// The steppable plant. Pure and deterministic: same config, inputs and faults give
@@ -225,6 +265,10 @@ pub struct Plant {
     p: Params,
     tendon: TendonModel,
     geometry: HandGeometry,
+    contact: ContactModel,
+    viscera: VisceraState,
+    contact_forces: ContactForces,
+    bristles: Bristles,
     joints: [[Joint; 2]; 3],
     /// The joints as a sub-step found them (to tell identical fingers apart).
     before: [[Joint; 2]; 3],
@@ -334,6 +378,8 @@ impl Plant {
             stage_kv: st.speed_gain_n_s_per_mm,
             stage_max: st.depth_max_mm,
             max_substep_ns: cfg.sim.max_substep_ns,
+            reach_mm: f.l1_mm + f.l2_mm + f.l3_mm,
+            vent_z0_mm: cfg.carcass.vent_z_at_zero_depth_mm,
         };
         let joint = |k| Joint {
             theta_rad: rest[k],
@@ -350,6 +396,10 @@ impl Plant {
             p,
             tendon: TendonModel::new(cfg),
             geometry,
+            contact: ContactModel::new(cfg),
+            viscera: VisceraState::default(),
+            contact_forces: ContactForces::default(),
+            bristles: Bristles::default(),
             joints: [[joint(0), joint(1)]; 3],
             before: [[joint(0), joint(1)]; 3],
             tension_n: [0.0; 3],
@@ -366,6 +416,20 @@ impl Plant {
                 gear: DriveReading::default(),
                 stage: DriveReading::default(),
                 energy: Energy::default(),
+                grasp: GraspState {
+                    viscera_present: cfg.carcass.viscera_present,
+                    grip_n: 0.0,
+                    contact_n: [0.0; 3],
+                    wall_n: [0.0; 3],
+                    joint_torque_n_mm: [[0.0; 2]; 3],
+                    stage_load_n: 0.0,
+                    viscera_depth_mm: cfg.carcass.vent_to_viscera_top_mm,
+                    viscera_speed_mm_s: 0.0,
+                    viscera_slip_mm: 0.0,
+                    held: false,
+                    attached: true,
+                    knuckles: [[KnuckleContact::default(); 3]; 3],
+                },
             },
         };
         plant.refresh_state();
@@ -385,6 +449,16 @@ impl Plant {
     /// The faults in force.
     pub fn faults(&self) -> &PlantFaults {
         &self.faults
+    }
+
+    /// The contact model (viscera and walls).
+    pub fn contact(&self) -> &ContactModel {
+        &self.contact
+    }
+
+    /// The viscera's state.
+    pub fn viscera(&self) -> &VisceraState {
+        &self.viscera
     }
 
     /// The hand geometry (for clearance queries on other poses).
@@ -420,13 +494,49 @@ impl Plant {
     /// Whether fingers `a` and `b` enter this sub-step in exactly the same state.
     fn same_finger_inputs(&self, a: usize, b: usize) -> bool {
         let bits = |j: &[Joint; 2]| j.map(|j| (j.theta_rad.to_bits(), j.omega_rad_s.to_bits()));
+        let torque = |f: usize| self.contact_forces.joint_torque_n_mm[f].map(f64::to_bits);
         bits(&self.before[a]) == bits(&self.before[b])
+            && torque(a) == torque(b)
             && self.faults.tendon_slack_mm[a].to_bits() == self.faults.tendon_slack_mm[b].to_bits()
             && self.faults.tendon_broken[a] == self.faults.tendon_broken[b]
     }
 
+    /// The contact forces at the current joints, gear and stage (none while the hand is
+    /// wholly outside the carcass).
+    fn contacts_now(&self, h: f64) -> ContactForces {
+        if self.stage.pos + self.p.reach_mm <= self.p.vent_z0_mm {
+            return ContactForces::default();
+        }
+        let theta1 = HandKinematics::theta1_deg_for_gear(self.gear.pos);
+        let thetas: [[f64; 3]; 3] = core::array::from_fn(|f| {
+            let [j2, j3] = self.joints[f];
+            [
+                theta1[f],
+                j2.theta_rad.to_degrees(),
+                j3.theta_rad.to_degrees(),
+            ]
+        });
+        let kin = self.geometry.kinematics();
+        let points = kin.chain_points_hand_array_mm(&thetas);
+        let axes: [[f64; 3]; 3] = core::array::from_fn(|f| {
+            let (s, c) = theta1[f].to_radians().sin_cos();
+            kin.mounts[f].rotate_array([s, -c, 0.0])
+        });
+        let omega = self.joints.map(|j| j.map(|j| j.omega_rad_s));
+        let pose = HandPose {
+            points_mm: &points,
+            axes: &axes,
+            omega_rad_s: &omega,
+            depth_mm: self.stage.pos,
+            depth_rate_mm_s: self.stage.vel,
+        };
+        self.contact.evaluate(&pose, &self.viscera, &self.bristles, h)
+    }
+
     fn substep(&mut self, h: f64, inp: &PlantInputs) {
         self.before = self.joints;
+        self.contact_forces = self.contacts_now(h);
+        self.bristles = self.contact_forces.bristles_mm;
         let p = &self.p;
         let reel = p.roller_r * self.servo.pos;
         let reel_rate = p.roller_r * self.servo.vel;
@@ -456,7 +566,8 @@ impl Plant {
             for (k, joint) in self.joints[f].iter_mut().enumerate() {
                 let arm = (-g[k]).max(p.min_arm);
                 let spring = p.k_spring[k] * (p.preload_rad + p.rest_rad[k] - joint.theta_rad);
-                let tau = -t * arm + spring - p.damping[k] * joint.omega_rad_s;
+                let tau = -t * arm + spring - p.damping[k] * joint.omega_rad_s
+                    + self.contact_forces.joint_torque_n_mm[f][k];
                 joint.omega_rad_s += h * tau / p.inertia[k];
                 joint.theta_rad += h * joint.omega_rad_s;
                 if joint.theta_rad > p.lim_hi[k] {
@@ -552,7 +663,8 @@ impl Plant {
         if self.faults.stage_stall || !sti.enabled {
             self.stage.vel = 0.0;
         } else {
-            self.stage.vel += h * self.stage.effort / p.stage_m;
+            let load = self.contact_forces.hand_axial_n;
+            self.stage.vel += h * (self.stage.effort + load) / p.stage_m;
             self.stage.pos += h * self.stage.vel;
             if self.stage.pos > p.stage_max {
                 self.stage.pos = p.stage_max;
@@ -562,6 +674,15 @@ impl Plant {
                 self.stage.vel = self.stage.vel.max(0.0);
             }
         }
+
+        let held = self.contact.held(&self.contact_forces.finger_viscera_n);
+        self.contact.step_viscera(
+            &mut self.viscera,
+            h,
+            self.contact_forces.viscera_axial_n,
+            self.stage.pos,
+            held,
+        );
     }
 
     fn refresh_state(&mut self) {
@@ -613,14 +734,24 @@ impl Plant {
             };
         }
         let gear_w = self.gear.vel.to_radians();
+        let m_v = self.contact.viscera_mass_kg() * KG_TO_N_S2_PER_MM;
         kinetic += 0.5 * p.servo_j * self.servo.vel * self.servo.vel
             + 0.5 * p.gear_j * gear_w * gear_w
-            + 0.5 * p.stage_m * self.stage.vel * self.stage.vel;
+            + 0.5 * p.stage_m * self.stage.vel * self.stage.vel
+            + 0.5 * m_v * self.viscera.v_mm_s * self.viscera.v_mm_s;
+        let forces = self.contacts_now(0.0);
+        let (_, body_e) = if self.contact.viscera_present() {
+            self.contact.body_forces(&self.viscera)
+        } else {
+            (0.0, 0.0)
+        };
         self.state.energy = Energy {
             spring_n_mm: spring,
             tendon_n_mm: tendon_e,
             kinetic_n_mm: kinetic,
+            contact_n_mm: forces.energy_n_mm + body_e,
         };
+        self.state.grasp = self.grasp_state(&forces);
         let inp = &self.last_inputs;
         let s_tmax = p
             .servo_tmax
@@ -643,6 +774,28 @@ impl Plant {
             linear_reading(&self.gear, &inp.gear, p.gear_kt_out, self.faults.gear_stall);
         self.state.stage =
             linear_reading(&self.stage, &inp.stage, p.stage_kf, self.faults.stage_stall);
+    }
+}
+
+impl Plant {
+    fn grasp_state(&self, forces: &ContactForces) -> GraspState {
+        let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        GraspState {
+            viscera_present: self.contact.viscera_present(),
+            grip_n: forces.grip_n(),
+            contact_n: forces.finger_viscera_n,
+            wall_n: forces
+                .knuckles
+                .map(|f| f.iter().map(|k| norm(&k.wall_force_n)).sum()),
+            joint_torque_n_mm: forces.joint_torque_n_mm,
+            stage_load_n: forces.hand_axial_n,
+            viscera_depth_mm: self.contact.viscera_top_mm(self.viscera.u_mm),
+            viscera_speed_mm_s: self.viscera.v_mm_s,
+            viscera_slip_mm: self.viscera.slip_mm,
+            held: self.contact.held(&forces.finger_viscera_n),
+            attached: self.viscera.attached,
+            knuckles: forces.knuckles,
+        }
     }
 }
 

@@ -105,14 +105,17 @@
 
 pub mod analysis;
 pub mod config;
+pub mod contact;
 pub mod dynamics;
 pub mod geometry;
 pub mod kinematics;
 pub mod tendon;
 
-pub use config::{ConfigError, TwinConfig};
+pub use config::{CarcassPreset, ConfigError, TwinConfig};
+pub use contact::{ContactForces, ContactModel, KnuckleContact, VisceraState};
 pub use dynamics::{
-    DriveInput, DriveReading, Energy, FingerState, Plant, PlantFaults, PlantInputs, PlantState,
+    DriveInput, DriveReading, Energy, FingerState, GraspState, Plant, PlantFaults, PlantInputs,
+    PlantState,
 };
 pub use geometry::{ClearanceTracker, Clearances, HandGeometry, TrackedClearances, clearances};
 pub use kinematics::{FingerFrames, FingerKinematics, HandKinematics, IkSolution, IkSolutions};

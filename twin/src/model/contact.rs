@@ -1,0 +1,536 @@
+//! Contact: the knuckles against the viscera and the carcass walls, the viscera against the
+//! connective tissue that holds them and the vent they leave through.
+//!
+//! Pure functions of the pose, the rates and the viscera's state; [`Plant`](super::Plant)
+//! calls [`ContactModel::evaluate`] once per sub-step and feeds the result back as joint
+//! torques, a load on the stage and the viscera's own motion.
+//!
+//! # Frames
+//! The carcass frame of [`geometry`](super::geometry): z along the insertion axis, the vent
+//! plane at z = 0, the cavity at z > 0; a hand-frame point is at carcass z = z_hand + depth −
+//! `vent_z_at_zero_depth_mm`. The viscera are an ellipsoid on the axis (semi-axes a, a, c),
+//! its top `vent_to_viscera_top_mm` + u below the vent: u is the viscera's displacement
+//! along +z (deeper), 0 where the connective tissue holds them at rest. They move along the
+//! axis only (one degree of freedom).
+//!
+//! # Knuckle–viscera (Hunt–Crossley)
+//! Each knuckle is the capsule of [`geometry`](super::geometry). Its penetration δ = r − d,
+//! with d the distance from the capsule axis to the ellipsoid, taken at the axis point that
+//! is deepest in the ellipsoid's unit-sphere space (x ↦ S·x, S = diag(1/a, 1/a, 1/c)) and
+//! measured to first order: d = (|S·x| − 1)·|S·x| / |S²·x| (exact for a sphere; the normal is
+//! S²·x / |S²·x|). This query is written by hand because it is ~40 flops: parry's GJK/EPA on
+//! a convex mesh of the ellipsoid gives the same depth (a test compares them) at ~2 µs per
+//! knuckle (the `twin_step` bench prints both), 9 knuckles × 5 sub-steps per 1 ms step.
+//!
+//! Normal force `F_n = max(0, k·δ^1.5·(1 + α·δ̇))`. Friction is an elasto-plastic spring
+//! (a "bristle") per knuckle: its stretch z grows with the sliding velocity v_t of the
+//! knuckle point over the viscera (z ← z + v_t·h, kept in the tangent plane), the force is
+//! `F_t = −k_s·z`, and where |F_t| would exceed μ·F_n the bristle slips (|z| is cut back
+//! to μ·F_n / k_s). It sticks without creep and, unlike a regularised Coulomb law
+//! (a damper μ·F_n / v_s, unstable for explicit sub-steps once v_s is small enough to
+//! hold), stays stable at 200 µs for k_s below I/(h²·L²) ≈ 90 N/mm. Both act at the axis point; joint j feels
+//! `τ_j = a_j · ((p − o_j) × F)` (Jᵀ·F, a_j the joint axis, o_j the joint), the stage the
+//! axial component, the viscera the opposite.
+//!
+//! # Knuckle–wall (Kelvin–Voigt)
+//! The cavity wall (a cylinder) and the vent rim (a round hole in the plane z = 0) push a
+//! knuckle radially inward with `k_w·δ + c_w·δ̇` (≥ 0), at the segment point farthest out
+//! (cavity) or where the segment axis crosses the vent plane (rim). No wall friction.
+//!
+//! # Viscera
+//! `m·ü = F_knuckles + F_attachment + F_vent − c_v·u̇`:
+//! - attachment: `−k_a·u` until a pull (u < 0) of `attachment_detach_n` tears the tissue
+//!   loose (for good); pushed deeper (u > 0) the cavity floor answers with the same spring;
+//! - vent: where the ellipsoid crosses the vent plane, its section radius r_s stretches the
+//!   rim by e = r_s − r_vent > 0: energy ½·k_v·e², force `−k_v·e·∂r_s/∂u` (resists the wide
+//!   part coming in, pushes it out once past the equator) plus rim friction
+//!   `μ_v·k_v·e` against the motion.
+//!
+//! # Grip, hold and slip
+//! Grip force = sum over fingers of the knuckles' normal forces on the viscera. A finger holds
+//! with at least `hold_min_n`; the viscera are *held* while two fingers or more hold. Slip is
+//! the axial distance the hand moves against the viscera while they are held.
+
+use super::config::TwinConfig;
+use serde::Serialize;
+
+/// What one knuckle touches.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct KnuckleContact {
+    /// Contact point (on the knuckle axis), hand frame, mm.
+    pub point_mm: [f64; 3],
+    /// Force of the viscera on the knuckle (normal + friction), hand frame, N.
+    pub viscera_force_n: [f64; 3],
+    /// Its normal part, N (≥ 0; 0 = no contact).
+    pub viscera_normal_n: f64,
+    /// Force of the carcass wall or vent rim on the knuckle, hand frame, N.
+    pub wall_force_n: [f64; 3],
+}
+
+/// The viscera's own state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VisceraState {
+    /// Displacement along +z (deeper) from where the connective tissue holds them, mm.
+    pub u_mm: f64,
+    /// Its rate, mm/s.
+    pub v_mm_s: f64,
+    /// Still held by the connective tissue.
+    pub attached: bool,
+    /// Axial distance the hand moved against the viscera since they were last taken hold
+    /// of, mm (kept once they are let go).
+    pub slip_mm: f64,
+    /// Hand depth minus u when the hold began (`None` while not held).
+    pub hold_ref_mm: Option<f64>,
+}
+
+impl Default for VisceraState {
+    fn default() -> Self {
+        Self {
+            u_mm: 0.0,
+            v_mm_s: 0.0,
+            attached: true,
+            slip_mm: 0.0,
+            hold_ref_mm: None,
+        }
+    }
+}
+
+/// Everything contact produced in one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactForces {
+    /// `[finger][knuckle]`, knuckles base, middle, distal.
+    pub knuckles: [[KnuckleContact; 3]; 3],
+    /// Contact torque on θ2, θ3 of each finger (positive increases the angle), N·mm.
+    pub joint_torque_n_mm: [[f64; 2]; 3],
+    /// Sum of the normal forces on the viscera, per finger, N.
+    pub finger_viscera_n: [f64; 3],
+    /// Axial (+z, deeper) force of all contacts on the hand, N.
+    pub hand_axial_n: f64,
+    /// Axial force of the knuckles on the viscera, N.
+    pub viscera_axial_n: f64,
+    /// Elastic energy stored in the contacts (viscera, walls, friction bristles), N·mm.
+    pub energy_n_mm: f64,
+    /// The friction bristles after this evaluation, `[finger][knuckle]`, mm.
+    pub bristles_mm: Bristles,
+}
+
+/// Friction bristle stretch per finger and knuckle (carcass frame), mm.
+pub type Bristles = [[[f64; 3]; 3]; 3];
+
+impl ContactForces {
+    /// Total grip force, N.
+    pub fn grip_n(&self) -> f64 {
+        self.finger_viscera_n.iter().sum()
+    }
+}
+
+/// The hand at one instant, as contact needs it (hand frame, mm, rad/s, mm/s).
+#[derive(Debug, Clone, Copy)]
+pub struct HandPose<'a> {
+    /// Base, joint 2, joint 3 and tip of each finger.
+    pub points_mm: &'a [[[f64; 3]; 4]; 3],
+    /// Each finger's θ2/θ3 axis (unit vector; positive rotation increases θ).
+    pub axes: &'a [[f64; 3]; 3],
+    /// θ̇2, θ̇3 of each finger.
+    pub omega_rad_s: &'a [[f64; 2]; 3],
+    /// Stage depth, mm.
+    pub depth_mm: f64,
+    /// Stage speed, mm/s.
+    pub depth_rate_mm_s: f64,
+}
+
+/// The contact model's parameters, from [`TwinConfig`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactModel {
+    present: bool,
+    inv_semi: [f64; 3],
+    inv_semi2: [f64; 3],
+    semi: [f64; 3],
+    top0_mm: f64,
+    vent_r_mm: f64,
+    cavity_r_mm: f64,
+    vent_z0_mm: f64,
+    radii_mm: [f64; 3],
+    k_hc: f64,
+    alpha: f64,
+    mu: f64,
+    k_bristle: f64,
+    mass_n_s2_per_mm: f64,
+    drag: f64,
+    k_attach: f64,
+    detach_n: f64,
+    k_vent: f64,
+    mu_vent: f64,
+    k_wall: f64,
+    c_wall: f64,
+    hold_min_n: f64,
+}
+
+#[inline(always)]
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline(always)]
+fn scale(a: &[f64; 3], k: f64) -> [f64; 3] {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+#[inline(always)]
+fn add(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+impl ContactModel {
+    /// From the configuration (which must have passed [`TwinConfig::validate`]).
+    pub fn new(cfg: &TwinConfig) -> Self {
+        let c = &cfg.carcass;
+        let t = &cfg.tissue;
+        let semi = c.viscera_semi_axes_mm;
+        let volume_mm3 = 4.0 / 3.0 * core::f64::consts::PI * semi[0] * semi[1] * semi[2];
+        // kg/m³ · mm³ = 1e-9 kg; 1 kg = 1e-3 N·s²/mm.
+        let mass_kg = t.viscera_density_kg_m3 * volume_mm3 * 1e-9;
+        let k = &cfg.knuckles;
+        Self {
+            present: c.viscera_present,
+            inv_semi: semi.map(|a| 1.0 / a),
+            inv_semi2: semi.map(|a| 1.0 / (a * a)),
+            semi,
+            top0_mm: c.vent_to_viscera_top_mm,
+            vent_r_mm: c.vent_width_mm / 2.0,
+            cavity_r_mm: c.cavity_width_mm / 2.0,
+            vent_z0_mm: c.vent_z_at_zero_depth_mm,
+            radii_mm: [k.base_radius_mm, k.middle_radius_mm, k.distal_radius_mm],
+            k_hc: t.viscera_stiffness_n_per_mm1_5,
+            alpha: t.viscera_damping_s_per_mm,
+            mu: t.friction_coefficient,
+            k_bristle: t.friction_stiffness_n_per_mm,
+            mass_n_s2_per_mm: mass_kg * 1e-3,
+            drag: t.viscera_drag_n_s_per_mm,
+            k_attach: t.attachment_stiffness_n_per_mm,
+            detach_n: t.attachment_detach_n,
+            k_vent: t.vent_stiffness_n_per_mm,
+            mu_vent: t.vent_friction_coefficient,
+            k_wall: t.wall_stiffness_n_per_mm,
+            c_wall: t.wall_damping_n_s_per_mm,
+            hold_min_n: t.hold_min_n,
+        }
+    }
+
+    /// Whether there are viscera in the cavity.
+    pub fn viscera_present(&self) -> bool {
+        self.present
+    }
+
+    /// Semi-axes of the viscera ellipsoid (x, y, z), mm.
+    pub fn viscera_semi_axes_mm(&self) -> [f64; 3] {
+        self.semi
+    }
+
+    /// Carcass z of the viscera's top for a displacement `u_mm`.
+    pub fn viscera_top_mm(&self, u_mm: f64) -> f64 {
+        self.top0_mm + u_mm
+    }
+
+    /// Hand-frame z of the viscera's centre at stage depth `depth_mm`.
+    pub fn viscera_centre_hand_z_mm(&self, u_mm: f64, depth_mm: f64) -> f64 {
+        self.top0_mm + u_mm + self.semi[2] + self.vent_z0_mm - depth_mm
+    }
+
+    /// The viscera's mass, kg.
+    pub fn viscera_mass_kg(&self) -> f64 {
+        self.mass_n_s2_per_mm * 1e3
+    }
+
+    /// Whether the per-finger normal forces amount to a hold (two fingers or more).
+    pub fn held(&self, finger_viscera_n: &[f64; 3]) -> bool {
+        finger_viscera_n
+            .iter()
+            .filter(|&&f| f >= self.hold_min_n && f > 0.0)
+            .count()
+            >= 2
+    }
+
+    /// The contact forces at one instant; the friction bristles advance by `h` seconds of
+    /// sliding from `bristles` (h = 0: read the forces without advancing).
+    pub fn evaluate(
+        &self,
+        hand: &HandPose<'_>,
+        viscera: &VisceraState,
+        bristles: &Bristles,
+        h: f64,
+    ) -> ContactForces {
+        let mut out = ContactForces::default();
+        let off = hand.depth_mm - self.vent_z0_mm;
+        // The deepest hand point is below L1 + L2 + L3 in the hand frame; the viscera are
+        // only reachable when the hand's deepest point is within a knuckle radius of them.
+        let top = self.viscera_top_mm(viscera.u_mm);
+        let centre_z = top + self.semi[2];
+        for f in 0..3 {
+            let pts = &hand.points_mm[f];
+            let axis = &hand.axes[f];
+            for k in 0..3 {
+                let a = pts[k];
+                let b = pts[k + 1];
+                let r = self.radii_mm[k];
+                let ca = [a[0], a[1], a[2] + off];
+                let cb = [b[0], b[1], b[2] + off];
+                let mut kc = KnuckleContact::default();
+                if self.present && ca[2].max(cb[2]) + r > top {
+                    if let Some((s, delta, n)) = self.viscera_depth(&ca, &cb, r, centre_z) {
+                        let p = lerp(&a, &b, s);
+                        let v = self.point_velocity(hand, f, k, &p);
+                        let v_rel = [v[0], v[1], v[2] - viscera.v_mm_s];
+                        let v_n = dot(&v_rel, &n);
+                        let rate = -v_n;
+                        let fn_ = (self.k_hc * delta * delta.sqrt() * (1.0 + self.alpha * rate))
+                            .max(0.0);
+                        let v_t = sub(&v_rel, &scale(&n, v_n));
+                        let mut z = add(&bristles[f][k], &scale(&v_t, h));
+                        z = sub(&z, &scale(&n, dot(&z, &n)));
+                        let cap = self.mu * fn_;
+                        let stretch = dot(&z, &z).sqrt();
+                        if self.k_bristle * stretch > cap {
+                            z = scale(&z, cap / (self.k_bristle * stretch));
+                        }
+                        let ft = scale(&z, -self.k_bristle);
+                        out.energy_n_mm += 0.5 * self.k_bristle * dot(&z, &z);
+                        out.bristles_mm[f][k] = z;
+                        let force = add(&scale(&n, fn_), &ft);
+                        kc.point_mm = p;
+                        kc.viscera_force_n = force;
+                        kc.viscera_normal_n = fn_;
+                        out.finger_viscera_n[f] += fn_;
+                        out.viscera_axial_n -= force[2];
+                        out.energy_n_mm += self.k_hc * delta * delta * delta.sqrt() / 2.5;
+                        self.add_torques(&mut out, pts, axis, f, k, &p, &force);
+                    }
+                }
+                if let Some((p, force, e)) = self.wall(&a, &b, &ca, &cb, r, hand, f, k) {
+                    if kc.viscera_normal_n == 0.0 {
+                        kc.point_mm = p;
+                    }
+                    kc.wall_force_n = force;
+                    out.energy_n_mm += e;
+                    self.add_torques(&mut out, pts, axis, f, k, &p, &force);
+                }
+                out.hand_axial_n += kc.viscera_force_n[2] + kc.wall_force_n[2];
+                out.knuckles[f][k] = kc;
+            }
+        }
+        out
+    }
+
+    /// Penetration of the capsule `a`–`b` (carcass frame, radius `r`) into the viscera
+    /// centred at carcass z `centre_z`: (segment parameter, depth, outward normal).
+    fn viscera_depth(
+        &self,
+        a: &[f64; 3],
+        b: &[f64; 3],
+        r: f64,
+        centre_z: f64,
+    ) -> Option<(f64, f64, [f64; 3])> {
+        let s_ = &self.inv_semi;
+        let qa = [a[0] * s_[0], a[1] * s_[1], (a[2] - centre_z) * s_[2]];
+        let qb = [b[0] * s_[0], b[1] * s_[1], (b[2] - centre_z) * s_[2]];
+        let dq = sub(&qb, &qa);
+        let dd = dot(&dq, &dq);
+        let s = if dd > 1e-18 {
+            (-dot(&qa, &dq) / dd).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let x = [
+            a[0] + s * (b[0] - a[0]),
+            a[1] + s * (b[1] - a[1]),
+            a[2] + s * (b[2] - a[2]) - centre_z,
+        ];
+        let sx = [x[0] * s_[0], x[1] * s_[1], x[2] * s_[2]];
+        let m = dot(&sx, &sx).sqrt();
+        let s2 = &self.inv_semi2;
+        let g = [x[0] * s2[0], x[1] * s2[1], x[2] * s2[2]];
+        let gn = dot(&g, &g).sqrt();
+        if gn < 1e-12 {
+            // On the centre: deep inside, normal undefined; push along the axis out.
+            return Some((s, r + self.semi[2], [0.0, 0.0, -1.0]));
+        }
+        let d = (m - 1.0) * m / gn;
+        let delta = r - d;
+        (delta > 0.0).then(|| (s, delta, scale(&g, 1.0 / gn)))
+    }
+
+    /// Velocity (hand frame, relative to the carcass) of point `p` of knuckle `k` of finger `f`.
+    fn point_velocity(&self, hand: &HandPose<'_>, f: usize, k: usize, p: &[f64; 3]) -> [f64; 3] {
+        let mut v = [0.0, 0.0, hand.depth_rate_mm_s];
+        let axis = &hand.axes[f];
+        // Joint 2 (at point 1) turns the middle and distal knuckles, joint 3 (point 2) the distal.
+        for j in 0..2 {
+            if k > j {
+                let o = &hand.points_mm[f][j + 1];
+                let w = scale(axis, hand.omega_rad_s[f][j]);
+                v = add(&v, &cross(&w, &sub(p, o)));
+            }
+        }
+        v
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn add_torques(
+        &self,
+        out: &mut ContactForces,
+        pts: &[[f64; 3]; 4],
+        axis: &[f64; 3],
+        f: usize,
+        k: usize,
+        p: &[f64; 3],
+        force: &[f64; 3],
+    ) {
+        for j in 0..2 {
+            if k > j {
+                let o = &pts[j + 1];
+                out.joint_torque_n_mm[f][j] += dot(axis, &cross(&sub(p, o), force));
+            }
+        }
+    }
+
+    /// The cavity wall's or vent rim's push on a knuckle: (point, force, stored energy).
+    #[allow(clippy::too_many_arguments)]
+    fn wall(
+        &self,
+        a: &[f64; 3],
+        b: &[f64; 3],
+        ca: &[f64; 3],
+        cb: &[f64; 3],
+        r: f64,
+        hand: &HandPose<'_>,
+        f: usize,
+        k: usize,
+    ) -> Option<([f64; 3], [f64; 3], f64)> {
+        if ca[2].max(cb[2]) <= 0.0 {
+            return None;
+        }
+        let radial = |p: &[f64; 3]| (p[0] * p[0] + p[1] * p[1]).sqrt();
+        // The inserted part of the segment: its farther end from the axis meets the wall
+        // first (radial distance is convex along a segment).
+        let t0 = if ca[2] < 0.0 {
+            -ca[2] / (cb[2] - ca[2])
+        } else {
+            0.0
+        };
+        let t1 = if cb[2] < 0.0 {
+            ca[2] / (ca[2] - cb[2])
+        } else {
+            1.0
+        };
+        let mut best: Option<(f64, f64)> = None;
+        for t in [t0, t1] {
+            let p = lerp(ca, cb, t);
+            let pen = radial(&p) + r - self.cavity_r_mm;
+            if pen > 0.0 && best.is_none_or(|(_, d)| pen > d) {
+                best = Some((t, pen));
+            }
+        }
+        let crossing = (ca[2] < 0.0) != (cb[2] < 0.0);
+        if crossing {
+            let t = -ca[2] / (cb[2] - ca[2]);
+            let pen = radial(&lerp(ca, cb, t)) + r - self.vent_r_mm;
+            if pen > 0.0 && best.is_none_or(|(_, d)| pen > d) {
+                best = Some((t, pen));
+            }
+        }
+        let (t, pen) = best?;
+        let p = lerp(a, b, t);
+        let rho = radial(&p);
+        if rho < 1e-9 {
+            return None;
+        }
+        let out_dir = [p[0] / rho, p[1] / rho, 0.0];
+        let v = self.point_velocity(hand, f, k, &p);
+        let rate = dot(&v, &out_dir);
+        let fn_ = (self.k_wall * pen + self.c_wall * rate).max(0.0);
+        Some((p, scale(&out_dir, -fn_), 0.5 * self.k_wall * pen * pen))
+    }
+
+    /// Advances the viscera by `h` seconds under the knuckles' axial force; the hand's depth
+    /// gives the slip while `held`.
+    pub fn step_viscera(
+        &self,
+        v: &mut VisceraState,
+        h: f64,
+        knuckles_axial_n: f64,
+        depth_mm: f64,
+        held: bool,
+    ) {
+        if !self.present {
+            return;
+        }
+        let (f_body, _) = self.body_forces(v);
+        let f = knuckles_axial_n + f_body - self.drag * v.v_mm_s;
+        v.v_mm_s += h * f / self.mass_n_s2_per_mm;
+        v.u_mm += h * v.v_mm_s;
+        if v.attached && -self.k_attach * v.u_mm > self.detach_n {
+            v.attached = false;
+        }
+        let offset = depth_mm - v.u_mm;
+        match (held, v.hold_ref_mm) {
+            (true, None) => {
+                v.hold_ref_mm = Some(offset);
+                v.slip_mm = 0.0;
+            }
+            (true, Some(r)) => v.slip_mm = (offset - r).abs(),
+            (false, _) => v.hold_ref_mm = None,
+        }
+    }
+
+    /// The connective tissue's and the vent's force on the viscera, and their stored energy.
+    pub fn body_forces(&self, v: &VisceraState) -> (f64, f64) {
+        let mut f = 0.0;
+        let mut e = 0.0;
+        if v.attached || v.u_mm > 0.0 {
+            f -= self.k_attach * v.u_mm;
+            e += 0.5 * self.k_attach * v.u_mm * v.u_mm;
+        }
+        let [a, _, c] = self.semi;
+        let zc = self.top0_mm + v.u_mm + c;
+        if zc.abs() < c {
+            let rs = a * (1.0 - (zc / c).powi(2)).sqrt();
+            let stretch = rs - self.vent_r_mm;
+            if stretch > 0.0 {
+                let drs_du = -a * a * zc / (c * c * rs);
+                let ring = self.k_vent * stretch;
+                let slide = v.v_mm_s / v.v_mm_s.abs().max(VENT_SLIP_SPEED_MM_S);
+                f += -ring * drs_du - self.mu_vent * ring * slide;
+                e += 0.5 * self.k_vent * stretch * stretch;
+            }
+        }
+        (f, e)
+    }
+}
+
+/// Sliding speed below which the vent rim's friction on the viscera is proportional to it
+/// (regularised Coulomb), mm/s: the rim's damper μ_v·k_v·e / v_s then stays within
+/// explicit sub-steps' reach for the viscera's mass.
+const VENT_SLIP_SPEED_MM_S: f64 = 2.0;
+
+#[inline(always)]
+fn lerp(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
+    [
+        a[0] + (b[0] - a[0]) * t,
+        a[1] + (b[1] - a[1]) * t,
+        a[2] + (b[2] - a[2]) * t,
+    ]
+}
