@@ -3,8 +3,12 @@
 //! ns per step and per clearance query.
 
 use hil_time::DurationNs;
+use rapier3d_f64::parry::math::{Pose, Vector as PVec};
+use rapier3d_f64::parry::query;
+use rapier3d_f64::parry::shape::{Capsule, ConvexPolyhedron};
 use std::hint::black_box;
 use std::time::Instant;
+use twin::model::contact::ContactModel;
 use twin::model::geometry::segment_distance_array;
 use twin::model::{ClearanceTracker, DriveInput, HandGeometry, Plant, PlantInputs, TwinConfig};
 
@@ -131,5 +135,107 @@ fn main() {
     println!(
         "  {:.1} ns per segment-segment distance",
         start.elapsed().as_secs_f64() * 1e9 / n as f64
+    );
+    extraction(&cfg);
+    penetration_queries(&cfg);
+}
+
+/// The shipped extraction cycle (insert side by side, spread, down the viscera's flank,
+/// grasp, pull out, release) with contact and without.
+fn extraction(cfg: &TwinConfig) {
+    let on = |gear: f64, stroke: f64, depth: f64, servo: f64, stage: f64| PlantInputs {
+        servo: DriveInput::on(stroke, servo, 3.0),
+        gear: DriveInput::on(gear, 90.0, 3.0),
+        stage: DriveInput::on(depth, stage, 3.0),
+    };
+    let phases = [
+        (on(60.0, 2.1, 0.0, 35.0, 100.0), 1000u64),
+        (on(60.0, 2.1, 170.0, 35.0, 100.0), 2000),
+        (on(60.0, 0.0, 170.0, 35.0, 100.0), 1000),
+        (on(0.0, 0.0, 170.0, 35.0, 100.0), 1500),
+        (on(0.0, 0.0, 230.0, 35.0, 100.0), 1000),
+        (on(0.0, 1.4, 230.0, 5.0, 100.0), 1500),
+        (on(0.0, 1.4, 0.0, 5.0, 60.0), 4500),
+        (on(0.0, 0.0, 0.0, 20.0, 60.0), 1000),
+    ];
+    let cycle_ms: u64 = phases.iter().map(|p| p.1).sum();
+    let cycles = 20;
+    println!(
+        "extraction cycle ({:.1} s) × {cycles}:",
+        cycle_ms as f64 * 1e-3
+    );
+    for contact in [false, true] {
+        let mut cfg = cfg.clone();
+        cfg.sim.contact = contact;
+        let start = Instant::now();
+        let mut out = 0.0;
+        for _ in 0..cycles {
+            let mut plant = Plant::new(&cfg);
+            for (inp, ms) in &phases {
+                for _ in 0..*ms {
+                    plant.step(DurationNs::from_ms(1), inp);
+                }
+            }
+            out = plant.state().grasp.viscera_depth_mm;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let simulated = (cycles * cycle_ms) as f64 * 1e-3;
+        println!(
+            "  contact {:3}  {:.0}× real time, {:.0} ns per 1 ms step; viscera top ends at {out:.1} mm",
+            if contact { "on" } else { "off" },
+            simulated / wall,
+            wall * 1e9 / (cycles * cycle_ms) as f64
+        );
+    }
+}
+
+/// One knuckle against the viscera: the hand-written query against parry's GJK/EPA on a
+/// convex mesh of the ellipsoid (why the twin does not use parry here).
+fn penetration_queries(cfg: &TwinConfig) {
+    let model = ContactModel::new(cfg);
+    let [a, b, c] = cfg.carcass.viscera_semi_axes_mm;
+    let zc = cfg.carcass.vent_to_viscera_top_mm + c;
+    let mut cloud = Vec::new();
+    for i in 0..=32 {
+        let v = core::f64::consts::PI * f64::from(i) / 32.0;
+        for j in 0..64 {
+            let u = 2.0 * core::f64::consts::PI * f64::from(j) / 64.0;
+            cloud.push(PVec::new(
+                a * v.sin() * u.cos(),
+                b * v.sin() * u.sin(),
+                zc + c * v.cos(),
+            ));
+        }
+    }
+    let hull = ConvexPolyhedron::from_convex_hull(&cloud).expect("ellipsoid hull");
+    let id = Pose::translation(0.0, 0.0, 0.0);
+    let n = 100_000u64;
+    let seg = |k: u64| {
+        let x = 28.0 + (k % 7) as f64;
+        ([x, 0.5, 215.0], [x + 4.0, 0.5, 185.0])
+    };
+    let start = Instant::now();
+    for k in 0..n {
+        let (p, q) = seg(k);
+        black_box(model.penetration(black_box(&p), black_box(&q), 4.0, 0.0));
+    }
+    let mine = start.elapsed().as_secs_f64() * 1e9 / n as f64;
+    let start = Instant::now();
+    for k in 0..n / 10 {
+        let (p, q) = seg(k);
+        let cap = Capsule::new(
+            PVec::new(p[0], p[1], p[2]),
+            PVec::new(q[0], q[1], q[2]),
+            4.0,
+        );
+        black_box(query::contact(&id, &cap, &id, &hull, 0.0).ok());
+    }
+    let parry = start.elapsed().as_secs_f64() * 1e9 / (n / 10) as f64;
+    println!(
+        "  capsule–viscera depth: {mine:.0} ns hand-written, {parry:.0} ns parry (convex mesh, {} points); \
+         at 9 knuckles × 5 sub-steps per 1 ms step: {:.2} µs vs {:.1} µs",
+        cloud.len(),
+        45.0 * mine * 1e-3,
+        45.0 * parry * 1e-3
     );
 }

@@ -436,8 +436,9 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
         p.state().fingers
     );
     // At depth: turn the bending planes back through the hand axis (gear 0) and open to
-    // the fully splayed rest posture: its tips are 11 + 126·sin 10° mm out, radius 4, so
-    // they press 0.38 mm into the 36.5 mm cavity wall; a 0.8 mm hold clears it.
+    // the fully splayed rest posture: its tips would be 11 + 126·sin 10° mm out, radius 4,
+    // 0.38 mm into the 36.5 mm cavity wall; the wall (tissue, k_w) pushes them back a little
+    // against the springs, and a 0.8 mm hold clears it.
     run(
         &mut p,
         &inputs(
@@ -449,9 +450,22 @@ fn closed_side_by_side_fingers_pass_the_vent_then_spread() {
     );
     let s = *p.state();
     assert!(s.gear.position.abs() < 0.05);
-    assert_eq!(s.fingers[0].theta_deg[1], 100.0);
-    let expected = 36.5 - (11.0 + 126.0 * 10f64.to_radians().sin()) - 4.0;
-    assert!((p.clearances().cavity_mm.unwrap() - expected).abs() < 1e-9);
+    let free = 36.5 - (11.0 + 126.0 * 10f64.to_radians().sin()) - 4.0;
+    let pressed = p.clearances().cavity_mm.unwrap();
+    assert!(
+        free < pressed && pressed < 0.0 && s.fingers[0].theta_deg[1] < 100.0,
+        "{free} {pressed} {:?}",
+        s.fingers[0]
+    );
+    // The wall's push is Kelvin–Voigt on the penetration (at rest: the spring part alone).
+    let k_w = cfg.tissue.wall_stiffness_n_per_mm;
+    for f in 0..3 {
+        let push = s.grasp.wall_n[f];
+        assert!(
+            (push - k_w * -pressed).abs() < 0.01 * k_w * -pressed,
+            "{push} vs {pressed}"
+        );
+    }
     run(
         &mut p,
         &inputs(

@@ -357,7 +357,8 @@ pub struct CarcassConfig {
     pub cavity_width_mm: f64,
     /// Vent to top of viscera, mm (§1.1).
     pub vent_to_viscera_top_mm: f64,
-    /// Viscera ellipsoid semi-axes (x, y, z along the insertion axis), mm (§2.3).
+    /// Viscera ellipsoid semi-axes (x, y, z along the insertion axis), mm (§2.3); x and y
+    /// must be equal (the contact model relies on the viscera being round about the axis).
     pub viscera_semi_axes_mm: [f64; 3],
     /// Hand-frame height of the vent plane at stage depth 0, mm. Chosen: 211 = L1+L2+L3,
     /// so at depth 0 the straight fingertips just touch the vent plane.
@@ -435,14 +436,16 @@ impl Default for CarcassConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TissueConfig {
-    /// Hunt–Crossley stiffness of a knuckle pressing into the viscera, N/mm^1.5: F = k·δ^1.5·(1
-    /// + α·δ̇). Chosen: 0.18, Hertz (4/3·E*·√R) for a 4 mm knuckle on the 36.5 mm body with
-    /// E* ≈ 70 kPa (soft organ moduli are a few kPa, muscle tens of kPa; MODEL.md).
+    /// Hunt–Crossley stiffness of a knuckle pressing into the viscera, N/mm^1.5:
+    /// F = k·δ^1.5·(1 + α·δ̇). Chosen: 0.18, Hertz (4/3·E*·√R) for a 4 mm knuckle on the
+    /// 36.5 mm body with E* ≈ 70 kPa (soft organ moduli are a few kPa, muscle tens of kPa;
+    /// MODEL.md).
     pub viscera_stiffness_n_per_mm1_5: f64,
-    /// Hunt–Crossley damping α, s/mm. Chosen: 0.02 (restitution ≈ 0.3 at 50 mm/s: α = 3(1−e)/2v).
+    /// Hunt–Crossley damping α, s/mm. Chosen: 0.001, for explicit 200 µs sub-steps: the
+    /// damper α·F_n on a knuckle L from its joint needs α·F_n·L²·h/I < 1 (MODEL.md).
     pub viscera_damping_s_per_mm: f64,
-    /// Knuckle–viscera friction coefficient. Chosen: 0.3 (wet tissue on smooth metal or
-    /// plastic, the order Özin et al. 2019 report for graspers on tissue).
+    /// Knuckle–viscera friction coefficient. Chosen: 0.5 (MODEL.md: what published grasper
+    /// studies measure, and what a grip on the viscera's flank needs).
     pub friction_coefficient: f64,
     /// Tangential stiffness of a sticking contact (the friction bristle), N/mm. Chosen: 20:
     /// 0.1 mm of give per 2 N, and below the ~90 N/mm where explicit 200 µs sub-steps of the
@@ -453,11 +456,11 @@ pub struct TissueConfig {
     /// Drag on the viscera moving in the cavity, N·s/mm. Chosen: 0.02.
     pub viscera_drag_n_s_per_mm: f64,
     /// Stiffness of the connective tissue that holds the viscera in the cavity, N/mm.
-    /// Chosen: 0.4 (the pack gives ~15 mm before it tears loose).
+    /// Chosen: 0.4 (the pack gives ~8 mm before it tears loose).
     pub attachment_stiffness_n_per_mm: f64,
-    /// Pull at which the connective tissue tears loose, N. Chosen: 6 (Buhr & Dickens 2001
+    /// Pull at which the connective tissue tears loose, N. Chosen: 3 (Buhr & Dickens 2001
     /// measured 34–46 N to pull a broiler's crop out by hand, most of it adhesion to the skin;
-    /// on the line the viscera pack is loosened by the vent cut and the preceding steps).
+    /// the twin's servo grips with at most ~17 N: MODEL.md).
     pub attachment_detach_n: f64,
     /// Radial stiffness of the vent rim stretched by the viscera, N/mm. Chosen: 0.25: the
     /// 73 mm pack through the 35 mm cut resists with up to ~5 N (MODEL.md).
@@ -503,12 +506,17 @@ pub struct SimConfig {
     /// inside semi-implicit Euler's limit (≈ 1.2 with that mode's damping), and the
     /// servo's speed loop (3000 rad/s) 0.6.
     pub max_substep_ns: u64,
+    /// Whether contact is simulated (knuckles against viscera and carcass walls). Off, the
+    /// bodies pass through each other as before contact was modelled (clearances still
+    /// report it); the `plant_rtf` bench compares the cost.
+    pub contact: bool,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
         Self {
             max_substep_ns: 200_000,
+            contact: true,
         }
     }
 }
@@ -675,16 +683,32 @@ impl TwinConfig {
             positive(field, v)?;
         }
         positive("carcass.vent_to_viscera_top_mm", c.vent_to_viscera_top_mm)?;
+        if c.viscera_semi_axes_mm[0] != c.viscera_semi_axes_mm[1] {
+            return Err(ConfigError::Invalid {
+                field: "carcass.viscera_semi_axes_mm",
+                reason: format!(
+                    "the contact model needs viscera round about the insertion axis: give x and y \
+                     the same semi-axis, got {} and {}",
+                    c.viscera_semi_axes_mm[0], c.viscera_semi_axes_mm[1]
+                ),
+            });
+        }
         let t = &self.tissue;
         positive(
             "tissue.viscera_stiffness_n_per_mm1_5",
             t.viscera_stiffness_n_per_mm1_5,
         )?;
-        positive("tissue.friction_stiffness_n_per_mm", t.friction_stiffness_n_per_mm)?;
+        positive(
+            "tissue.friction_stiffness_n_per_mm",
+            t.friction_stiffness_n_per_mm,
+        )?;
         positive("tissue.viscera_density_kg_m3", t.viscera_density_kg_m3)?;
         positive("tissue.attachment_detach_n", t.attachment_detach_n)?;
         for (field, v) in [
-            ("tissue.viscera_damping_s_per_mm", t.viscera_damping_s_per_mm),
+            (
+                "tissue.viscera_damping_s_per_mm",
+                t.viscera_damping_s_per_mm,
+            ),
             ("tissue.friction_coefficient", t.friction_coefficient),
             ("tissue.viscera_drag_n_s_per_mm", t.viscera_drag_n_s_per_mm),
             (
@@ -692,7 +716,10 @@ impl TwinConfig {
                 t.attachment_stiffness_n_per_mm,
             ),
             ("tissue.vent_stiffness_n_per_mm", t.vent_stiffness_n_per_mm),
-            ("tissue.vent_friction_coefficient", t.vent_friction_coefficient),
+            (
+                "tissue.vent_friction_coefficient",
+                t.vent_friction_coefficient,
+            ),
             ("tissue.wall_stiffness_n_per_mm", t.wall_stiffness_n_per_mm),
             ("tissue.wall_damping_n_s_per_mm", t.wall_damping_n_s_per_mm),
             ("tissue.hold_min_n", t.hold_min_n),

@@ -98,7 +98,8 @@ impl Default for VisceraState {
 /// Everything contact produced in one evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactForces {
-    /// `[finger][knuckle]`, knuckles base, middle, distal.
+    /// `[finger][knuckle]`, knuckles base, middle, distal, in the hand frame (filled only
+    /// when evaluated with h = 0, as the plant's state is).
     pub knuckles: [[KnuckleContact; 3]; 3],
     /// Contact torque on θ2, θ3 of each finger (positive increases the angle), N·mm.
     pub joint_torque_n_mm: [[f64; 2]; 3],
@@ -124,19 +125,41 @@ impl ContactForces {
     }
 }
 
-/// The hand at one instant, as contact needs it (hand frame, mm, rad/s, mm/s).
+/// The hand at one instant, as contact needs it. Each finger is given in its own frame: the
+/// hand frame turned about the hand axis by minus the finger's mount yaw (so the finger's
+/// frame 0 sits on the x axis, x pointing at the hand axis). The viscera and the carcass are
+/// axisymmetric, so fingers in the same pose meet the same contact in their own frames: it is
+/// computed once and shared bit for bit, like the plant's identical fingers.
 #[derive(Debug, Clone, Copy)]
 pub struct HandPose<'a> {
-    /// Base, joint 2, joint 3 and tip of each finger.
+    /// Base, joint 2, joint 3 and tip of each finger, in its own frame, mm.
     pub points_mm: &'a [[[f64; 3]; 4]; 3],
-    /// Each finger's θ2/θ3 axis (unit vector; positive rotation increases θ).
+    /// Each finger's θ2/θ3 axis in its own frame (unit vector; positive rotation increases θ).
     pub axes: &'a [[f64; 3]; 3],
+    /// (sin, cos) of each finger's mount yaw: its frame to the hand frame.
+    pub yaw_sin_cos: &'a [(f64, f64); 3],
     /// θ̇2, θ̇3 of each finger.
     pub omega_rad_s: &'a [[f64; 2]; 3],
     /// Stage depth, mm.
     pub depth_mm: f64,
     /// Stage speed, mm/s.
     pub depth_rate_mm_s: f64,
+}
+
+/// One finger's contact, in its own frame.
+#[derive(Debug, Clone, Copy, Default)]
+struct FingerContact {
+    knuckles: [KnuckleContact; 3],
+    torque_n_mm: [f64; 2],
+    viscera_n: f64,
+    hand_axial_n: f64,
+    viscera_axial_n: f64,
+    energy_n_mm: f64,
+    bristles_mm: [[f64; 3]; 3],
+}
+
+fn rotate(v: &[f64; 3], (s, c): (f64, f64)) -> [f64; 3] {
+    [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
 }
 
 /// The contact model's parameters, from [`TwinConfig`].
@@ -275,64 +298,130 @@ impl ContactModel {
         h: f64,
     ) -> ContactForces {
         let mut out = ContactForces::default();
+        self.evaluate_into(hand, viscera, bristles, h, &mut out);
+        out
+    }
+
+    /// [`Self::evaluate`] into `out` (overwritten), without building the result on the stack.
+    pub fn evaluate_into(
+        &self,
+        hand: &HandPose<'_>,
+        viscera: &VisceraState,
+        bristles: &Bristles,
+        h: f64,
+        out: &mut ContactForces,
+    ) {
+        *out = ContactForces::default();
+        let mut done = [FingerContact::default(); 3];
+        for f in 0..3 {
+            done[f] = match (0..f).find(|&g| self.same_inputs(hand, bristles, f, g)) {
+                Some(g) => done[g],
+                None => self.finger(hand, viscera, &bristles[f], h, f),
+            };
+            let fc = &done[f];
+            // The per-knuckle detail is for the state (h = 0), not for the sub-steps.
+            if h == 0.0 {
+                let yaw = hand.yaw_sin_cos[f];
+                out.knuckles[f] = fc.knuckles.map(|k| KnuckleContact {
+                    point_mm: rotate(&k.point_mm, yaw),
+                    viscera_force_n: rotate(&k.viscera_force_n, yaw),
+                    viscera_normal_n: k.viscera_normal_n,
+                    wall_force_n: rotate(&k.wall_force_n, yaw),
+                });
+            }
+            out.joint_torque_n_mm[f] = fc.torque_n_mm;
+            out.finger_viscera_n[f] = fc.viscera_n;
+            out.hand_axial_n += fc.hand_axial_n;
+            out.viscera_axial_n += fc.viscera_axial_n;
+            out.energy_n_mm += fc.energy_n_mm;
+            out.bristles_mm[f] = fc.bristles_mm;
+        }
+    }
+
+    /// Whether fingers `f` and `g` meet contact in exactly the same state (own frames).
+    fn same_inputs(&self, hand: &HandPose<'_>, bristles: &Bristles, f: usize, g: usize) -> bool {
+        let bits3 = |v: &[f64; 3]| v.map(f64::to_bits);
+        hand.points_mm[f].map(|p| bits3(&p)) == hand.points_mm[g].map(|p| bits3(&p))
+            && bits3(&hand.axes[f]) == bits3(&hand.axes[g])
+            && hand.omega_rad_s[f].map(f64::to_bits) == hand.omega_rad_s[g].map(f64::to_bits)
+            && bristles[f].map(|z| bits3(&z)) == bristles[g].map(|z| bits3(&z))
+    }
+
+    /// One finger's contacts, in its own frame.
+    fn finger(
+        &self,
+        hand: &HandPose<'_>,
+        viscera: &VisceraState,
+        bristles: &[[f64; 3]; 3],
+        h: f64,
+        f: usize,
+    ) -> FingerContact {
+        let mut out = FingerContact::default();
         let off = hand.depth_mm - self.vent_z0_mm;
-        // The deepest hand point is below L1 + L2 + L3 in the hand frame; the viscera are
-        // only reachable when the hand's deepest point is within a knuckle radius of them.
         let top = self.viscera_top_mm(viscera.u_mm);
         let centre_z = top + self.semi[2];
-        for f in 0..3 {
-            let pts = &hand.points_mm[f];
-            let axis = &hand.axes[f];
-            for k in 0..3 {
-                let a = pts[k];
-                let b = pts[k + 1];
-                let r = self.radii_mm[k];
-                let ca = [a[0], a[1], a[2] + off];
-                let cb = [b[0], b[1], b[2] + off];
-                let mut kc = KnuckleContact::default();
-                if self.present && ca[2].max(cb[2]) + r > top {
-                    if let Some((s, delta, n)) = self.viscera_depth(&ca, &cb, r, centre_z) {
-                        let p = lerp(&a, &b, s);
-                        let v = self.point_velocity(hand, f, k, &p);
-                        let v_rel = [v[0], v[1], v[2] - viscera.v_mm_s];
-                        let v_n = dot(&v_rel, &n);
-                        let rate = -v_n;
-                        let fn_ = (self.k_hc * delta * delta.sqrt() * (1.0 + self.alpha * rate))
-                            .max(0.0);
-                        let v_t = sub(&v_rel, &scale(&n, v_n));
-                        let mut z = add(&bristles[f][k], &scale(&v_t, h));
-                        z = sub(&z, &scale(&n, dot(&z, &n)));
-                        let cap = self.mu * fn_;
-                        let stretch = dot(&z, &z).sqrt();
-                        if self.k_bristle * stretch > cap {
-                            z = scale(&z, cap / (self.k_bristle * stretch));
-                        }
-                        let ft = scale(&z, -self.k_bristle);
-                        out.energy_n_mm += 0.5 * self.k_bristle * dot(&z, &z);
-                        out.bristles_mm[f][k] = z;
-                        let force = add(&scale(&n, fn_), &ft);
-                        kc.point_mm = p;
-                        kc.viscera_force_n = force;
-                        kc.viscera_normal_n = fn_;
-                        out.finger_viscera_n[f] += fn_;
-                        out.viscera_axial_n -= force[2];
-                        out.energy_n_mm += self.k_hc * delta * delta * delta.sqrt() / 2.5;
-                        self.add_torques(&mut out, pts, axis, f, k, &p, &force);
-                    }
+        let pts = &hand.points_mm[f];
+        let axis = &hand.axes[f];
+        for k in 0..3 {
+            let a = pts[k];
+            let b = pts[k + 1];
+            let r = self.radii_mm[k];
+            let ca = [a[0], a[1], a[2] + off];
+            let cb = [b[0], b[1], b[2] + off];
+            let mut kc = KnuckleContact::default();
+            let touching = (self.present && ca[2].max(cb[2]) + r > top)
+                .then(|| self.viscera_depth(&ca, &cb, r, centre_z))
+                .flatten();
+            if let Some((s, delta, n)) = touching {
+                let p = lerp(&a, &b, s);
+                let v = self.point_velocity(hand, f, k, &p);
+                let v_rel = [v[0], v[1], v[2] - viscera.v_mm_s];
+                let v_n = dot(&v_rel, &n);
+                let fn_ = (self.k_hc * delta * delta.sqrt() * (1.0 - self.alpha * v_n)).max(0.0);
+                let v_t = sub(&v_rel, &scale(&n, v_n));
+                let mut z = add(&bristles[k], &scale(&v_t, h));
+                z = sub(&z, &scale(&n, dot(&z, &n)));
+                let cap = self.mu * fn_;
+                let stretch = dot(&z, &z).sqrt();
+                if self.k_bristle * stretch > cap {
+                    z = scale(&z, cap / (self.k_bristle * stretch));
                 }
-                if let Some((p, force, e)) = self.wall(&a, &b, &ca, &cb, r, hand, f, k) {
-                    if kc.viscera_normal_n == 0.0 {
-                        kc.point_mm = p;
-                    }
-                    kc.wall_force_n = force;
-                    out.energy_n_mm += e;
-                    self.add_torques(&mut out, pts, axis, f, k, &p, &force);
-                }
-                out.hand_axial_n += kc.viscera_force_n[2] + kc.wall_force_n[2];
-                out.knuckles[f][k] = kc;
+                let force = add(&scale(&n, fn_), &scale(&z, -self.k_bristle));
+                out.energy_n_mm += 0.5 * self.k_bristle * dot(&z, &z)
+                    + self.k_hc * delta * delta * delta.sqrt() / 2.5;
+                out.bristles_mm[k] = z;
+                kc.point_mm = p;
+                kc.viscera_force_n = force;
+                kc.viscera_normal_n = fn_;
+                out.viscera_n += fn_;
+                out.viscera_axial_n -= force[2];
+                add_torques(&mut out.torque_n_mm, pts, axis, k, &p, &force);
             }
+            if let Some((p, force, e)) = self.wall(&a, &b, &ca, &cb, r, hand, f, k) {
+                if kc.viscera_normal_n == 0.0 {
+                    kc.point_mm = p;
+                }
+                kc.wall_force_n = force;
+                out.energy_n_mm += e;
+                add_torques(&mut out.torque_n_mm, pts, axis, k, &p, &force);
+            }
+            out.hand_axial_n += kc.viscera_force_n[2] + kc.wall_force_n[2];
+            out.knuckles[k] = kc;
         }
         out
+    }
+
+    /// Penetration of the capsule `a`–`b` (carcass frame, radius `r`, mm) into the viscera
+    /// displaced by `u_mm`: (segment parameter of the contact point, depth in mm, the
+    /// ellipsoid's outward normal there); `None` when they do not touch.
+    pub fn penetration(
+        &self,
+        a: &[f64; 3],
+        b: &[f64; 3],
+        r: f64,
+        u_mm: f64,
+    ) -> Option<(f64, f64, [f64; 3])> {
+        self.viscera_depth(a, b, r, self.viscera_top_mm(u_mm) + self.semi[2])
     }
 
     /// Penetration of the capsule `a`–`b` (carcass frame, radius `r`) into the viscera
@@ -388,25 +477,6 @@ impl ContactModel {
         v
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn add_torques(
-        &self,
-        out: &mut ContactForces,
-        pts: &[[f64; 3]; 4],
-        axis: &[f64; 3],
-        f: usize,
-        k: usize,
-        p: &[f64; 3],
-        force: &[f64; 3],
-    ) {
-        for j in 0..2 {
-            if k > j {
-                let o = &pts[j + 1];
-                out.joint_torque_n_mm[f][j] += dot(axis, &cross(&sub(p, o), force));
-            }
-        }
-    }
-
     /// The cavity wall's or vent rim's push on a knuckle: (point, force, stored energy).
     #[allow(clippy::too_many_arguments)]
     fn wall(
@@ -423,7 +493,14 @@ impl ContactModel {
         if ca[2].max(cb[2]) <= 0.0 {
             return None;
         }
-        let radial = |p: &[f64; 3]| (p[0] * p[0] + p[1] * p[1]).sqrt();
+        // Radial distance is convex along a segment: no point of it is farther out than an
+        // end, and the vent is the narrower opening.
+        let reach = self.vent_r_mm.min(self.cavity_r_mm) - r;
+        let r2 = |p: &[f64; 3]| p[0] * p[0] + p[1] * p[1];
+        if reach > 0.0 && r2(ca).max(r2(cb)) <= reach * reach {
+            return None;
+        }
+        let radial = |p: &[f64; 3]| r2(p).sqrt();
         // The inserted part of the segment: its farther end from the axis meets the wall
         // first (radial distance is convex along a segment).
         let t0 = if ca[2] < 0.0 {
@@ -518,6 +595,23 @@ impl ContactModel {
             }
         }
         (f, e)
+    }
+}
+
+/// Adds the torques of `force` at `p` on knuckle `k` to the joints proximal to it
+/// (joint 2 at point 1 turns the middle and distal knuckles, joint 3 at point 2 the distal).
+fn add_torques(
+    torque: &mut [f64; 2],
+    pts: &[[f64; 3]; 4],
+    axis: &[f64; 3],
+    k: usize,
+    p: &[f64; 3],
+    force: &[f64; 3],
+) {
+    for (j, t) in torque.iter_mut().enumerate() {
+        if k > j {
+            *t += dot(axis, &cross(&sub(p, &pts[j + 1]), force));
+        }
     }
 }
 

@@ -33,7 +33,9 @@
 //! no tension.
 
 use super::config::TwinConfig;
-use super::contact::{Bristles, ContactForces, ContactModel, HandPose, KnuckleContact, VisceraState};
+use super::contact::{
+    Bristles, ContactForces, ContactModel, HandPose, KnuckleContact, VisceraState,
+};
 use super::geometry::{Clearances, HandGeometry};
 use super::kinematics::HandKinematics;
 use super::tendon::TendonModel;
@@ -256,6 +258,10 @@ struct Params {
     reach_mm: f64,
     /// Hand-frame height of the vent plane at depth 0.
     vent_z0_mm: f64,
+    /// Contact simulated.
+    contact: bool,
+    /// Distance of the fingers' joint-1 axes from the hand axis.
+    mount_radius_mm: f64,
 }
 
 /// The steppable plant. Pure and deterministic: same config, inputs and faults give
@@ -282,6 +288,11 @@ pub struct Plant {
 }
 
 const KG_MM2_TO_N_MM_S2: f64 = 1e-3;
+
+/// Fingers whose θ1 differ by less than this (and whose bending joints are identical) meet
+/// contact alike: the gear's approach to 0° leaves the side fingers 1e-16…1e-28° off the
+/// middle finger's 0 for ever, far below anything contact can resolve.
+const SAME_THETA1_DEG: f64 = 1e-9;
 const KG_TO_N_S2_PER_MM: f64 = 1e-3;
 
 /// Integral gain of every drive's speed loop, 1/s. Chosen: 20 (well below the speed
@@ -380,6 +391,8 @@ impl Plant {
             max_substep_ns: cfg.sim.max_substep_ns,
             reach_mm: f.l1_mm + f.l2_mm + f.l3_mm,
             vent_z0_mm: cfg.carcass.vent_z_at_zero_depth_mm,
+            contact: cfg.sim.contact,
+            mount_radius_mm: cfg.mount.radius_mm,
         };
         let joint = |k| Joint {
             theta_rad: rest[k],
@@ -503,39 +516,62 @@ impl Plant {
 
     /// The contact forces at the current joints, gear and stage (none while the hand is
     /// wholly outside the carcass).
-    fn contacts_now(&self, h: f64) -> ContactForces {
-        if self.stage.pos + self.p.reach_mm <= self.p.vent_z0_mm {
-            return ContactForces::default();
+    fn contacts_now(&self, h: f64, out: &mut ContactForces) {
+        if !self.p.contact || self.stage.pos + self.p.reach_mm <= self.p.vent_z0_mm {
+            *out = ContactForces::default();
+            return;
         }
-        let theta1 = HandKinematics::theta1_deg_for_gear(self.gear.pos);
-        let thetas: [[f64; 3]; 3] = core::array::from_fn(|f| {
+        // Each finger in its own frame (the hand frame turned by minus its mount yaw, see
+        // `HandPose`): frame 0's points moved so the hand axis is the origin.
+        let theta1 = HandKinematics::theta1_deg_for_gear(self.gear.pos).map(|t| t + 0.0);
+        let kin = self.geometry.kinematics();
+        let mut points = [[[0.0; 3]; 4]; 3];
+        let mut axes = [[0.0; 3]; 3];
+        for f in 0..3 {
             let [j2, j3] = self.joints[f];
-            [
+            let th = [
                 theta1[f],
                 j2.theta_rad.to_degrees(),
                 j3.theta_rad.to_degrees(),
-            ]
-        });
-        let kin = self.geometry.kinematics();
-        let points = kin.chain_points_hand_array_mm(&thetas);
-        let axes: [[f64; 3]; 3] = core::array::from_fn(|f| {
-            let (s, c) = theta1[f].to_radians().sin_cos();
-            kin.mounts[f].rotate_array([s, -c, 0.0])
-        });
+            ];
+            let shared = (0..f).find(|&g| {
+                let bits =
+                    |j: &[Joint; 2]| j.map(|j| (j.theta_rad.to_bits(), j.omega_rad_s.to_bits()));
+                (theta1[g] - th[0]).abs() < SAME_THETA1_DEG
+                    && bits(&self.joints[g]) == bits(&self.joints[f])
+            });
+            if let Some(g) = shared {
+                points[f] = points[g];
+                axes[f] = axes[g];
+                continue;
+            }
+            let r_mount = self.p.mount_radius_mm;
+            points[f] = kin
+                .finger
+                .chain_points_array_mm(th)
+                .map(|p| [p[0] - r_mount, p[1], p[2]]);
+            let (s, c) = th[0].to_radians().sin_cos();
+            axes[f] = [s, -c, 0.0];
+        }
+        let yaw = kin.mounts.map(|m| m.sin_cos_yaw());
         let omega = self.joints.map(|j| j.map(|j| j.omega_rad_s));
         let pose = HandPose {
             points_mm: &points,
             axes: &axes,
+            yaw_sin_cos: &yaw,
             omega_rad_s: &omega,
             depth_mm: self.stage.pos,
             depth_rate_mm_s: self.stage.vel,
         };
-        self.contact.evaluate(&pose, &self.viscera, &self.bristles, h)
+        self.contact
+            .evaluate_into(&pose, &self.viscera, &self.bristles, h, out);
     }
 
     fn substep(&mut self, h: f64, inp: &PlantInputs) {
         self.before = self.joints;
-        self.contact_forces = self.contacts_now(h);
+        let mut forces = core::mem::take(&mut self.contact_forces);
+        self.contacts_now(h, &mut forces);
+        self.contact_forces = forces;
         self.bristles = self.contact_forces.bristles_mm;
         let p = &self.p;
         let reel = p.roller_r * self.servo.pos;
@@ -739,7 +775,8 @@ impl Plant {
             + 0.5 * p.gear_j * gear_w * gear_w
             + 0.5 * p.stage_m * self.stage.vel * self.stage.vel
             + 0.5 * m_v * self.viscera.v_mm_s * self.viscera.v_mm_s;
-        let forces = self.contacts_now(0.0);
+        let mut forces = ContactForces::default();
+        self.contacts_now(0.0, &mut forces);
         let (_, body_e) = if self.contact.viscera_present() {
             self.contact.body_forces(&self.viscera)
         } else {

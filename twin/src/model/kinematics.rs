@@ -249,6 +249,11 @@ impl FingerMount {
         Vector3::from(self.to_hand_array([p.x, p.y, p.z]))
     }
 
+    /// (sin, cos) of the yaw.
+    pub fn sin_cos_yaw(&self) -> (f64, f64) {
+        self.sin_cos_yaw
+    }
+
     /// Turns a direction from this finger's frame 0 into the hand frame (no translation).
     pub fn rotate_array(&self, v: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.sin_cos_yaw;

@@ -9,6 +9,7 @@
 //! - [`tendon`]: eq. 3 as printed, the inclination ↔ D-H mapping, the stroke.
 //! - [`dynamics`]: [`Plant`], the steppable servo/tendon/spring/gear/stage model.
 //! - [`geometry`]: capsule knuckles, [`clearances`] (finger–finger, vent, cavity).
+//! - [`contact`]: contact forces on the knuckles, the viscera's motion, grip, hold and slip.
 //! - [`analysis`]: envelope V1 vs V0, Jᵀ·F joint torques vs the printed M1–M3, Table 2.
 //!
 //! # Equations
@@ -51,7 +52,7 @@
 //! Chosen (the paper leaves them open): servo 1500 N·mm, 6 rad/s, 600 N·mm/A, roller
 //! R = 8 mm; tendon 100 N/mm, 0.02 N·s/mm, min lever arm 1.5 mm; springs 10 N·mm/rad;
 //! inertias 60 / 6 kg·mm²; damping 1.0 / 0.3 N·mm·s/rad; inelastic stops; gear motor
-//! 10 N·mm/A × 100:1 × η 0.7, 6000 rpm, spur 1:1; stage 0…200 mm, 2 kg, 200 N/A, 200 mm/s;
+//! 10 N·mm/A × 100:1 × η 0.7, 6000 rpm, spur 1:1; stage 0…250 mm, 2 kg, 200 N/A, 200 mm/s;
 //! knuckle radii 5 / 5 / 4 mm; mounting radius 11 mm.
 //!
 //! # Paper inconsistencies and how the twin resolves them
@@ -99,9 +100,16 @@
 //!   forces are modelled to stop it). `mount.radius_mm` ≈ 30 gives the paper's grasp
 //!   geometry instead, at the cost of the vent.
 //!
+//! # Contact
+//! [`contact`]: the knuckles against the viscera (Hunt–Crossley normal force, elasto-plastic
+//! friction) and the carcass walls (Kelvin–Voigt), the viscera on the insertion axis held by
+//! connective tissue and squeezed by the vent; the forces act back as joint torques (Jᵀ·F),
+//! a load on the stage and the viscera's motion. `twin/MODEL.md` § Contact has every
+//! parameter's source or reason and the model's limits.
+//!
 //! # Not modelled
-//! Contact forces (finger–finger, finger–viscera): clearances are reported, bodies pass
-//! through each other. Coupled link inertia, gravity, tendon friction in the holes.
+//! Finger–finger contact (clearances report it; the fingers pass through each other), coupled
+//! link inertia, gravity, tendon friction in the holes.
 
 pub mod analysis;
 pub mod config;
