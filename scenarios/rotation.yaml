@@ -12,7 +12,7 @@ steps:
   - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }
   - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }
   - expect: { signal: middle.theta2_deg, within_s: 0.5, below: 86.5 }
-  - insert: { depth_mm: 180, speed_mm_s: 120, within_s: 3 }
+  - insert: { depth_mm: 170, speed_mm_s: 120, within_s: 3 }
   - grasp: { stroke_mm: 1.5, speed_mm_s: 10, within_s: 1 }
   - rotate: { theta1_deg: 0, speed_deg_s: 90, within_s: 2 }
   - expect: { signal: left.theta1_deg, within_s: 0.2, value: 0, tolerance: 1 }

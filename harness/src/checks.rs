@@ -97,6 +97,9 @@ pub struct CheckOutcome {
     pub truth: bool,
     /// Whether it ran (disabled checks are reported as skipped).
     pub enabled: bool,
+    /// Why an enabled check could not judge anything (its data are the twin's ground truth
+    /// and the target has none): reported as not evaluated, never as passed.
+    pub not_evaluated: Option<&'static str>,
     /// How many samples or frames broke it.
     pub violations: u64,
     /// The first of them.
@@ -109,6 +112,7 @@ impl CheckOutcome {
             check,
             truth,
             enabled: false,
+            not_evaluated: None,
             violations: 0,
             first: None,
         }
@@ -161,6 +165,9 @@ pub struct Monitor {
     cycle_time: CheckOutcome,
     bus_health: CheckOutcome,
     faults: CheckOutcome,
+    grip: CheckOutcome,
+    grip_hold: Hold,
+    grip_wanted: bool,
     last_seen: BTreeMap<u16, TimeNs>,
     freshness: BTreeMap<u16, Freshness>,
     /// What the bus carried.
@@ -180,6 +187,9 @@ impl Monitor {
             cycle_time: CheckOutcome::new(CheckName::CycleTime, false),
             bus_health: CheckOutcome::new(CheckName::BusHealth, false),
             faults: CheckOutcome::new(CheckName::Faults, false),
+            grip: CheckOutcome::new(CheckName::Grip, true),
+            grip_hold: Hold::Free,
+            grip_wanted: false,
             last_seen: BTreeMap::new(),
             freshness: BTreeMap::new(),
             counters: BusCounters::default(),
@@ -346,6 +356,13 @@ impl Monitor {
                 interference(&mut self.interference_truth, t, truth, checks);
             }
         }
+        if checks.grip.enabled {
+            self.grip_wanted = true;
+            if let Some(truth) = truth.filter(|o| o.grasp.known) {
+                self.grip.enabled = true;
+                grip(&mut self.grip, &mut self.grip_hold, t, truth, checks);
+            }
+        }
     }
 
     /// A fault event; `expected` when a step or the scenario allows it.
@@ -424,6 +441,12 @@ impl Monitor {
                 });
             }
         }
+        if self.grip_wanted && !self.grip.enabled {
+            self.grip.not_evaluated = Some(
+                "grip force and slip are the twin's ground truth, which this target does not \
+                 give (no board measures them)",
+            );
+        }
         let mut out = vec![
             self.joint_limits,
             self.stroke,
@@ -431,6 +454,7 @@ impl Monitor {
             self.cycle_time,
             self.bus_health,
             self.faults,
+            self.grip,
         ];
         for truth in [self.joint_limits_truth, self.interference_truth] {
             if truth.enabled {
@@ -483,6 +507,51 @@ fn interference(out: &mut CheckOutcome, t: TimeNs, obs: &Observed, checks: &Chec
             signal: Quantity::Signal(signal),
             value: obs.get(signal),
             limit: format!("≥ {min_mm} mm"),
+        });
+    }
+}
+
+/// Where the grip check is in a grasp: nothing held yet, holding (grip and slip judged),
+/// or let go by a `release` (until the fingers are off the viscera, so that what they do
+/// after the release is not a drop).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Hold {
+    Free,
+    Held,
+    Released,
+}
+
+/// The grip on the viscera in one sample of the twin's truth: never above the squeeze
+/// limit; while held (from the first sample where the viscera are held with at least
+/// `min_hold_n` until a `release` step starts), never below `min_hold_n` (dropped) nor
+/// slipping more than `max_slip_mm`. After a release a new hold begins only once the
+/// viscera were free of the fingers.
+fn grip(out: &mut CheckOutcome, hold: &mut Hold, t: TimeNs, obs: &Observed, checks: &Checks) {
+    let g = &checks.grip;
+    let (grip_n, slip_mm) = (obs.grasp.grip_n, obs.grasp.slip_mm);
+    *hold = match *hold {
+        _ if g.releasing => Hold::Released,
+        Hold::Released if obs.grasp.held => Hold::Released,
+        Hold::Free | Hold::Released if obs.grasp.held && grip_n >= g.min_hold_n => Hold::Held,
+        Hold::Released => Hold::Free,
+        h => h,
+    };
+    let held = *hold == Hold::Held;
+    let broken = if grip_n > g.max_squeeze_n {
+        Some((Signal::GripN, grip_n, format!("≤ {} N (crushed)", g.max_squeeze_n)))
+    } else if held && !(grip_n >= g.min_hold_n) {
+        Some((Signal::GripN, grip_n, format!("≥ {} N while held (dropped)", g.min_hold_n)))
+    } else if held && slip_mm > g.max_slip_mm {
+        Some((Signal::VisceraSlipMm, slip_mm, format!("≤ {} mm while held", g.max_slip_mm)))
+    } else {
+        None
+    };
+    if let Some((signal, value, limit)) = broken {
+        out.violate(|| Violation {
+            t_ns: t.0,
+            signal: Quantity::Signal(signal),
+            value,
+            limit,
         });
     }
 }

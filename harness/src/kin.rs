@@ -6,6 +6,7 @@ use twin::Twin;
 use twin::model::{ClearanceTracker, HandGeometry, TwinConfig};
 
 use crate::observe::{GraspObserved, Observed};
+use crate::scenario::model::Carcass;
 
 /// Clearances from a pose: finger–finger and the nearer of vent rim and cavity wall.
 pub fn clearances_mm(
@@ -21,6 +22,11 @@ pub fn clearances_mm(
 /// dimensions from the paper).
 pub fn default_geometry() -> HandGeometry {
     HandGeometry::new(&TwinConfig::default())
+}
+
+/// The hand in `carcass`: the clearances a scenario's checks measure against its bird.
+pub fn geometry(carcass: &Carcass) -> HandGeometry {
+    HandGeometry::new(&carcass.twin_config())
 }
 
 /// Recomputes the clearances of `obs` from its measured angles and depth.

@@ -147,6 +147,16 @@ impl Observed {
             Signal::StageCurrentA => self.stage.current_a,
             Signal::FingerClearanceMm => self.finger_clearance_mm,
             Signal::CarcassClearanceMm => self.carcass_clearance_mm,
+            Signal::GripN => self.grasp.grip_n,
+            Signal::ContactN { finger } => self.grasp.contact_n[finger.index()],
+            Signal::TorqueNmm { finger, joint } => match joint.index().checked_sub(1) {
+                Some(k) => self.grasp.torque_n_mm[finger.index()][k],
+                None => f64::NAN,
+            },
+            Signal::VisceraDepthMm => self.grasp.viscera_depth_mm,
+            Signal::VisceraSlipMm => self.grasp.slip_mm,
+            Signal::VisceraHeld if !self.grasp.known => f64::NAN,
+            Signal::VisceraHeld => f64::from(u8::from(self.grasp.held)),
         }
     }
 

@@ -575,7 +575,12 @@ impl<'a> Checker<'a> {
             None => scenario
                 .steps
                 .iter()
-                .filter(|s| s.checks != scenario.checks)
+                // A `release` step's grip flag is no override of the file's.
+                .filter(|s| {
+                    let mut c = s.checks.clone();
+                    c.grip.releasing = scenario.checks.grip.releasing;
+                    c != scenario.checks
+                })
                 .map(|s| (s.index, s.kind.name()))
                 .collect(),
         };

@@ -127,6 +127,7 @@ fn scenario(job: &Job, rep: &ScenarioReport, out: &mut impl Write) {
         rep.summary
     );
     if rep.outcome == Outcome::Passed {
+        not_evaluated(&rep.checks, out);
         return;
     }
     checks(&rep.checks, out);
@@ -164,6 +165,16 @@ pub fn checks(checks: &[CheckOutcome], out: &mut impl Write) {
             ),
             None => writeln!(out, "      {mark} {}{truth}", c.check.name()),
         };
+    }
+    not_evaluated(checks, out);
+}
+
+/// A line per check that could not judge its data: not evaluated, and why.
+pub fn not_evaluated(checks: &[CheckOutcome], out: &mut impl Write) {
+    for c in checks {
+        if let Some(why) = c.not_evaluated {
+            let _ = writeln!(out, "      – {}: not evaluated: {why}", c.check.name());
+        }
     }
 }
 

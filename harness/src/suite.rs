@@ -78,7 +78,11 @@ pub fn run_in_process(
     seed: u64,
     out_dir: Option<&Path>,
 ) -> Result<ScenarioReport, RunError> {
-    let twin = Twin::new(twin::Config::default(), seed);
+    let cfg = twin::Config {
+        model: job.scenario.carcass.twin_config(),
+        ..twin::Config::default()
+    };
+    let twin = Twin::new(cfg, seed);
     let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
     match out_dir {
         Some(dir) => {

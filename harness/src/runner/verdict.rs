@@ -117,7 +117,7 @@ pub fn verdict(scenario: &Scenario, checks: &[CheckOutcome], run: StepsSeen) -> 
     let failed = checks.iter().any(CheckOutcome::failed) || run.failed;
     let first = || first_failure(checks, run).unwrap_or_default();
     match (&scenario.expected_failure, failed) {
-        (None, false) => (Outcome::Passed, "all checks passed".into()),
+        (None, false) => (Outcome::Passed, passed(checks)),
         (None, true) => (Outcome::Failed, first()),
         (Some(ex), false) => (
             Outcome::UnexpectedPass,
@@ -127,6 +127,23 @@ pub fn verdict(scenario: &Scenario, checks: &[CheckOutcome], run: StepsSeen) -> 
             ),
         ),
         (Some(ex), true) => expected(ex, checks, run.failed, first),
+    }
+}
+
+/// The summary of a pass: every check passed, those that could not see their data named.
+fn passed(checks: &[CheckOutcome]) -> String {
+    let unseen: Vec<&str> = checks
+        .iter()
+        .filter(|c| c.not_evaluated.is_some())
+        .map(|c| c.check.name())
+        .collect();
+    if unseen.is_empty() {
+        "all checks passed".into()
+    } else {
+        format!(
+            "all checks evaluated passed; not evaluated (no ground truth): {}",
+            unseen.join(", ")
+        )
     }
 }
 

@@ -456,9 +456,15 @@ pub fn signal_range(signal: Signal) -> Bound {
         Signal::StageDepthMm => (T::DEPTH_MM_MIN, T::DEPTH_MM_MAX, "mm", "StageStatus"),
         Signal::StageSpeedMmS => (T::SPEED_MM_S_MIN, T::SPEED_MM_S_MAX, "mm/s", "StageStatus"),
         Signal::StageCurrentA => (T::CURRENT_A_MIN, T::CURRENT_A_MAX, "A", "StageStatus"),
-        Signal::TensionN | Signal::FingerClearanceMm | Signal::CarcassClearanceMm => {
-            return twin_range(signal);
-        }
+        Signal::TensionN
+        | Signal::FingerClearanceMm
+        | Signal::CarcassClearanceMm
+        | Signal::GripN
+        | Signal::ContactN { .. }
+        | Signal::TorqueNmm { .. }
+        | Signal::VisceraDepthMm
+        | Signal::VisceraSlipMm
+        | Signal::VisceraHeld => return twin_range(signal),
     };
     let (lo, hi) = (dbc(lo), dbc(hi));
     Bound::closed(
@@ -486,8 +492,86 @@ fn twin_range(signal: Signal) -> Bound {
             "mm",
             "knuckles are capsules of 4–5 mm radius: two overlap by at most 10 mm".to_owned(),
         ),
+        Signal::GripN | Signal::ContactN { .. } => grip_force(),
+        Signal::TorqueNmm { .. } => Bound::closed(
+            -2000.0,
+            2000.0,
+            "N·mm",
+            "the servo stalls at 1500 N·mm: the tendon cannot press a knuckle harder, and \
+             ±2000 N·mm leaves room for dynamic peaks"
+                .to_owned(),
+        ),
+        Signal::VisceraDepthMm => Bound::closed(
+            -300.0,
+            300.0,
+            "mm",
+            "the hand carries the viscera at most its 250 mm stage travel from where it \
+             meets them (180 mm at rest); ±300 mm leaves room for a pack that falls"
+                .to_owned(),
+        ),
+        Signal::VisceraSlipMm => Bound::closed(
+            0.0,
+            limits::MAX_DEPTH_MM,
+            "mm",
+            "the hand moves at most its 250 mm stage travel against the viscera".to_owned(),
+        ),
+        Signal::VisceraHeld => Bound::closed(
+            0.0,
+            1.0,
+            "",
+            "1 while the viscera are held, else 0".to_owned(),
+        ),
         _ => carcass_clearance(),
     }
+}
+
+/// A force the fingers press on the viscera with, N: the grip signals' range, and the
+/// `grip` check's limits.
+fn grip_force() -> Bound {
+    Bound::closed(
+        0.0,
+        200.0,
+        "N",
+        "the tendon pulls at most ~190 N at the servo's stall (1500 N·mm on its 8 mm roller), \
+         and the fingers press no harder than it pulls"
+            .to_owned(),
+    )
+}
+
+/// `carcass.viscera_scale`: the viscera's size against the preset's.
+pub fn viscera_scale() -> Bound {
+    Bound::closed(
+        0.5,
+        1.5,
+        "",
+        "viscera from half to one and a half times the preset's size: smaller would fall \
+         between the splayed fingers, larger would not fit the cavity"
+            .to_owned(),
+    )
+}
+
+/// `checks.grip.min_hold_n`: > 0 (0 would switch the drop test off), at most the grip range.
+pub fn grip_min_hold() -> Bound {
+    let mut b = grip_force();
+    b.reason = format!("a held pack is pressed with > 0 N; {}", b.reason);
+    b.above()
+}
+
+/// `checks.grip.max_squeeze_n`: > 0, at most the grip range.
+pub fn grip_max_squeeze() -> Bound {
+    let mut b = grip_force();
+    b.reason = format!("a squeeze limit is > 0 N; {}", b.reason);
+    b.above()
+}
+
+/// `checks.grip.max_slip_mm`: ≥ 0, at most the stage travel.
+pub fn grip_max_slip() -> Bound {
+    Bound::closed(
+        0.0,
+        limits::MAX_DEPTH_MM,
+        "mm",
+        "the hand moves at most its 250 mm stage travel against the viscera".to_owned(),
+    )
 }
 
 /// The largest `tolerance` of a `value` on `signal`: the signal's whole span.

@@ -6,6 +6,6 @@
 //! This module only re-exports, so that `scenario::model::X` names every model type.
 
 pub use super::params::*;
-pub use super::raw::{CarcassPreset, CheckName};
+pub use super::raw::CheckName;
 pub use super::steps::*;
 pub use super::vocab::*;

@@ -1,5 +1,5 @@
 //! The parameters of the whole-run checks, with their defaults: joint limits, stroke,
-//! interference, cycle time, bus health and board faults, gathered in [`Checks`].
+//! interference, cycle time, bus health, board faults and grip, gathered in [`Checks`].
 
 use super::raw::CheckName;
 use super::vocab::{BoardId, FaultCode, Finger, Joint, Range, Signal};
@@ -149,6 +149,34 @@ pub struct Faults {
     pub allowed: Vec<FaultMatch>,
 }
 
+/// Grip check parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grip {
+    /// Whether the check runs.
+    pub enabled: bool,
+    /// Smallest grip on held viscera, N.
+    pub min_hold_n: f64,
+    /// Largest grip, N.
+    pub max_squeeze_n: f64,
+    /// Largest slip of held viscera, mm.
+    pub max_slip_mm: f64,
+    /// The step lets go (a `release`): the hold ends, and neither grip nor slip is held to
+    /// its limit until the viscera are held again. Set by validation, not in files.
+    pub releasing: bool,
+}
+
+impl Default for Grip {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_hold_n: 1.0,
+            max_squeeze_n: 15.0,
+            max_slip_mm: 10.0,
+            releasing: false,
+        }
+    }
+}
+
 /// Every check's parameters, defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Checks {
@@ -164,6 +192,8 @@ pub struct Checks {
     pub bus_health: BusHealth,
     /// Board faults.
     pub faults: Faults,
+    /// Grip on the viscera.
+    pub grip: Grip,
 }
 
 impl Default for Checks {
@@ -178,6 +208,7 @@ impl Default for Checks {
                 enabled: true,
                 allowed: Vec::new(),
             },
+            grip: Grip::default(),
         }
     }
 }
@@ -192,6 +223,7 @@ impl Checks {
             CheckName::CycleTime => self.cycle_time.enabled,
             CheckName::BusHealth => self.bus_health.enabled,
             CheckName::Faults => self.faults.enabled,
+            CheckName::Grip => self.grip.enabled,
             CheckName::Step => true,
         }
     }
@@ -207,13 +239,14 @@ impl CheckName {
             CheckName::CycleTime => "cycle_time",
             CheckName::BusHealth => "bus_health",
             CheckName::Faults => "faults",
+            CheckName::Grip => "grip",
             CheckName::Step => "step",
         }
     }
 
     /// The signals this check's violations can name (`crate::checks` reports joint angles,
-    /// stroke and its rate, and clearances; the bus checks name messages and counters, and a
-    /// failed step its own message).
+    /// stroke and its rate, clearances, grip and slip; the bus checks name messages and
+    /// counters, and a failed step its own message).
     pub fn reported_signals(self) -> impl Iterator<Item = Signal> {
         Signal::ALL.into_iter().filter(move |s| match self {
             CheckName::JointLimits => matches!(s, Signal::Theta { .. }),
@@ -221,6 +254,7 @@ impl CheckName {
             CheckName::Interference => {
                 matches!(s, Signal::FingerClearanceMm | Signal::CarcassClearanceMm)
             }
+            CheckName::Grip => matches!(s, Signal::GripN | Signal::VisceraSlipMm),
             CheckName::CycleTime | CheckName::BusHealth | CheckName::Faults | CheckName::Step => {
                 false
             }

@@ -21,6 +21,7 @@ use serde::{Deserialize, Deserializer};
 use serde_saphyr::{Location, Spanned};
 use twin::boards::BoardId;
 use twin::injection::InjectionKind;
+use twin::model::CarcassPreset;
 
 /// A value with the place in the YAML it came from.
 ///
@@ -216,8 +217,9 @@ pub struct RawScenario {
     pub name: Sp<String>,
     /// What the scenario proves, in a sentence or two.
     pub description: Sp<String>,
-    /// The carcass preset the twin models (geometry of vent and cavity).
-    pub carcass: Sp<CarcassPreset>,
+    /// The carcass the twin models: a preset's name (`cherry-valley-duck`), or a mapping
+    /// `{ preset: …, viscera_scale: 1.0, empty: false }`.
+    pub carcass: Sp<RawCarcass>,
     /// Twin RNG seed; when absent the seed given on the command line is used.
     pub seed: Option<u64>,
     /// Whole-run deadline in seconds (default 30, at most 86 400).
@@ -233,12 +235,96 @@ pub struct RawScenario {
     pub expected_failure: Option<Sp<RawExpectedFailure>>,
 }
 
-/// Carcass presets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "kebab-case")]
-pub enum CarcassPreset {
-    /// Cherry Valley duck: 35 mm vent, 73 mm cavity, 180 mm from vent to the top of the viscera.
-    CherryValleyDuck,
+impl Vocabulary for CarcassPreset {
+    const SCHEMA_NAME: &'static str = "CarcassPreset";
+    const DESCRIPTION: &'static str = "Carcass presets, as the twin models them (geometry of \
+        vent, cavity and viscera).";
+
+    fn names() -> &'static [&'static str] {
+        static NAMES: OnceLock<Vec<&'static str>> = OnceLock::new();
+        NAMES.get_or_init(|| CarcassPreset::ALL.map(CarcassPreset::name).to_vec())
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        CarcassPreset::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    fn describe(name: &str) -> Option<&'static str> {
+        Some(match Self::from_name(name)? {
+            CarcassPreset::CherryValleyDuck => {
+                "Cherry Valley duck: 35 mm vent, 73 mm cavity, 180 mm from vent to the top of \
+                 the viscera (the paper's bird)."
+            }
+            CarcassPreset::Broiler => "A small broiler: the duck's cavity and viscera × 0.82.",
+            CarcassPreset::LargeDuck => "A large duck: the duck's cavity and viscera × 1.12.",
+        })
+    }
+}
+
+/// The carcass: a preset's name, or a mapping with the preset and how this bird differs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawCarcass {
+    /// `carcass: cherry-valley-duck`.
+    Preset(Named<CarcassPreset>),
+    /// `carcass: { preset: cherry-valley-duck, viscera_scale: 1.0, empty: false }`.
+    Map(RawCarcassMap),
+}
+
+/// A carcass preset with its variations.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCarcassMap {
+    /// The bird.
+    pub preset: Named<CarcassPreset>,
+    /// Size of the viscera against the preset's, 0.5 to 1.5 (default 1).
+    pub viscera_scale: Option<Sp<f64>>,
+    /// `true`: the cavity holds no viscera (an already eviscerated bird; default false).
+    pub empty: Option<bool>,
+}
+
+/// A name reads as a preset, a mapping as [`RawCarcassMap`] (its errors, unknown keys
+/// among them, stay serde's own, with their place).
+impl<'de> Deserialize<'de> for RawCarcass {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::{Error, MapAccess, Visitor, value::MapAccessDeserializer};
+
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawCarcass;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(
+                    f,
+                    "a carcass preset ({}) or a mapping with `preset`",
+                    CarcassPreset::names().join(", ")
+                )
+            }
+            fn visit_str<E: Error>(self, name: &str) -> Result<RawCarcass, E> {
+                CarcassPreset::from_name(name)
+                    .map(|p| RawCarcass::Preset(Named(p)))
+                    .ok_or_else(|| E::unknown_variant(name, CarcassPreset::names()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawCarcass, A::Error> {
+                RawCarcassMap::deserialize(MapAccessDeserializer::new(map)).map(RawCarcass::Map)
+            }
+        }
+        deserializer.deserialize_any(V)
+    }
+}
+
+impl JsonSchema for RawCarcass {
+    fn schema_name() -> Cow<'static, str> {
+        "RawCarcass".into()
+    }
+
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        let preset = generator.subschema_for::<Named<CarcassPreset>>();
+        let map = generator.subschema_for::<RawCarcassMap>();
+        json_schema!({
+            "description": "The carcass: a preset's name, or a mapping with the preset, the \
+                viscera's scale and whether the cavity is empty.",
+            "anyOf": [preset, map],
+        })
+    }
 }
 
 /// Check parameters. At the top level they apply to the whole run; under a step they override
@@ -258,6 +344,9 @@ pub struct RawChecks {
     pub bus_health: Option<Sp<RawBusHealth>>,
     /// Board faults: any fault not listed here nor expected by a step fails the run.
     pub faults: Option<Sp<RawFaults>>,
+    /// The grip on the viscera: never crushing, and, once held, neither dropped nor slipping
+    /// until a `release` (twin ground truth: not evaluated on real boards).
+    pub grip: Option<Sp<RawGrip>>,
 }
 
 /// A check's parameters: `enabled` (every check can be switched off), then its own keys,
@@ -347,6 +436,21 @@ check_params! {
         pub max_crc_failures: Option<Sp<u32>>,
         /// Highest bus load, percent (default 50).
         pub max_load_pct: Option<Sp<f64>>,
+    }
+}
+
+check_params! {
+    /// Grip check, on the twin's ground truth: the grip never exceeds `max_squeeze_n`; from
+    /// the first sample where the viscera are held with at least `min_hold_n` until a
+    /// `release` step starts, the grip stays at `min_hold_n` or more and the slip at
+    /// `max_slip_mm` or less.
+    pub struct RawGrip {
+        /// Smallest grip on held viscera, N (default 1): below it they count as dropped.
+        pub min_hold_n: Option<Sp<f64>>,
+        /// Largest grip, N (default 15): above it the viscera are crushed.
+        pub max_squeeze_n: Option<Sp<f64>>,
+        /// Largest slip of held viscera in the fingers, mm (default 10).
+        pub max_slip_mm: Option<Sp<f64>>,
     }
 }
 
@@ -757,6 +861,8 @@ pub enum CheckName {
     BusHealth,
     /// Board fault check.
     Faults,
+    /// Grip check (crushed, dropped or slipping viscera).
+    Grip,
     /// An `expect`, `hold` or `expect_fault` step, or a motion step's `within_s` deadline.
     Step,
 }

@@ -161,6 +161,10 @@ fn numeric_bounds() -> Vec<(&'static str, &'static str, Bound)> {
         ),
         ("RawCycleTime", "tolerance_pct", bounds::cycle_tolerance()),
         ("RawBusHealth", "max_load_pct", bounds::bus_load()),
+        ("RawGrip", "min_hold_n", bounds::grip_min_hold()),
+        ("RawGrip", "max_squeeze_n", bounds::grip_max_squeeze()),
+        ("RawGrip", "max_slip_mm", bounds::grip_max_slip()),
+        ("RawCarcassMap", "viscera_scale", bounds::viscera_scale()),
         ("RawInject", "extra_mm", bounds::slack()),
         ("RawInject", "std_deg", bounds::noise()),
         ("RawInject", "offset_deg", bounds::offset()),
@@ -278,6 +282,7 @@ fn expected_failure_rules() -> Vec<Value> {
         CheckName::CycleTime,
         CheckName::BusHealth,
         CheckName::Faults,
+        CheckName::Grip,
         CheckName::Step,
     ]
     .into_iter()

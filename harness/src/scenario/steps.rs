@@ -7,8 +7,8 @@
 use hil_time::DurationNs;
 
 use super::params::Checks;
-use super::raw::{CarcassPreset, CheckName};
-use super::vocab::{BoardId, FaultCode, Signal, SignalCondition};
+use super::raw::CheckName;
+use super::vocab::{BoardId, CarcassPreset, FaultCode, Signal, SignalCondition};
 
 /// Default whole-run deadline, seconds.
 pub const DEFAULT_TIMEOUT_S: f64 = 30.0;
@@ -198,8 +198,8 @@ pub struct Scenario {
     pub source: String,
     /// The YAML text it was loaded from (recorded with every run).
     pub text: String,
-    /// Carcass preset.
-    pub carcass: CarcassPreset,
+    /// The carcass the twin models.
+    pub carcass: Carcass,
     /// Twin seed, if the file fixes one.
     pub seed: Option<u64>,
     /// Whole-run deadline.
@@ -218,6 +218,36 @@ impl Scenario {
         self.steps
             .iter()
             .any(|s| matches!(s.kind, StepKind::Inject { .. }))
+    }
+}
+
+/// The carcass: a preset, the size of its viscera, whether it holds any.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Carcass {
+    /// The bird.
+    pub preset: CarcassPreset,
+    /// The viscera's size against the preset's.
+    pub viscera_scale: f64,
+    /// The cavity holds no viscera.
+    pub empty: bool,
+}
+
+impl Carcass {
+    /// The preset as it is, with its viscera.
+    pub const fn preset(preset: CarcassPreset) -> Self {
+        Self {
+            preset,
+            viscera_scale: 1.0,
+            empty: false,
+        }
+    }
+
+    /// The twin's physics with this carcass.
+    pub fn twin_config(&self) -> twin::model::TwinConfig {
+        let mut cfg = twin::model::TwinConfig::default();
+        cfg.carcass = self.preset.carcass(self.viscera_scale);
+        cfg.carcass.viscera_present = !self.empty;
+        cfg
     }
 }
 

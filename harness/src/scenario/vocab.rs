@@ -12,6 +12,7 @@ use std::str::FromStr;
 pub use can_protocol::vocab::FaultCode;
 pub use twin::Finger;
 pub use twin::boards::BoardId;
+pub use twin::model::CarcassPreset;
 
 /// Physical envelope of the machine; `super::bounds` cuts the DBC's command ranges to it.
 pub mod limits {
@@ -120,11 +121,33 @@ pub enum Signal {
     FingerClearanceMm,
     /// Smallest distance between a finger and the carcass, mm.
     CarcassClearanceMm,
+    /// Total grip force on the viscera, N (twin ground truth only).
+    GripN,
+    /// One finger's normal force on the viscera, N (twin ground truth only).
+    ContactN {
+        /// The finger.
+        finger: Finger,
+    },
+    /// Contact torque on a finger's θ2 or θ3 (never θ1), N·mm (twin ground truth only).
+    TorqueNmm {
+        /// The finger.
+        finger: Finger,
+        /// The knuckle: [`Joint::Theta2`] or [`Joint::Theta3`].
+        joint: Joint,
+    },
+    /// Depth of the viscera's top below the vent plane, mm; 180 at rest, negative once
+    /// pulled out past the vent (twin ground truth only).
+    VisceraDepthMm,
+    /// Axial distance the hand moved against the held viscera, mm (twin ground truth only).
+    VisceraSlipMm,
+    /// 1 while the viscera are held (two fingers or more press on them), else 0 (twin ground
+    /// truth only).
+    VisceraHeld,
 }
 
 impl Signal {
     /// Every signal, in a stable order.
-    pub const ALL: [Signal; 20] = [
+    pub const ALL: [Signal; 33] = [
         Signal::Theta {
             finger: Finger::Middle,
             joint: Joint::Theta2,
@@ -169,6 +192,43 @@ impl Signal {
         Signal::StageCurrentA,
         Signal::FingerClearanceMm,
         Signal::CarcassClearanceMm,
+        Signal::GripN,
+        Signal::ContactN {
+            finger: Finger::Middle,
+        },
+        Signal::ContactN {
+            finger: Finger::Left,
+        },
+        Signal::ContactN {
+            finger: Finger::Right,
+        },
+        Signal::TorqueNmm {
+            finger: Finger::Middle,
+            joint: Joint::Theta2,
+        },
+        Signal::TorqueNmm {
+            finger: Finger::Middle,
+            joint: Joint::Theta3,
+        },
+        Signal::TorqueNmm {
+            finger: Finger::Left,
+            joint: Joint::Theta2,
+        },
+        Signal::TorqueNmm {
+            finger: Finger::Left,
+            joint: Joint::Theta3,
+        },
+        Signal::TorqueNmm {
+            finger: Finger::Right,
+            joint: Joint::Theta2,
+        },
+        Signal::TorqueNmm {
+            finger: Finger::Right,
+            joint: Joint::Theta3,
+        },
+        Signal::VisceraDepthMm,
+        Signal::VisceraSlipMm,
+        Signal::VisceraHeld,
     ];
 
     /// The name used in scenario files.
@@ -197,6 +257,27 @@ impl Signal {
             Signal::StageCurrentA => "stage.current_a",
             Signal::FingerClearanceMm => "clearance.finger_mm",
             Signal::CarcassClearanceMm => "clearance.carcass_mm",
+            Signal::GripN => "viscera.grip_n",
+            Signal::ContactN { finger } => match finger {
+                Finger::Middle => "middle.contact_n",
+                Finger::Left => "left.contact_n",
+                Finger::Right => "right.contact_n",
+            },
+            // θ1 carries no contact torque: `ALL` lists no such signal, so it never parses.
+            Signal::TorqueNmm { finger, joint } => match (finger, joint) {
+                (Finger::Middle, Joint::Theta1) => "middle.torque1_n_mm",
+                (Finger::Middle, Joint::Theta2) => "middle.torque2_n_mm",
+                (Finger::Middle, Joint::Theta3) => "middle.torque3_n_mm",
+                (Finger::Left, Joint::Theta1) => "left.torque1_n_mm",
+                (Finger::Left, Joint::Theta2) => "left.torque2_n_mm",
+                (Finger::Left, Joint::Theta3) => "left.torque3_n_mm",
+                (Finger::Right, Joint::Theta1) => "right.torque1_n_mm",
+                (Finger::Right, Joint::Theta2) => "right.torque2_n_mm",
+                (Finger::Right, Joint::Theta3) => "right.torque3_n_mm",
+            },
+            Signal::VisceraDepthMm => "viscera.depth_mm",
+            Signal::VisceraSlipMm => "viscera.slip_mm",
+            Signal::VisceraHeld => "viscera.held",
         }
     }
 
@@ -204,7 +285,15 @@ impl Signal {
     pub const fn twin_only(self) -> bool {
         matches!(
             self,
-            Signal::TensionN | Signal::FingerClearanceMm | Signal::CarcassClearanceMm
+            Signal::TensionN
+                | Signal::FingerClearanceMm
+                | Signal::CarcassClearanceMm
+                | Signal::GripN
+                | Signal::ContactN { .. }
+                | Signal::TorqueNmm { .. }
+                | Signal::VisceraDepthMm
+                | Signal::VisceraSlipMm
+                | Signal::VisceraHeld
         )
     }
 }

@@ -6,7 +6,8 @@ use super::values::{count, range, within};
 use super::{ErrorKind, V, invalid, issue, join};
 use crate::scenario::bounds;
 use crate::scenario::params::{
-    BusHealth, Checks, CycleTime, FaultMatch, Faults, Interference, JointLimits, StrokeCheck,
+    BusHealth, Checks, CycleTime, FaultMatch, Faults, Grip, Interference, JointLimits,
+    StrokeCheck,
 };
 use crate::scenario::raw::{self, Sp};
 use crate::scenario::vocab::{FaultCode, Finger, Joint, Range};
@@ -31,6 +32,9 @@ pub(super) fn apply(base: &Checks, raw: &raw::RawChecks, path: &str) -> V<Checks
     }
     if let Some(f) = &raw.faults {
         faults(&mut c.faults, &f.value, &join(path, "faults"))?;
+    }
+    if let Some(g) = &raw.grip {
+        grip(&mut c.grip, &g.value, &join(path, "grip"))?;
     }
     Ok(c)
 }
@@ -172,6 +176,41 @@ fn bus_health(c: &mut BusHealth, raw: &raw::RawBusHealth, p: &str) -> V<()> {
     }
     if let Some(v) = &raw.max_load_pct {
         c.max_load_pct = within(v, &join(p, "max_load_pct"), &bounds::bus_load())?;
+    }
+    Ok(())
+}
+
+fn grip(c: &mut Grip, raw: &raw::RawGrip, p: &str) -> V<()> {
+    c.enabled = raw.enabled.unwrap_or(c.enabled);
+    if let Some(v) = &raw.min_hold_n {
+        c.min_hold_n = within(v, &join(p, "min_hold_n"), &bounds::grip_min_hold())?;
+    }
+    if let Some(v) = &raw.max_squeeze_n {
+        c.max_squeeze_n = within(v, &join(p, "max_squeeze_n"), &bounds::grip_max_squeeze())?;
+    }
+    // Point at the limit given here (`max_squeeze_n` if both are).
+    let given = (raw.max_squeeze_n.as_ref().map(|v| ("max_squeeze_n", v)))
+        .or_else(|| raw.min_hold_n.as_ref().map(|v| ("min_hold_n", v)));
+    if let Some((key, given)) = given
+        && c.min_hold_n >= c.max_squeeze_n
+    {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            given.loc,
+            &join(p, key),
+            format!(
+                "min_hold_n {} is not below max_squeeze_n {}",
+                c.min_hold_n, c.max_squeeze_n
+            ),
+            Some(
+                "no grip could pass: min_hold_n must be less than max_squeeze_n (defaults 1 \
+                 and 15 N; a step's override is merged with the whole-run values)"
+                    .to_owned(),
+            ),
+        ));
+    }
+    if let Some(v) = &raw.max_slip_mm {
+        c.max_slip_mm = within(v, &join(p, "max_slip_mm"), &bounds::grip_max_slip())?;
     }
     Ok(())
 }

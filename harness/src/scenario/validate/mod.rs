@@ -22,7 +22,8 @@ use serde_saphyr::Location;
 use super::error::ErrorKind;
 use super::params::Checks;
 use super::raw::{self, CheckName, Sp};
-use super::steps::{DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind};
+use super::bounds;
+use super::steps::{Carcass, DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind};
 use super::text;
 use super::vocab::Signal;
 use values::signal;
@@ -96,12 +97,27 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         description,
         source: source.to_owned(),
         text: String::new(),
-        carcass: raw.carcass.value,
+        carcass: carcass(&raw.carcass.value)?,
         seed: raw.seed,
         timeout,
         checks,
         steps,
         expected_failure,
+    })
+}
+
+/// The carcass: a preset as it is, or with its variations, the viscera's scale in bounds.
+fn carcass(raw: &raw::RawCarcass) -> V<Carcass> {
+    Ok(match raw {
+        raw::RawCarcass::Preset(p) => Carcass::preset(p.0),
+        raw::RawCarcass::Map(m) => Carcass {
+            preset: m.preset.0,
+            viscera_scale: match &m.viscera_scale {
+                Some(v) => values::within(v, "carcass.viscera_scale", &bounds::viscera_scale())?,
+                None => 1.0,
+            },
+            empty: m.empty.unwrap_or(false),
+        },
     })
 }
 

@@ -35,10 +35,11 @@ pub(super) fn step(raw: &Sp<RawStep>, index: usize, base: &Checks) -> V<Step> {
         loc: raw.loc,
         path: &path,
     };
-    let checks = match overrides {
+    let mut checks = match overrides {
         Some(o) => checks::apply(base, o, &at.key("checks"))?,
         None => base.clone(),
     };
+    checks.grip.releasing = matches!(raw.value, RawStep::Release(_));
     let kind = match &raw.value {
         RawStep::Enable(s) => enable(s, at),
         RawStep::Insert(s) => insert(s, at),
