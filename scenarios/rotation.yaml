@@ -4,7 +4,8 @@ description: >
   Rotation posture alone: at depth, with the fingers opened to nearly straight (1.5 mm of
   tendon), the gear motor turns the side fingers from side by side (60°) to 0°, where the
   three bending planes meet on the hand axis around the viscera, and back. The spur pair makes
-  the right finger the mirror of the left.
+  the right finger the mirror of the left. The hand goes in to 170 mm, not 180: at 180 the
+  fingertips touch the top of the viscera, and the contact would change the rotation.
 carcass: cherry-valley-duck
 timeout_s: 12
 steps:

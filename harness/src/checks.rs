@@ -538,11 +538,23 @@ fn grip(out: &mut CheckOutcome, hold: &mut Hold, t: TimeNs, obs: &Observed, chec
     };
     let held = *hold == Hold::Held;
     let broken = if grip_n > g.max_squeeze_n {
-        Some((Signal::GripN, grip_n, format!("≤ {} N (crushed)", g.max_squeeze_n)))
+        Some((
+            Signal::GripN,
+            grip_n,
+            format!("≤ {} N (crushed)", g.max_squeeze_n),
+        ))
     } else if held && !(grip_n >= g.min_hold_n) {
-        Some((Signal::GripN, grip_n, format!("≥ {} N while held (dropped)", g.min_hold_n)))
+        Some((
+            Signal::GripN,
+            grip_n,
+            format!("≥ {} N while held (dropped)", g.min_hold_n),
+        ))
     } else if held && slip_mm > g.max_slip_mm {
-        Some((Signal::VisceraSlipMm, slip_mm, format!("≤ {} mm while held", g.max_slip_mm)))
+        Some((
+            Signal::VisceraSlipMm,
+            slip_mm,
+            format!("≤ {} mm while held", g.max_slip_mm),
+        ))
     } else {
         None
     };

@@ -178,6 +178,42 @@ const CASES: &[Case] = &[
         message: "duplicate key `for_s`",
         hint: "only once",
     },
+    Case {
+        file: "carcass-viscera-scale.yaml",
+        kind: ErrorKind::InvalidValue,
+        line: 3,
+        column: 55,
+        key_path: "carcass.viscera_scale",
+        message: "2 is outside [0.5, 1.5]",
+        hint: "half to one and a half times the preset's size",
+    },
+    Case {
+        file: "carcass-unknown-key.yaml",
+        kind: ErrorKind::UnknownKey,
+        line: 3,
+        column: 29,
+        key_path: "carcass.viscera",
+        message: "unknown key `viscera`",
+        hint: "did you mean `viscera_scale`?",
+    },
+    Case {
+        file: "grip-squeeze-zero.yaml",
+        kind: ErrorKind::InvalidValue,
+        line: 5,
+        column: 26,
+        key_path: "checks.grip.max_squeeze_n",
+        message: "0 is outside (0, 200] N",
+        hint: "a squeeze limit is > 0 N",
+    },
+    Case {
+        file: "grip-hold-over-squeeze.yaml",
+        kind: ErrorKind::Contradiction,
+        line: 5,
+        column: 42,
+        key_path: "checks.grip.max_squeeze_n",
+        message: "min_hold_n 20 is not below max_squeeze_n 15",
+        hint: "min_hold_n must be less than max_squeeze_n",
+    },
 ];
 
 #[test]

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use harness::runner::Outcome;
 use harness::scenario;
+use harness::scenario::model::CheckName;
 use harness::suite::{self, Job};
 
 fn jobs() -> Vec<Job> {
@@ -58,20 +59,30 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
                 let failed = report
                     .checks
                     .iter()
-                    .find(|c| c.failed())
-                    .expect("a failed check");
-                assert_eq!(failed.check, ex.check, "{name}");
-                if let Some(sig) = ex.signal {
-                    assert_eq!(
-                        failed.first.as_ref().unwrap().signal,
-                        harness::checks::Quantity::Signal(sig),
-                        "{name}"
+                    .find(|c| c.failed() && c.check == ex.check);
+                if ex.check == CheckName::Step {
+                    assert!(report.failed_step().is_some(), "{name}: a step failed");
+                } else {
+                    let failed = failed.expect("the expected check failed");
+                    if let Some(sig) = ex.signal {
+                        assert_eq!(
+                            failed.first.as_ref().unwrap().signal,
+                            harness::checks::Quantity::Signal(sig),
+                            "{name}"
+                        );
+                    }
+                }
+                // Safety checks abort the run with an E-stop; the grip check and a failed
+                // step do not need to.
+                if matches!(
+                    ex.check,
+                    CheckName::JointLimits | CheckName::Stroke | CheckName::Interference
+                ) {
+                    assert!(
+                        report.aborted.is_some(),
+                        "{name}: a safety violation aborts the run with an E-stop"
                     );
                 }
-                assert!(
-                    report.aborted.is_some(),
-                    "{name}: a safety violation aborts the run with an E-stop"
-                );
             }
         }
     }
@@ -366,4 +377,51 @@ fn the_targets_on_the_bus_are_the_scenarios_not_truncated_or_clamped() {
             &sent.0[..sent.0.len().min(20)]
         );
     }
+}
+
+/// The grasp negatives fail on the grip check for their stated reasons, and the shipped full
+/// cycle takes the viscera out (the grip check's defaults are 1 N, 15 N, 10 mm).
+#[test]
+fn grasp_scenarios_fail_for_their_stated_reasons() {
+    let run = |name: &str| suite::run_in_process(&job(name), 1, None).unwrap();
+    let grip = |r: &harness::runner::ScenarioReport| {
+        r.checks
+            .iter()
+            .find(|c| c.check == CheckName::Grip)
+            .cloned()
+            .unwrap()
+    };
+    let crush = grip(&run("crushing-grasp"));
+    let v = crush.first.unwrap();
+    assert!(v.value > 15.0, "crushed above the 15 N default: {v}");
+    let slack = grip(&run("slack-drops-viscera"));
+    let v = slack.first.unwrap();
+    assert!(v.value < 1.0, "dropped below the 1 N default: {v}");
+    let weak = grip(&run("weak-grip-slips"));
+    assert!(
+        weak.failed(),
+        "a 2 N grip does not take the viscera out at 120 mm/s"
+    );
+    let empty = run("empty-cavity");
+    assert_eq!(empty.outcome, Outcome::ExpectedFailure, "{}", empty.summary);
+    assert_eq!(empty.failed_step().unwrap().kind, "grasp");
+    let full = run("full-cycle");
+    assert_eq!(full.outcome, Outcome::Passed, "{}", full.summary);
+    assert!(grip(&full).enabled && grip(&full).truth);
+}
+
+/// Without the twin's ground truth the grip check cannot see the grasp: it is reported as
+/// not evaluated, never as passed.
+#[test]
+fn the_grip_check_without_ground_truth_is_not_evaluated() {
+    use harness::checks::Monitor;
+    use harness::observe::Observed;
+    use hil_time::{DurationNs, TimeNs};
+    let checks = job("full-cycle").scenario.checks;
+    let mut m = Monitor::new(DurationNs::from_ms(200));
+    m.on_sample(TimeNs(1_000_000), &Observed::default(), None, &checks);
+    let (out, _) = m.finish(TimeNs(2_000_000), &checks, 0);
+    let g = out.iter().find(|c| c.check == CheckName::Grip).unwrap();
+    assert!(!g.enabled && !g.failed());
+    assert!(g.not_evaluated.is_some());
 }

@@ -24,7 +24,8 @@ steps:
   # Reel toward 4 mm: the servo stalls against the viscera long before (no deadline: it
   # never gets there).
   - grasp: { stroke_mm: 4, speed_mm_s: 5, no_wait: true, checks: *on-the-wall }
-  - wait: { for_s: 1.5, checks: *on-the-wall }
+  # The grip passes 15 N about 0.5 s in, the servo stalls about 0.9 s in: stop between.
+  - wait: { for_s: 0.7, checks: *on-the-wall }
 expected_failure:
   check: grip
   signal: viscera.grip_n

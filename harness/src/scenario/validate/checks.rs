@@ -6,8 +6,7 @@ use super::values::{count, range, within};
 use super::{ErrorKind, V, invalid, issue, join};
 use crate::scenario::bounds;
 use crate::scenario::params::{
-    BusHealth, Checks, CycleTime, FaultMatch, Faults, Grip, Interference, JointLimits,
-    StrokeCheck,
+    BusHealth, Checks, CycleTime, FaultMatch, Faults, Grip, Interference, JointLimits, StrokeCheck,
 };
 use crate::scenario::raw::{self, Sp};
 use crate::scenario::vocab::{FaultCode, Finger, Joint, Range};

@@ -19,11 +19,13 @@ mod values;
 use hil_time::DurationNs;
 use serde_saphyr::Location;
 
+use super::bounds;
 use super::error::ErrorKind;
 use super::params::Checks;
 use super::raw::{self, CheckName, Sp};
-use super::bounds;
-use super::steps::{Carcass, DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind};
+use super::steps::{
+    Carcass, DEFAULT_TIMEOUT_S, ExpectedFailure, STEP_KINDS, Scenario, Step, StepKind,
+};
 use super::text;
 use super::vocab::Signal;
 use values::signal;
