@@ -117,10 +117,10 @@ fn ids_are_unique_and_the_estop_has_the_highest_priority() {
 #[test]
 fn bus_load_at_500_kbit_s_matches_a_hand_count() {
     assert_eq!(catalog::BITRATE_BIT_S, 500_000);
-    // Hand count: 9 messages at 10 ms (3 commands, 3 status, 3 joint-angle frames), the
-    // master heartbeat at 20 ms, 4 board heartbeats at 100 ms; 135 bits each worst case
-    // (47 + 64 + 24 stuff bits).
-    let frames_per_s = 9.0 * 100.0 + 50.0 + 4.0 * 10.0;
+    // Hand count: 10 messages at 10 ms (3 commands, 3 status, 3 joint-angle frames, the
+    // contact forces), the master heartbeat at 20 ms, 4 board heartbeats at 100 ms; 135 bits
+    // each worst case (47 + 64 + 24 stuff bits).
+    let frames_per_s = 10.0 * 100.0 + 50.0 + 4.0 * 10.0;
     let expected = frames_per_s * 135.0 / 500_000.0;
     assert!(
         (catalog::cyclic_bus_load() - expected).abs() < 1e-12,

@@ -310,6 +310,11 @@ messages! {
         theta2_deg: "Theta2_deg",
         theta3_deg: "Theta3_deg",
     }
+    "FingerContact": FingerContactValues => {
+        middle_n: "Middle_N",
+        left_n: "Left_N",
+        right_n: "Right_N",
+    }
     "ServoHeartbeat": ServoHeartbeatValues,
     "GearHeartbeat": GearHeartbeatValues,
     "StageHeartbeat": StageHeartbeatValues,

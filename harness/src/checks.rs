@@ -167,6 +167,8 @@ pub struct Monitor {
     faults: CheckOutcome,
     grip: CheckOutcome,
     grip_hold: Hold,
+    grip_truth: CheckOutcome,
+    grip_truth_hold: Hold,
     grip_wanted: bool,
     last_seen: BTreeMap<u16, TimeNs>,
     freshness: BTreeMap<u16, Freshness>,
@@ -187,8 +189,10 @@ impl Monitor {
             cycle_time: CheckOutcome::new(CheckName::CycleTime, false),
             bus_health: CheckOutcome::new(CheckName::BusHealth, false),
             faults: CheckOutcome::new(CheckName::Faults, false),
-            grip: CheckOutcome::new(CheckName::Grip, true),
+            grip: CheckOutcome::new(CheckName::Grip, false),
             grip_hold: Hold::Free,
+            grip_truth: CheckOutcome::new(CheckName::Grip, true),
+            grip_truth_hold: Hold::Free,
             grip_wanted: false,
             last_seen: BTreeMap::new(),
             freshness: BTreeMap::new(),
@@ -358,9 +362,23 @@ impl Monitor {
         }
         if checks.grip.enabled {
             self.grip_wanted = true;
-            if let Some(truth) = truth.filter(|o| o.grasp.known) {
+            // From the knuckle force sensors: crushed or dropped (slip needs the viscera's
+            // position, which only the twin knows).
+            if measured.grasp.contact_seen {
                 self.grip.enabled = true;
-                grip(&mut self.grip, &mut self.grip_hold, t, truth, checks);
+                grip(
+                    &mut self.grip,
+                    &mut self.grip_hold,
+                    t,
+                    measured,
+                    checks,
+                    false,
+                );
+            }
+            if let Some(truth) = truth.filter(|o| o.grasp.known) {
+                self.grip_truth.enabled = true;
+                let hold = &mut self.grip_truth_hold;
+                grip(&mut self.grip_truth, hold, t, truth, checks, true);
             }
         }
     }
@@ -443,8 +461,8 @@ impl Monitor {
         }
         if self.grip_wanted && !self.grip.enabled {
             self.grip.not_evaluated = Some(
-                "grip force and slip are the twin's ground truth, which this target does not \
-                 give (no board measures them)",
+                "no FingerContact frame came: this target has no knuckle force sensors, so \
+                 nothing measured the grip",
             );
         }
         let mut out = vec![
@@ -456,7 +474,11 @@ impl Monitor {
             self.faults,
             self.grip,
         ];
-        for truth in [self.joint_limits_truth, self.interference_truth] {
+        for truth in [
+            self.joint_limits_truth,
+            self.interference_truth,
+            self.grip_truth,
+        ] {
             if truth.enabled {
                 out.push(truth);
             }
@@ -521,12 +543,20 @@ enum Hold {
     Released,
 }
 
-/// The grip on the viscera in one sample of the twin's truth: never above the squeeze
-/// limit; while held (from the first sample where the viscera are held with at least
-/// `min_hold_n` until a `release` step starts), never below `min_hold_n` (dropped) nor
-/// slipping more than `max_slip_mm`. After a release a new hold begins only once the
-/// viscera were free of the fingers.
-fn grip(out: &mut CheckOutcome, hold: &mut Hold, t: TimeNs, obs: &Observed, checks: &Checks) {
+/// The grip on the viscera in one sample (measured by the knuckle force sensors, or the
+/// twin's truth): never above the squeeze limit; while held (from the first sample where the
+/// viscera are held with at least `min_hold_n` until a `release` step starts), never below
+/// `min_hold_n` (dropped) nor, `with_slip` (the truth: no board measures the viscera's
+/// position), slipping more than `max_slip_mm`. After a release a new hold begins only once
+/// the viscera were free of the fingers.
+fn grip(
+    out: &mut CheckOutcome,
+    hold: &mut Hold,
+    t: TimeNs,
+    obs: &Observed,
+    checks: &Checks,
+    with_slip: bool,
+) {
     let g = &checks.grip;
     let (grip_n, slip_mm) = (obs.grasp.grip_n, obs.grasp.slip_mm);
     *hold = match *hold {
@@ -543,13 +573,13 @@ fn grip(out: &mut CheckOutcome, hold: &mut Hold, t: TimeNs, obs: &Observed, chec
             grip_n,
             format!("≤ {} N (crushed)", g.max_squeeze_n),
         ))
-    } else if held && !(grip_n >= g.min_hold_n) {
+    } else if held && (grip_n.is_nan() || grip_n < g.min_hold_n) {
         Some((
             Signal::GripN,
             grip_n,
             format!("≥ {} N while held (dropped)", g.min_hold_n),
         ))
-    } else if held && slip_mm > g.max_slip_mm {
+    } else if with_slip && held && slip_mm > g.max_slip_mm {
         Some((
             Signal::VisceraSlipMm,
             slip_mm,

@@ -116,7 +116,14 @@ impl FramePath {
         self.monitor.on_sample(t, &self.measured, truth, checks);
         if let Some(truth) = truth {
             self.measured.tension_n = truth.tension_n;
-            self.measured.grasp = truth.grasp;
+            // The viscera's state no board measures; the contact forces stay as the bus
+            // reported them.
+            let (m, t) = (&mut self.measured.grasp, &truth.grasp);
+            m.torque_n_mm = t.torque_n_mm;
+            m.viscera_depth_mm = t.viscera_depth_mm;
+            m.slip_mm = t.slip_mm;
+            m.arrows = t.arrows;
+            m.known = t.known;
         }
         TickSeen {
             moved,

@@ -88,6 +88,7 @@ fn grasp(g: &twin::model::GraspState) -> GraspObserved {
         slip_mm: g.viscera_slip_mm,
         held: g.held,
         known: true,
+        contact_seen: true,
         arrows: g
             .knuckles
             .map(|f| f.map(|k| (k.point_mm, add(k.viscera_force_n, k.wall_force_n)))),

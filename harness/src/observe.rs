@@ -53,12 +53,15 @@ pub struct Observed {
     pub carcass_clearance_mm: f64,
     /// Tendon tension (twin ground truth only; NaN on real boards).
     pub tension_n: f64,
-    /// Contact and grip (twin ground truth only; NaN / false on real boards).
+    /// Contact and grip: the contact forces from the knuckle force sensors (`FingerContact`),
+    /// the viscera's state from the twin's ground truth only. NaN when unknown.
     pub grasp: GraspObserved,
 }
 
-/// The grasp as the twin's ground truth gives it: no board reports it (README § Signals says
-/// what a bench could measure instead). NaN when unknown.
+/// The grasp. Contact forces, the grip and whether the viscera are held come from the
+/// knuckle force sensors' `FingerContact` frames (on the twin and on a bench that has them);
+/// the joint torques, the viscera's depth and slip only from the twin's ground truth (no
+/// board measures them: README § Signals). NaN when unknown.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraspObserved {
     /// Total grip force on the viscera, N.
@@ -73,8 +76,10 @@ pub struct GraspObserved {
     pub slip_mm: f64,
     /// The viscera are held (two fingers or more press on them).
     pub held: bool,
-    /// Whether the values come from a twin (false: unknown, on real boards).
+    /// Whether the twin's ground truth filled the viscera's state (torques, depth, slip).
     pub known: bool,
+    /// Whether contact forces have been read (a `FingerContact` frame, or the twin's truth).
+    pub contact_seen: bool,
     /// Per finger and knuckle: contact point (hand frame, mm) and force on the knuckle
     /// (viscera and wall, N), for the 3D view.
     pub arrows: [[([f64; 3], [f64; 3]); 3]; 3],
@@ -90,6 +95,7 @@ impl Default for GraspObserved {
             slip_mm: f64::NAN,
             held: false,
             known: false,
+            contact_seen: false,
             arrows: [[([0.0; 3], [0.0; 3]); 3]; 3],
         }
     }
@@ -108,6 +114,13 @@ impl Observed {
             }
             Messages::JointAnglesRight(m) => {
                 self.joints(2, deg(m.theta1_deg(), m.theta2_deg(), m.theta3_deg()));
+            }
+            Messages::FingerContact(m) => {
+                let n = [m.middle_n(), m.left_n(), m.right_n()].map(f64::from);
+                self.grasp.contact_n = n;
+                self.grasp.grip_n = n.iter().sum();
+                self.grasp.held = held(&n);
+                self.grasp.contact_seen = true;
             }
             Messages::ServoStatus(m) => {
                 let (p, v, i) = (m.stroke_mm(), m.speed_mm_s(), m.current_a());
@@ -155,7 +168,7 @@ impl Observed {
             },
             Signal::VisceraDepthMm => self.grasp.viscera_depth_mm,
             Signal::VisceraSlipMm => self.grasp.slip_mm,
-            Signal::VisceraHeld if !self.grasp.known => f64::NAN,
+            Signal::VisceraHeld if !self.grasp.contact_seen => f64::NAN,
             Signal::VisceraHeld => f64::from(u8::from(self.grasp.held)),
         }
     }
@@ -194,6 +207,16 @@ fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
         state,
         seen: true,
     }
+}
+
+/// Whether per-finger normal forces amount to a hold: two fingers or more pressing with at
+/// least the twin's default `tissue.hold_min_n` (the twin's own rule).
+pub fn held(contact_n: &[f64; 3]) -> bool {
+    contact_n
+        .iter()
+        .filter(|&&f| f >= twin::model::config::DEFAULT_HOLD_MIN_N)
+        .count()
+        >= 2
 }
 
 /// The fault event a fault message carries; a code the DBC does not name reads as `None`.

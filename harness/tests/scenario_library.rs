@@ -169,7 +169,7 @@ fn the_full_cycle_takes_a_few_seconds_and_overrides_insertion_checks() {
             ..
         }
     ));
-    assert_eq!(s.timeout, hil_time::DurationNs::from_ms(20_000));
+    assert_eq!(s.timeout, hil_time::DurationNs::from_ms(30_000));
     let retract = s
         .steps
         .iter()
@@ -177,6 +177,9 @@ fn the_full_cycle_takes_a_few_seconds_and_overrides_insertion_checks() {
         .expect("a retract step");
     // The vent stretches around the grasped viscera on the way out (full-cycle.yaml).
     assert_eq!(retract.checks.interference.min_carcass_clearance_mm, -40.0);
+    // ... and squeezes the closed fingers onto the pack: the grip may peak over the default.
+    assert_eq!(retract.checks.grip.max_squeeze_n, 20.0);
+    assert_eq!(s.checks.grip.max_squeeze_n, 15.0);
     assert_eq!(s.checks.interference.min_carcass_clearance_mm, 0.0);
     let deadlines: hil_time::DurationNs = s.steps.iter().filter_map(|st| st.kind.duration()).sum();
     assert!(
@@ -192,7 +195,7 @@ fn discover_is_sorted_recursive_and_deduplicated() {
         .iter()
         .filter(|f| f.parent().is_some_and(|p| p.ends_with("negative")))
         .collect();
-    assert_eq!(negative.len(), 6);
+    assert_eq!(negative.len(), 10);
     let mut sorted = files.clone();
     sorted.sort();
     assert_eq!(files, sorted);

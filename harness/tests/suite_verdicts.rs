@@ -384,30 +384,50 @@ fn the_targets_on_the_bus_are_the_scenarios_not_truncated_or_clamped() {
 #[test]
 fn grasp_scenarios_fail_for_their_stated_reasons() {
     let run = |name: &str| suite::run_in_process(&job(name), 1, None).unwrap();
-    let grip = |r: &harness::runner::ScenarioReport| {
+    // The grip check on the bus's knuckle force sensors, and on the twin's truth.
+    let grip = |r: &harness::runner::ScenarioReport, truth: bool| {
         r.checks
             .iter()
-            .find(|c| c.check == CheckName::Grip)
+            .find(|c| c.check == CheckName::Grip && c.truth == truth)
             .cloned()
             .unwrap()
     };
-    let crush = grip(&run("crushing-grasp"));
-    let v = crush.first.unwrap();
-    assert!(v.value > 15.0, "crushed above the 15 N default: {v}");
-    let slack = grip(&run("slack-drops-viscera"));
-    let v = slack.first.unwrap();
-    assert!(v.value < 1.0, "dropped below the 1 N default: {v}");
-    let weak = grip(&run("weak-grip-slips"));
-    assert!(
-        weak.failed(),
-        "a 2 N grip does not take the viscera out at 120 mm/s"
-    );
+    for truth in [false, true] {
+        let v = grip(&run("crushing-grasp"), truth).first.unwrap();
+        assert!(v.value > 15.0, "crushed above the 15 N default: {v}");
+        let v = grip(&run("slack-drops-viscera"), truth).first.unwrap();
+        assert!(v.value < 1.0, "dropped below the 1 N default: {v}");
+        let weak = run("weak-grip-slips");
+        assert!(
+            grip(&weak, truth).failed(),
+            "a 4 N grip does not take the viscera out at 120 mm/s"
+        );
+        // It slips on the way out: the first violation is inside the retraction.
+        let retract = weak
+            .steps
+            .iter()
+            .find(|s| s.kind == "retract")
+            .expect("a retract step");
+        let at = grip(&weak, truth).first.unwrap().t_ns;
+        assert!(
+            retract.start.0 <= at && at <= retract.end.0,
+            "{at} outside the retraction {:?}..{:?}",
+            retract.start,
+            retract.end
+        );
+    }
     let empty = run("empty-cavity");
     assert_eq!(empty.outcome, Outcome::ExpectedFailure, "{}", empty.summary);
     assert_eq!(empty.failed_step().unwrap().kind, "grasp");
     let full = run("full-cycle");
     assert_eq!(full.outcome, Outcome::Passed, "{}", full.summary);
-    assert!(grip(&full).enabled && grip(&full).truth);
+    for truth in [false, true] {
+        let g = grip(&full, truth);
+        assert!(
+            g.enabled && g.not_evaluated.is_none() && !g.failed(),
+            "{g:?}"
+        );
+    }
 }
 
 /// Without the twin's ground truth the grip check cannot see the grasp: it is reported as

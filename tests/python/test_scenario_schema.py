@@ -37,6 +37,8 @@ DISAGREEMENTS = {
     "lo-not-below-hi.yaml": "a range's lower end below its upper: a relation between two numbers",
     "joint-range-empty.yaml": "a range's lower end below its upper: a relation between two numbers",
     "stroke-min-above-max.yaml": "stroke min_mm below max_mm: a relation between two keys",
+    "grip-hold-over-squeeze.yaml": "grip min_hold_n below max_squeeze_n: a relation between two "
+    "keys",
     "step-min-above-run-max.yaml": "a step's override merged with the whole-run checks",
     "grasp-until-reels-below-zero.yaml": "a grasp `until` reels to the step's merged stroke bound",
     "expected-check-disabled-everywhere.yaml": "the expected check enabled somewhere: whole-run "

@@ -8,11 +8,11 @@ use can_protocol::codec::DecodeError;
 use can_protocol::e2e::{Freshness, Sequencer};
 use can_protocol::messages::Messages;
 use can_protocol::vocab::{
-    BoardState, DriveRequest, FaultCode, GearCommandValues, GearFaultValues, GearHeartbeatValues,
-    GearStatusValues, JointAnglesLeftValues, JointAnglesMiddleValues, JointAnglesRightValues,
-    MessageValues, SensorFaultValues, SensorHeartbeatValues, ServoCommandValues, ServoFaultValues,
-    ServoHeartbeatValues, ServoStatusValues, StageCommandValues, StageFaultValues,
-    StageHeartbeatValues, StageStatusValues, ValueTable,
+    BoardState, DriveRequest, FaultCode, FingerContactValues, GearCommandValues, GearFaultValues,
+    GearHeartbeatValues, GearStatusValues, JointAnglesLeftValues, JointAnglesMiddleValues,
+    JointAnglesRightValues, MessageValues, SensorFaultValues, SensorHeartbeatValues,
+    ServoCommandValues, ServoFaultValues, ServoHeartbeatValues, ServoStatusValues,
+    StageCommandValues, StageFaultValues, StageHeartbeatValues, StageStatusValues, ValueTable,
 };
 use can_protocol::{CanFrame, decode, encode};
 use rand::SeedableRng;
@@ -55,11 +55,13 @@ enum Report {
     Heartbeat(BoardId),
     /// A finger's joint angles (`JointAnglesMiddle`, …).
     Joints(Finger),
+    /// The fingers' contact forces (`FingerContact`).
+    Contact,
 }
 
 /// Every cyclic message the boards send, with its DBC entry (test: exactly the DBC's
 /// cyclic messages not sent by the harness).
-fn reports() -> [(Report, &'static MessageSpec); 10] {
+fn reports() -> [(Report, &'static MessageSpec); 11] {
     use BoardId::{Gear, Sensor, Servo, Stage};
     [
         (Report::Status(Servo), ServoStatusValues::spec()),
@@ -74,6 +76,7 @@ fn reports() -> [(Report, &'static MessageSpec); 10] {
             Report::Joints(Finger::Right),
             JointAnglesRightValues::spec(),
         ),
+        (Report::Contact, FingerContactValues::spec()),
         (Report::Heartbeat(Servo), ServoHeartbeatValues::spec()),
         (Report::Heartbeat(Gear), GearHeartbeatValues::spec()),
         (Report::Heartbeat(Stage), StageHeartbeatValues::spec()),
@@ -377,7 +380,7 @@ impl Twin {
     fn report(&mut self, report: Report) -> Option<Messages> {
         let board = match report {
             Report::Status(b) | Report::Heartbeat(b) => b,
-            Report::Joints(_) => BoardId::Sensor,
+            Report::Joints(_) | Report::Contact => BoardId::Sensor,
         };
         if self.silent[board as usize] {
             return None;
@@ -386,6 +389,7 @@ impl Twin {
             Report::Status(b) => self.status(b),
             Report::Heartbeat(b) => Some(self.heartbeat(b)),
             Report::Joints(f) => Some(self.joint_angles(f)),
+            Report::Contact => Some(self.contact_forces()),
         }
     }
 
@@ -505,6 +509,18 @@ impl Twin {
             }
             .build_saturating(),
         }
+    }
+
+    /// The fingers' contact normal forces as their sensors read them (saturating at the
+    /// DBC's range).
+    fn contact_forces(&self) -> Messages {
+        let [middle_n, left_n, right_n] = self.plant.state().grasp.contact_n;
+        FingerContactValues {
+            middle_n,
+            left_n,
+            right_n,
+        }
+        .build_saturating()
     }
 
     /// Seals and queues a frame with its message's next counter.

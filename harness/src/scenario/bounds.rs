@@ -363,7 +363,7 @@ pub fn cycle_tolerance() -> Bound {
     .below()
 }
 
-/// Frames the cell's cyclic traffic puts on the bus per second (990).
+/// Frames the cell's cyclic traffic puts on the bus per second (1090).
 pub fn cyclic_frames_per_s() -> f64 {
     catalog::MESSAGES
         .iter()
@@ -603,7 +603,7 @@ mod tests {
         assert_eq!((servo_speed().lo, servo_speed().hi), (0.01, 100.0));
         assert_eq!((stage_speed().lo, stage_speed().hi), (0.1, 500.0));
         assert!(!insert_depth().contains(0.0) && retract_depth().contains(0.0));
-        assert_eq!(cyclic_frames_per_s(), 990.0);
+        assert_eq!(cyclic_frames_per_s(), 1090.0);
         assert_eq!(signal_range(Signal::ServoCurrentA).hi, 5.1);
         assert_eq!(rotate_speed().interval(), "[0.1, 360] deg/s");
         assert_eq!(stroke_rate().interval(), "(0, 300) mm/s");

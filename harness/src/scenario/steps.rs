@@ -244,10 +244,13 @@ impl Carcass {
 
     /// The twin's physics with this carcass.
     pub fn twin_config(&self) -> twin::model::TwinConfig {
-        let mut cfg = twin::model::TwinConfig::default();
-        cfg.carcass = self.preset.carcass(self.viscera_scale);
-        cfg.carcass.viscera_present = !self.empty;
-        cfg
+        twin::model::TwinConfig {
+            carcass: twin::model::config::CarcassConfig {
+                viscera_present: !self.empty,
+                ..self.preset.carcass(self.viscera_scale)
+            },
+            ..Default::default()
+        }
     }
 }
 

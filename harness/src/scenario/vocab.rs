@@ -288,12 +288,9 @@ impl Signal {
             Signal::TensionN
                 | Signal::FingerClearanceMm
                 | Signal::CarcassClearanceMm
-                | Signal::GripN
-                | Signal::ContactN { .. }
                 | Signal::TorqueNmm { .. }
                 | Signal::VisceraDepthMm
                 | Signal::VisceraSlipMm
-                | Signal::VisceraHeld
         )
     }
 }

@@ -133,18 +133,18 @@ whole_checks("cycle-tolerance-zero.yaml", "  cycle_time: { tolerance_pct: §0 }\
 whole_checks("cycle-tolerance-thousand.yaml", "  cycle_time: { tolerance_pct: §1000 }\n", "InvalidValue",
              "checks.cycle_time.tolerance_pct", ["1000 is outside"], ["lost frame"])
 whole_checks("bus-error-frames-u32-max.yaml", "  bus_health: { max_error_frames: §4294967295 }\n",
-             "InvalidValue", "checks.bus_health.max_error_frames", ["4294967295 is outside [0, 990]"],
-             ["990 frames/s"])
-whole_checks("bus-unknown-ids-past-second.yaml", "  bus_health: { max_unknown_ids: §991 }\n", "InvalidValue",
-             "checks.bus_health.max_unknown_ids", ["991 is outside [0, 990]"], ["down or garbled"])
+             "InvalidValue", "checks.bus_health.max_error_frames", ["4294967295 is outside [0, 1090]"],
+             ["1090 frames/s"])
+whole_checks("bus-unknown-ids-past-second.yaml", "  bus_health: { max_unknown_ids: §1091 }\n", "InvalidValue",
+             "checks.bus_health.max_unknown_ids", ["1091 is outside [0, 1090]"], ["down or garbled"])
 whole_checks("bus-counter-gaps-huge.yaml", "  bus_health: { max_counter_gaps: §100000 }\n", "InvalidValue",
-             "checks.bus_health.max_counter_gaps", ["100000 is outside [0, 990]"], ["one second"])
+             "checks.bus_health.max_counter_gaps", ["100000 is outside [0, 1090]"], ["one second"])
 whole_checks("bus-crc-failures-huge.yaml", "  bus_health: { max_crc_failures: §5000 }\n", "InvalidValue",
              "checks.bus_health.max_crc_failures", ["5000 is outside"], ["cyclic traffic"])
 whole_checks("bus-load-hundred.yaml", "  bus_health: { max_load_pct: §100 }\n", "InvalidValue",
              "checks.bus_health.max_load_pct", ["100 is outside (0, 80] %"], ["arbitration"])
 whole_checks("bus-load-zero.yaml", "  bus_health: { max_load_pct: §0 }\n", "InvalidValue",
-             "checks.bus_health.max_load_pct", ["0 is outside (0, 80] %"], ["26.7 %"])
+             "checks.bus_health.max_load_pct", ["0 is outside (0, 80] %"], ["29.4 %"])
 step("slack-zero.yaml", "inject: { fault: tendon_slack, extra_mm: §0 }", "InvalidValue",
      "steps[1].inject.extra_mm", ["0 is outside (0, 50] mm"], ["off its roller"], B)
 step("slack-huge.yaml", "inject: { fault: tendon_slack, extra_mm: §51 }", "InvalidValue",
@@ -442,7 +442,7 @@ step("wrong-type-checks-list.yaml", "wait: { for_s: 1, checks: §[stroke] }", "W
 steps("wrong-type-steps-mapping.yaml", "steps: §{ wait: { for_s: 1 } }\n", "WrongType", "steps",
       ["expected"], ["list"], W)
 steps("wrong-type-carcass.yaml", "steps:\n  - wait: { for_s: 1 }\n", cls=W)
-case("wrong-type-carcass-unknown.yaml", "name: corpus-case\ndescription: An unknown carcass.\ncarcass: §chicken\n"
+case("wrong-type-carcass-unknown.yaml", "name: corpus-case\ndescription: An unknown carcass.\n§carcass: chicken\n"
      "steps:\n  - wait: { for_s: 1 }\n", "WrongType", "carcass", ["unknown value `chicken`"],
      ["cherry-valley-duck"], W)
 step("step-two-keys.yaml", "wait: { for_s: 1 }\n    §estop: {}", "WrongType", "steps[1].estop", ["one-key mapping"],

@@ -430,6 +430,10 @@ impl Default for CarcassConfig {
     }
 }
 
+/// Default of [`TissueConfig::hold_min_n`], N: also what the harness counts as a finger
+/// holding when it reads the knuckle force sensors off the bus.
+pub const DEFAULT_HOLD_MIN_N: f64 = 0.2;
+
 /// The tissue the hand touches: the viscera (a compliant body) and the carcass walls (vent
 /// rim, cavity wall), with the connective tissue that holds the viscera in. Sources and
 /// reasons: `twin/MODEL.md` § Contact.
@@ -492,7 +496,7 @@ impl Default for TissueConfig {
             vent_friction_coefficient: 0.2,
             wall_stiffness_n_per_mm: 0.5,
             wall_damping_n_s_per_mm: 0.005,
-            hold_min_n: 0.2,
+            hold_min_n: DEFAULT_HOLD_MIN_N,
         }
     }
 }
