@@ -6,12 +6,13 @@ use std::path::Path;
 
 use hil_time::TimeNs;
 use recorder::{
-    BackgroundRecording, Pose, RecordingFiles, RecordingMeta, RunEnd, Subject, Verdict,
+    BackgroundRecording, Contact, GraspPose, Pose, RecordingFiles, RecordingMeta, RunEnd, Subject,
+    Verdict,
 };
 use transport::{Direction, TimedFrame};
 use twin::model::HandGeometry;
 
-use crate::observe::Observed;
+use crate::observe::{GraspObserved, Observed};
 use crate::runner::{Judged, ScenarioReport, Sink};
 use crate::suite::Job;
 
@@ -84,6 +85,7 @@ impl Sink for Recorder {
             depth_mm: m.stage.position,
             gear_deg: m.gear.position,
             knuckles_mm,
+            grasp: grasp_pose(&m.grasp),
         };
         self.rec.pose(&pose);
     }
@@ -110,4 +112,19 @@ impl Sink for Recorder {
             message: failure.unwrap_or_else(|| "ok".to_string()),
         });
     }
+}
+
+/// The grasp for the recording, when it is known (the twin's ground truth): on real boards
+/// nothing grasp-related is recorded.
+fn grasp_pose(g: &GraspObserved) -> Option<GraspPose> {
+    g.known.then(|| GraspPose {
+        viscera_depth_mm: g.viscera_depth_mm,
+        held: g.held,
+        grip_n: g.grip_n,
+        contact_n: g.contact_n,
+        slip_mm: g.slip_mm,
+        contacts: g
+            .arrows
+            .map(|finger| finger.map(|(point_mm, force_n)| Contact { point_mm, force_n })),
+    })
 }

@@ -93,6 +93,7 @@ fn pose(t_ns: u64) -> Pose {
             knuckles(180.0 - 60.0, theta_deg[1]),
             knuckles(180.0 + 60.0, theta_deg[2]),
         ],
+        grasp: None,
     }
 }
 

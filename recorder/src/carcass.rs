@@ -26,7 +26,42 @@ pub fn hand_z_mm(depth_mm: f64) -> f64 {
     depth_mm - VENT_Z_AT_ZERO_DEPTH_MM
 }
 
-/// Centre of the viscera ellipsoid in the carcass frame.
-pub fn viscera_center_mm() -> [f64; 3] {
-    [0.0, 0.0, VENT_TO_VISCERA_TOP_MM + VISCERA_SEMI_AXES_MM[2]]
+/// Centre of the viscera ellipsoid in the carcass frame when their top is
+/// `viscera_depth_mm` below the vent plane ([`VENT_TO_VISCERA_TOP_MM`] at rest).
+pub fn viscera_center_mm(viscera_depth_mm: f64) -> [f64; 3] {
+    [0.0, 0.0, viscera_depth_mm + VISCERA_SEMI_AXES_MM[2]]
+}
+
+/// A contact force is drawn as an arrow this long per newton, mm/N.
+pub const ARROW_MM_PER_N: f64 = 5.0;
+/// Arrow head length, at most (shorter arrows get a head of 40 % of their length).
+pub const ARROW_HEAD_MM: f64 = 8.0;
+/// Arrow shaft diameter.
+pub const ARROW_SHAFT_DIAMETER_MM: f64 = 3.0;
+/// Arrow head diameter.
+pub const ARROW_HEAD_DIAMETER_MM: f64 = 7.0;
+
+/// How a contact force is drawn: shaft and head lengths, mm, summing to
+/// [`ARROW_MM_PER_N`] × |force|.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArrowSize {
+    /// Shaft length.
+    pub shaft_mm: f64,
+    /// Head length.
+    pub head_mm: f64,
+}
+
+/// The arrow of a force `force_n` (N), or `None` for no force (no contact) or one that
+/// is not finite.
+pub fn arrow(force_n: [f64; 3]) -> Option<ArrowSize> {
+    let n = force_n.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if !(n.is_finite() && n > 0.0) {
+        return None;
+    }
+    let length = ARROW_MM_PER_N * n;
+    let head_mm = ARROW_HEAD_MM.min(0.4 * length);
+    Some(ArrowSize {
+        shaft_mm: length - head_mm,
+        head_mm,
+    })
 }

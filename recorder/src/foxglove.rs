@@ -54,7 +54,7 @@ fn object(title: &str, description: &str, properties: Value) -> Value {
            "properties": properties})
 }
 
-/// `foxglove.SceneUpdate` with the primitives used here: lines, spheres, cylinders.
+/// `foxglove.SceneUpdate` with the primitives used here: lines, spheres, cylinders, arrows.
 pub fn scene_update_schema() -> Value {
     let line = object(
         "foxglove.LinePrimitive",
@@ -83,6 +83,18 @@ pub fn scene_update_schema() -> Value {
                "bottom_scale": {"type": "number"}, "top_scale": {"type": "number"},
                "color": color()}),
     );
+    let arrow = object(
+        "foxglove.ArrowPrimitive",
+        "A primitive representing an arrow",
+        json!({
+            "pose": pose(),
+            "shaft_length": {"type": "number"},
+            "shaft_diameter": {"type": "number"},
+            "head_length": {"type": "number"},
+            "head_diameter": {"type": "number"},
+            "color": color(),
+        }),
+    );
     let entity = object(
         "foxglove.SceneEntity",
         "A visual element in a 3D scene",
@@ -97,6 +109,7 @@ pub fn scene_update_schema() -> Value {
             "lines": array(line),
             "spheres": array(sphere),
             "cylinders": array(cylinder),
+            "arrows": array(arrow),
         }),
     );
     object(
@@ -171,6 +184,20 @@ pub fn joints(p: &Pose) -> proto::Joints {
     }
 }
 
+/// `/grasp`: the grasp as plain numbers for the Plot panel.
+pub fn grasp(p: &Pose, g: &crate::GraspPose) -> proto::Grasp {
+    proto::Grasp {
+        timestamp: Some(proto::Timestamp::from_ns(p.t_ns)),
+        grip_n: g.grip_n,
+        middle_n: g.contact_n[0],
+        left_n: g.contact_n[1],
+        right_n: g.contact_n[2],
+        viscera_depth_mm: g.viscera_depth_mm,
+        slip_mm: g.slip_mm,
+        held: g.held,
+    }
+}
+
 #[derive(Serialize)]
 pub struct Verdict<'a> {
     pub timestamp: Time,
@@ -221,32 +248,56 @@ const IDENTITY: Quat = Quat {
     w: 1.0,
 };
 
-/// The rotation taking +z onto the direction `d` (any length; identity for a zero vector).
-fn z_onto(d: [f64; 3]) -> Quat {
-    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+/// The rotation taking the unit axis `a` onto the direction `d` (any length; identity
+/// for a zero vector).
+fn onto(a: [f64; 3], d: [f64; 3]) -> Quat {
+    let n = norm(d);
     if n == 0.0 {
         return IDENTITY;
     }
-    let [x, y, z] = d.map(|c| c / n);
-    // Half-way quaternion between z and d: (w, v) = (1 + z·d, z × d), normalised.
-    let w = 1.0 + z;
+    let d = d.map(|c| c / n);
+    // Half-way quaternion between a and d: (w, v) = (1 + a·d, a × d), normalised.
+    let w = 1.0 + a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
     if w < 1e-12 {
-        // d = −z: half a turn about x.
+        // d = −a: half a turn about an axis perpendicular to a (x, or y when a is x).
+        let (x, y) = if a[0].abs() < 0.5 {
+            (1.0, 0.0)
+        } else {
+            (0.0, 1.0)
+        };
         return Quat {
-            x: 1.0,
-            y: 0.0,
+            x,
+            y,
             z: 0.0,
             w: 0.0,
         };
     }
-    let q = [-y, x, 0.0, w];
-    let m = (q[0] * q[0] + q[1] * q[1] + q[3] * q[3]).sqrt();
+    let v = [
+        a[1] * d[2] - a[2] * d[1],
+        a[2] * d[0] - a[0] * d[2],
+        a[0] * d[1] - a[1] * d[0],
+    ];
+    let m = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + w * w).sqrt();
     Quat {
-        x: q[0] / m,
-        y: q[1] / m,
-        z: 0.0,
-        w: q[3] / m,
+        x: v[0] / m,
+        y: v[1] / m,
+        z: v[2] / m,
+        w: w / m,
     }
+}
+
+/// The rotation taking +z onto `d`: a knuckle frame's z axis along its link.
+fn z_onto(d: [f64; 3]) -> Quat {
+    onto([0.0, 0.0, 1.0], d)
+}
+
+/// The rotation taking +x onto `d`: a Foxglove arrow's direction.
+fn x_onto(d: [f64; 3]) -> Quat {
+    onto([1.0, 0.0, 0.0], d)
+}
+
+fn norm(d: [f64; 3]) -> f64 {
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -255,8 +306,7 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 /// Length of link `k` (knuckle `k` to knuckle `k + 1`) of finger `f`, mm.
 fn link_mm(p: &Pose, f: usize, k: usize) -> f64 {
-    let d = sub(p.knuckles_mm[f][k + 1], p.knuckles_mm[f][k]);
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    norm(sub(p.knuckles_mm[f][k + 1], p.knuckles_mm[f][k]))
 }
 
 /// `/tf`: the hand in the carcass frame at the stage depth, and one frame per knuckle in
@@ -367,6 +417,16 @@ struct Cylinder {
 }
 
 #[derive(Serialize)]
+struct Arrow {
+    pose: FoxPose,
+    shaft_length: f64,
+    shaft_diameter: f64,
+    head_length: f64,
+    head_diameter: f64,
+    color: Rgba,
+}
+
+#[derive(Serialize)]
 struct Duration {
     sec: i64,
     nsec: u32,
@@ -382,6 +442,7 @@ struct Entity {
     lines: Vec<Line>,
     spheres: Vec<Solid>,
     cylinders: Vec<Cylinder>,
+    arrows: Vec<Arrow>,
 }
 
 #[derive(Serialize)]
@@ -396,8 +457,8 @@ const FOREVER: Duration = Duration { sec: 0, nsec: 0 };
 
 /// `/scene`: each finger link as a line along its knuckle frame's z axis with a sphere on
 /// the knuckle (and one on the tip), locked to the `/tf` frames so that it needs no
-/// update while the fingers move; and the vent, the cavity and the viscera. Link lengths
-/// are taken from `p`.
+/// update while the fingers move; the vent and the cavity; and the viscera and contacts
+/// of [`grasp_entities`]. Link lengths are taken from `p`.
 pub fn scene_update(p: &Pose) -> impl Serialize {
     let timestamp = Time::from_ns(p.t_ns);
     let d = carcass::JOINT_DRAW_DIAMETER_MM;
@@ -430,13 +491,25 @@ pub fn scene_update(p: &Pose) -> impl Serialize {
                 lines,
                 spheres: vec![joint.clone()],
                 cylinders: Vec::new(),
+                arrows: Vec::new(),
             });
         }
     }
     entities.push(carcass_entity(timestamp));
+    entities.extend(grasp_entities(p));
     SceneUpdate {
         deletions: [],
         entities,
+    }
+}
+
+/// `/scene` between two full updates when the grasp is known: only what moves by itself,
+/// the viscera and the contact arrows ([`grasp_entities`]), replacing the ones before by
+/// their ids.
+pub fn grasp_update(p: &Pose) -> impl Serialize {
+    SceneUpdate {
+        deletions: [],
+        entities: grasp_entities(p),
     }
 }
 
@@ -477,12 +550,6 @@ fn carcass_entity(timestamp: Time) -> Entity {
         top_scale: 1.0,
         color: rgba((240, 200, 170), 0.15),
     };
-    let [ax, ay, az] = VISCERA_SEMI_AXES_MM;
-    let viscera = Solid {
-        pose: at_mm(viscera_center_mm()),
-        size: Xyz::mm([2.0 * ax, 2.0 * ay, 2.0 * az]),
-        color: rgba((150, 40, 60), 0.45),
-    };
     Entity {
         timestamp,
         frame_id: CARCASS_FRAME,
@@ -490,9 +557,85 @@ fn carcass_entity(timestamp: Time) -> Entity {
         lifetime: FOREVER,
         frame_locked: false,
         lines: vec![vent],
-        spheres: vec![viscera],
+        spheres: Vec::new(),
         cylinders: vec![cavity],
+        arrows: Vec::new(),
     }
+}
+
+/// The viscera's colour: untouched, touched but not held, held.
+const VISCERA_RGB: (u8, u8, u8) = (150, 40, 60);
+const TOUCHED_RGB: (u8, u8, u8) = (240, 170, 0);
+const HELD_RGB: (u8, u8, u8) = (40, 170, 70);
+
+/// The viscera (entity `viscera`, carcass frame): where the grasp puts them, coloured by
+/// grip state — at rest and neutral without a grasp; and with one, the contact forces
+/// (entity `contacts`, hand frame, locked to `/tf` as the links are): one arrow per
+/// knuckle in contact ([`carcass::arrow`]), in its finger's colour.
+fn grasp_entities(p: &Pose) -> Vec<Entity> {
+    let timestamp = Time::from_ns(p.t_ns);
+    let g = p.grasp.as_ref();
+    let depth = g.map_or(carcass::VENT_TO_VISCERA_TOP_MM, |g| g.viscera_depth_mm);
+    let rgb = match g {
+        Some(g) if g.held => HELD_RGB,
+        Some(g) if g.grip_n > 0.0 => TOUCHED_RGB,
+        _ => VISCERA_RGB,
+    };
+    let [ax, ay, az] = carcass::VISCERA_SEMI_AXES_MM;
+    let viscera = Entity {
+        timestamp,
+        frame_id: CARCASS_FRAME,
+        id: "viscera",
+        lifetime: FOREVER,
+        frame_locked: false,
+        lines: Vec::new(),
+        // A depth that is not a number is not drawn (JSON has no NaN).
+        spheres: depth
+            .is_finite()
+            .then(|| Solid {
+                pose: at_mm(carcass::viscera_center_mm(depth)),
+                size: Xyz::mm([2.0 * ax, 2.0 * ay, 2.0 * az]),
+                color: rgba(rgb, 0.45),
+            })
+            .into_iter()
+            .collect(),
+        cylinders: Vec::new(),
+        arrows: Vec::new(),
+    };
+    let Some(g) = g else {
+        return vec![viscera];
+    };
+    let mut arrows = Vec::new();
+    for (f, knuckles) in g.contacts.iter().enumerate() {
+        for c in knuckles {
+            let Some(a) = carcass::arrow(c.force_n) else {
+                continue;
+            };
+            arrows.push(Arrow {
+                pose: FoxPose {
+                    position: Xyz::mm(c.point_mm),
+                    orientation: x_onto(c.force_n),
+                },
+                shaft_length: a.shaft_mm * MM,
+                shaft_diameter: carcass::ARROW_SHAFT_DIAMETER_MM * MM,
+                head_length: a.head_mm * MM,
+                head_diameter: carcass::ARROW_HEAD_DIAMETER_MM * MM,
+                color: rgba(FINGER_RGB[f], 1.0),
+            });
+        }
+    }
+    let contacts = Entity {
+        timestamp,
+        frame_id: HAND_FRAME,
+        id: "contacts",
+        lifetime: FOREVER,
+        frame_locked: true,
+        lines: Vec::new(),
+        spheres: Vec::new(),
+        cylinders: Vec::new(),
+        arrows,
+    };
+    vec![viscera, contacts]
 }
 
 #[cfg(test)]

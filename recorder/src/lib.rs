@@ -4,12 +4,12 @@
 //! # Files
 //! - `<scenario>.mcap`: everything, for [Foxglove](https://foxglove.dev) and for offline
 //!   re-checking ([`McapReader`], [`read_mcap`]). Open it in Foxglove: the 3D panel shows the
-//!   fingers in the carcass, the Plot panel takes `/joints.middle.theta2_deg` or
+//!   fingers in the carcass, the viscera and the contact forces, the Plot panel takes `/joints.middle.theta2_deg` or
 //!   `/can/ServoStatus.Stroke_mm`, the Log panel shows the verdicts.
 //! - `<scenario>.candump.log`: the raw frames in `candump -L` format, for can-utils
 //!   (`canplayer`, `log2asc`), python-can and [`CandumpReader`].
-//! - `<scenario>.svg`: joint angles, gear angle, stroke and depth vs time, failed checks
-//!   marked; drawn by [`Recording::finish`] (or on drop).
+//! - `<scenario>.svg`: joint angles, gear angle, stroke and depth vs time (and the grip
+//!   and contact forces, when the poses carry a grasp), failed checks marked; drawn by [`Recording::finish`] (or on drop).
 //!
 //! # MCAP channels
 //! The high-rate ones are protobuf ([`proto`]: schemas as `FileDescriptorSet`s in the
@@ -24,8 +24,9 @@
 //! | `/can/raw` | protobuf | `effector.CanFrame` | [`Recording::frame`] |
 //! | `/can/<Message>` (e.g. `/can/ServoStatus`) | protobuf | `effector.<Message>`: physical values by DBC signal name | [`Recording::frame`], frames that decode |
 //! | `/joints` | protobuf | `effector.Joints` | [`Recording::pose`] |
+//! | `/grasp` | protobuf | `effector.Grasp`: grip and per-finger contact forces, viscera depth, slip, held (twin only) | [`Recording::pose`] with a [`Pose::grasp`] |
 //! | `/tf` | protobuf | `foxglove.FrameTransforms`: hand and knuckle frames | [`Recording::pose`], at most every [`TF_PERIOD_NS`] |
-//! | `/scene` | JSON | `foxglove.SceneUpdate`: links locked to the knuckle frames, carcass | [`Recording::pose`], every [`SCENE_REPEAT_NS`] |
+//! | `/scene` | JSON | `foxglove.SceneUpdate`: links locked to the knuckle frames, carcass, viscera (where they are, coloured untouched / touched / held), contact forces as arrows in the hand frame ([`carcass::arrow`]) | [`Recording::pose`], every [`SCENE_REPEAT_NS`]; with a grasp, the viscera and contacts with `/tf` |
 //! | `/verdicts` | JSON | `effector.Verdict` | [`Recording::verdict`] |
 //! | `/log` | JSON | `foxglove.Log` | [`Recording::verdict`] (INFO passed, ERROR failed) |
 //!
@@ -114,8 +115,9 @@ pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
 /// `/tf` is written at most this often (50 Hz): smooth in the 3D panel, and it keeps a
 /// 1 kHz pose stream from tripling the file. `/joints` gets every pose.
 pub const TF_PERIOD_NS: u64 = 20_000_000;
-/// `/scene` (finger links fixed in their `/tf` frames, and the carcass) is repeated this
-/// often, so that it is there wherever Foxglove's playback starts; it does not move.
+/// `/scene` (finger links fixed in their `/tf` frames, the carcass and the viscera) is
+/// repeated this often, so that it is there wherever Foxglove's playback starts; it does
+/// not move, but for the viscera and contact arrows of a grasp, updated with `/tf`.
 pub const SCENE_REPEAT_NS: u64 = 1_000_000_000;
 /// Chunks are closed at this uncompressed size (or at a flush, whichever comes first).
 const CHUNK_SIZE: usize = 256 * 1024;
@@ -156,6 +158,35 @@ pub struct Pose {
     /// Per finger ([`FINGERS`]): base, joint 2, joint 3 and tip origins ([`KNUCKLES`]) in
     /// the hand frame, mm.
     pub knuckles_mm: [[[f64; 3]; 4]; 3],
+    /// The grasp, where it is known (the in-process twin's ground truth); `None` on real
+    /// boards, and then nothing grasp-related is drawn, plotted or written on `/grasp`.
+    pub grasp: Option<GraspPose>,
+}
+
+/// The viscera and the contact forces at one instant ([`Pose::grasp`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GraspPose {
+    /// Carcass depth of the viscera's top below the vent plane, mm (negative: out).
+    pub viscera_depth_mm: f64,
+    /// The viscera are held (two fingers or more press on them).
+    pub held: bool,
+    /// Total grip force on the viscera, N.
+    pub grip_n: f64,
+    /// Per finger ([`FINGERS`]): normal force on the viscera, N.
+    pub contact_n: [f64; 3],
+    /// Axial distance the hand moved against the held viscera, mm.
+    pub slip_mm: f64,
+    /// Per finger and knuckle link (base, middle, distal): the contact's point and force.
+    pub contacts: [[Contact; 3]; 3],
+}
+
+/// One knuckle's contact: drawn as an arrow from the point along the force.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Contact {
+    /// Contact point in the hand frame ([`HAND_FRAME`]), mm.
+    pub point_mm: [f64; 3],
+    /// Force on the knuckle (viscera and carcass wall), hand frame, N; zero: no contact.
+    pub force_n: [f64; 3],
 }
 
 /// What a verdict is about: one step of the scenario, or one whole-run check.
@@ -246,6 +277,7 @@ pub struct RecordingFiles {
 struct Channels {
     raw: u16,
     joints: u16,
+    grasp: u16,
     tf: u16,
     scene: u16,
     verdicts: u16,
@@ -417,6 +449,13 @@ impl Opened {
                     PROTOBUF,
                     &proto::joints_schema(),
                 )?,
+                grasp: add_channel(
+                    m,
+                    "/grasp",
+                    "effector.Grasp",
+                    PROTOBUF,
+                    &proto::grasp_schema(),
+                )?,
                 tf: add_channel(
                     m,
                     "/tf",
@@ -580,9 +619,9 @@ impl Recording {
         inner.maybe_flush(t_ns)
     }
 
-    /// Records the hand's pose: `/joints` every time, `/tf` at most every
-    /// [`TF_PERIOD_NS`], `/scene` every [`SCENE_REPEAT_NS`]; the pose is also kept
-    /// (decimated) for the plot.
+    /// Records the hand's pose: `/joints` (and `/grasp`, with a grasp) every time, `/tf`
+    /// at most every [`TF_PERIOD_NS`], `/scene` every [`SCENE_REPEAT_NS`] (its viscera and
+    /// contacts with `/tf`, with a grasp); the pose is also kept (decimated) for the plot.
     ///
     /// # Errors
     /// [`RecordError::McapWrite`] naming the file.
@@ -596,18 +635,29 @@ impl Recording {
         inner.write(inner.channels.joints, pose.t_ns, |b| {
             put_proto(b, &foxglove::joints(pose));
         })?;
-        if pose.t_ns >= inner.next_tf_ns {
+        if let Some(g) = &pose.grasp {
+            inner.write(inner.channels.grasp, pose.t_ns, |b| {
+                put_proto(b, &foxglove::grasp(pose, g));
+            })?;
+        }
+        let tf_due = pose.t_ns >= inner.next_tf_ns;
+        if tf_due {
             inner.next_tf_ns = pose.t_ns.saturating_add(TF_PERIOD_NS);
             inner.write(inner.channels.tf, pose.t_ns, |b| {
                 put_proto(b, &foxglove::frame_transforms(pose));
             })?;
         }
         // The shapes are locked to the /tf frames: repeated only so that they are there
-        // wherever playback starts.
+        // wherever playback starts. The viscera and the contact forces move by themselves:
+        // with a grasp, they are updated with /tf.
         if pose.t_ns >= inner.next_shapes_ns {
             inner.next_shapes_ns = pose.t_ns.saturating_add(SCENE_REPEAT_NS);
             inner.write(inner.channels.scene, pose.t_ns, |b| {
                 put_json(b, &foxglove::scene_update(pose));
+            })?;
+        } else if tf_due && pose.grasp.is_some() {
+            inner.write(inner.channels.scene, pose.t_ns, |b| {
+                put_json(b, &foxglove::grasp_update(pose));
             })?;
         }
         inner.maybe_flush(pose.t_ns)

@@ -1,10 +1,12 @@
-//! The SVG summary plot: joint angles per finger, gear angle, stroke and depth vs time.
+//! The SVG summary plot: joint angles per finger, gear angle, stroke and depth vs time,
+//! and the grip and contact forces when the poses carry a grasp.
 
 use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::foxglove::FINGER_RGB;
 use crate::{Pose, RecordError, Verdict};
 
 /// Samples kept for the plot. Beyond this the series is decimated 2:1 (and the stride
@@ -20,6 +22,8 @@ pub struct Sample {
     gear_deg: f64,
     stroke_mm: f64,
     depth_mm: f64,
+    /// Grip and per-finger contact forces (middle, left, right), N, with a grasp.
+    force_n: Option<[f64; 4]>,
 }
 
 /// Poses thinned to at most [`MAX_SAMPLES`], evenly in arrival order.
@@ -40,6 +44,10 @@ impl Samples {
                 gear_deg: p.gear_deg,
                 stroke_mm: p.stroke_mm,
                 depth_mm: p.depth_mm,
+                force_n: p.grasp.map(|g| {
+                    let [m, l, r] = g.contact_n;
+                    [g.grip_n, m, l, r]
+                }),
             });
             if self.kept.len() >= MAX_SAMPLES {
                 let mut i = 0;
@@ -100,9 +108,11 @@ const GEAR_COLOR: RGBColor = RGBColor(90, 90, 90);
 const STROKE_COLOR: RGBColor = RGBColor(148, 103, 189);
 const DEPTH_COLOR: RGBColor = RGBColor(140, 86, 75);
 const FAIL_COLOR: RGBColor = RGBColor(214, 39, 40);
+const GRIP_COLOR: RGBColor = RGBColor(30, 30, 30);
 const FONT: &str = "sans-serif";
 const WIDTH_PX: u32 = 1400;
-const HEIGHT_PX: u32 = 1200;
+/// Height of one row of the plot (three fingers, stroke and depth, forces if any).
+const ROW_PX: u32 = 300;
 const LEGEND_PX: u32 = 190;
 /// Light grid lines between two labelled ones (plotters' default of 10 made a dense grid
 /// and a third of the SVG's bytes: 155 kB vs 110 kB for the full cycle).
@@ -115,11 +125,11 @@ struct Legend<'a> {
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Failure = Box<dyn std::error::Error>;
 
-/// The fraction of a row's height (a quarter of [`HEIGHT_PX`], more than its plot area)
+/// The fraction of a row's height ([`ROW_PX`], more than its plot area)
 /// that a thinned line may be off by: a tenth of a pixel or less, so even a zoomed-in SVG
 /// shows the samples' line. (Half a pixel thinned the full cycle's lines hardly more:
 /// the gain is in the stretches where a signal holds still.)
-const THIN_FRACTION: f64 = 0.1 / (HEIGHT_PX as f64 / 4.0);
+const THIN_FRACTION: f64 = 0.1 / ROW_PX as f64;
 
 /// `points` (in increasing `x`) thinned to a polyline within `tol` vertically of every
 /// one of them (the first and last are kept exactly, non-finite values and repeated `x`
@@ -231,10 +241,12 @@ fn draw_inner(
     samples: &Samples,
     failures: &[f64],
 ) -> Result<(), Failure> {
-    let root = SVGBackend::new(path, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();
+    let s = &samples.kept;
+    let with_forces = s.iter().any(|p| p.force_n.is_some());
+    let n_rows = if with_forces { 5 } else { 4 };
+    let root = SVGBackend::new(path, (WIDTH_PX, ROW_PX * n_rows as u32)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 26))?;
-    let s = &samples.kept;
     if s.is_empty() {
         root.draw(&Text::new(
             "no poses were recorded",
@@ -246,7 +258,7 @@ fn draw_inner(
     }
     let t0 = s[0].t_s;
     let t = t0..s[s.len() - 1].t_s.max(t0 + 1e-3);
-    let rows = root.split_evenly((4, 1));
+    let rows = root.split_evenly((n_rows, 1));
     let fail_label = "failed check";
 
     for (f, finger) in ["middle", "left", "right"].iter().enumerate() {
@@ -355,8 +367,65 @@ fn draw_inner(
         legend.entries.push((fail_label, FAIL_COLOR));
     }
     draw_legend(&legend_area, &legend)?;
+    if with_forces {
+        draw_forces(&rows[4], &t, s, failures)?;
+    }
     root.present()?;
     Ok(())
+}
+
+/// The force row: grip and per-finger contact forces of the samples that have them.
+fn draw_forces(
+    row: &Area,
+    t: &std::ops::Range<f64>,
+    s: &[Sample],
+    failures: &[f64],
+) -> Result<(), Failure> {
+    let (plot_area, legend_area) = row.split_horizontally(WIDTH_PX - LEGEND_PX);
+    let forces = || s.iter().filter_map(|p| Some((p.t_s, p.force_n?)));
+    let y = range(forces().flat_map(|(_, f)| f).chain([0.0]));
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption("grip and contact forces on the viscera", (FONT, 18))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t.clone(), y.clone())?;
+    chart
+        .configure_mesh()
+        .max_light_lines(LIGHT_LINES)
+        .x_desc("time (s)")
+        .y_desc("force (N)")
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()?;
+    let tol = (y.end - y.start) * THIN_FRACTION;
+    let finger = |(r, g, b)| RGBColor(r, g, b);
+    let series = [
+        ("grip (N)", GRIP_COLOR, 3),
+        ("middle (N)", finger(FINGER_RGB[0]), 2),
+        ("left (N)", finger(FINGER_RGB[1]), 2),
+        ("right (N)", finger(FINGER_RGB[2]), 2),
+    ];
+    let mut legend = Legend {
+        entries: Vec::new(),
+    };
+    for (i, (label, color, width)) in series.into_iter().enumerate() {
+        chart.draw_series(LineSeries::new(
+            thin(forces().map(|(t, f)| (t, f[i])), tol),
+            color.stroke_width(width),
+        ))?;
+        legend.entries.push((label, color));
+    }
+    for &tf in failures {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(tf, y.start), (tf, y.end)],
+            FAIL_COLOR.stroke_width(2),
+        )))?;
+    }
+    if !failures.is_empty() {
+        legend.entries.push(("failed check", FAIL_COLOR));
+    }
+    draw_legend(&legend_area, &legend)
 }
 
 #[cfg(test)]

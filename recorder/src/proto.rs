@@ -1,5 +1,5 @@
 //! Protobuf messages for the high-rate MCAP channels (`/can/raw`, `/can/<Message>`,
-//! `/joints`, `/tf`), with their schemas as `FileDescriptorSet`s, as Foxglove and the MCAP
+//! `/joints`, `/grasp`, `/tf`), with their schemas as `FileDescriptorSet`s, as Foxglove and the MCAP
 //! libraries expect (`message_encoding: protobuf`, `schema encoding: protobuf`, schema
 //! name = the full message name).
 //!
@@ -106,6 +106,36 @@ pub struct Joints {
     /// Gear angle γ, deg.
     #[prost(double, tag = "7")]
     pub gear_deg: f64,
+}
+
+/// `effector.Grasp` on `/grasp`: the viscera and the contact forces (the twin's ground
+/// truth) for the Plot panel.
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+pub struct Grasp {
+    /// When.
+    #[prost(message, optional, tag = "1")]
+    pub timestamp: Option<Timestamp>,
+    /// Total grip force on the viscera, N.
+    #[prost(double, tag = "2")]
+    pub grip_n: f64,
+    /// Middle finger's normal force on the viscera, N.
+    #[prost(double, tag = "3")]
+    pub middle_n: f64,
+    /// Left finger's, N.
+    #[prost(double, tag = "4")]
+    pub left_n: f64,
+    /// Right finger's, N.
+    #[prost(double, tag = "5")]
+    pub right_n: f64,
+    /// Carcass depth of the viscera's top, mm (negative: out).
+    #[prost(double, tag = "6")]
+    pub viscera_depth_mm: f64,
+    /// Axial distance the hand moved against the held viscera, mm.
+    #[prost(double, tag = "7")]
+    pub slip_mm: f64,
+    /// The viscera are held.
+    #[prost(bool, tag = "8")]
+    pub held: bool,
 }
 
 /// `foxglove.Vector3`.
@@ -328,6 +358,24 @@ pub fn joints_schema() -> Vec<u8> {
         ],
     );
     schema("effector/Joints.proto", "effector", vec![finger, joints])
+}
+
+/// Schema of `effector.Grasp`.
+pub fn grasp_schema() -> Vec<u8> {
+    let grasp = message(
+        "Grasp",
+        vec![
+            field("timestamp", 1, Type::Message, Some(TIMESTAMP)),
+            field("grip_n", 2, Type::Double, None),
+            field("middle_n", 3, Type::Double, None),
+            field("left_n", 4, Type::Double, None),
+            field("right_n", 5, Type::Double, None),
+            field("viscera_depth_mm", 6, Type::Double, None),
+            field("slip_mm", 7, Type::Double, None),
+            field("held", 8, Type::Bool, None),
+        ],
+    );
+    schema("effector/Grasp.proto", "effector", vec![grasp])
 }
 
 /// Schema of `foxglove.FrameTransforms` (Foxglove's field numbers).

@@ -107,6 +107,7 @@ fn pose(t_ns: u64) -> Pose {
             [0.0, 0.0, 151.0],
             [0.0, 0.0, 211.0],
         ]; 3],
+        grasp: None,
     }
 }
 
@@ -226,7 +227,8 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
         );
     }
     for c in summary.channels.values() {
-        let binary = c.topic.starts_with("/can/") || ["/tf", "/joints"].contains(&c.topic.as_str());
+        let binary = c.topic.starts_with("/can/")
+            || ["/tf", "/joints", "/grasp"].contains(&c.topic.as_str());
         let (encoding, schema_encoding) = if binary {
             ("protobuf", "protobuf")
         } else {

@@ -680,11 +680,17 @@ impl TwinConfig {
             "tissue.viscera_stiffness_n_per_mm1_5",
             t.viscera_stiffness_n_per_mm1_5,
         )?;
-        positive("tissue.friction_stiffness_n_per_mm", t.friction_stiffness_n_per_mm)?;
+        positive(
+            "tissue.friction_stiffness_n_per_mm",
+            t.friction_stiffness_n_per_mm,
+        )?;
         positive("tissue.viscera_density_kg_m3", t.viscera_density_kg_m3)?;
         positive("tissue.attachment_detach_n", t.attachment_detach_n)?;
         for (field, v) in [
-            ("tissue.viscera_damping_s_per_mm", t.viscera_damping_s_per_mm),
+            (
+                "tissue.viscera_damping_s_per_mm",
+                t.viscera_damping_s_per_mm,
+            ),
             ("tissue.friction_coefficient", t.friction_coefficient),
             ("tissue.viscera_drag_n_s_per_mm", t.viscera_drag_n_s_per_mm),
             (
@@ -692,7 +698,10 @@ impl TwinConfig {
                 t.attachment_stiffness_n_per_mm,
             ),
             ("tissue.vent_stiffness_n_per_mm", t.vent_stiffness_n_per_mm),
-            ("tissue.vent_friction_coefficient", t.vent_friction_coefficient),
+            (
+                "tissue.vent_friction_coefficient",
+                t.vent_friction_coefficient,
+            ),
             ("tissue.wall_stiffness_n_per_mm", t.wall_stiffness_n_per_mm),
             ("tissue.wall_damping_n_s_per_mm", t.wall_damping_n_s_per_mm),
             ("tissue.hold_min_n", t.hold_min_n),

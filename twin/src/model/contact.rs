@@ -297,8 +297,8 @@ impl ContactModel {
                         let v_rel = [v[0], v[1], v[2] - viscera.v_mm_s];
                         let v_n = dot(&v_rel, &n);
                         let rate = -v_n;
-                        let fn_ = (self.k_hc * delta * delta.sqrt() * (1.0 + self.alpha * rate))
-                            .max(0.0);
+                        let fn_ =
+                            (self.k_hc * delta * delta.sqrt() * (1.0 + self.alpha * rate)).max(0.0);
                         let v_t = sub(&v_rel, &scale(&n, v_n));
                         let mut z = add(&bristles[f][k], &scale(&v_t, h));
                         z = sub(&z, &scale(&n, dot(&z, &n)));

@@ -33,7 +33,9 @@
 //! no tension.
 
 use super::config::TwinConfig;
-use super::contact::{Bristles, ContactForces, ContactModel, HandPose, KnuckleContact, VisceraState};
+use super::contact::{
+    Bristles, ContactForces, ContactModel, HandPose, KnuckleContact, VisceraState,
+};
 use super::geometry::{Clearances, HandGeometry};
 use super::kinematics::HandKinematics;
 use super::tendon::TendonModel;
@@ -530,7 +532,8 @@ impl Plant {
             depth_mm: self.stage.pos,
             depth_rate_mm_s: self.stage.vel,
         };
-        self.contact.evaluate(&pose, &self.viscera, &self.bristles, h)
+        self.contact
+            .evaluate(&pose, &self.viscera, &self.bristles, h)
     }
 
     fn substep(&mut self, h: f64, inp: &PlantInputs) {
