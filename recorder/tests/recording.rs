@@ -192,6 +192,7 @@ fn candump_log_gives_back_the_frames_and_times() {
     assert_candump(&files.candump, &frames);
     let svg = std::fs::read_to_string(&files.plot).unwrap();
     assert!(svg.contains("angle (deg)") && svg.contains("stroke (mm)"));
+    assert!(!svg.contains("force (N)"), "no grasp, no force panel");
 }
 
 #[test]
@@ -316,6 +317,12 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
                 );
                 if topic == "/scene" {
                     assert!(v["entities"][0]["lines"][0]["points"].is_array());
+                    // Without a grasp: the viscera at rest, no contacts, no arrows.
+                    let ids = entity_ids(&v);
+                    assert!(ids.contains(&"viscera") && !ids.contains(&"contacts"));
+                    let z = entity(&v, "viscera")["spheres"][0]["pose"]["position"]["z"].clone();
+                    assert_eq!(z.as_f64(), Some((180.0 + 90.0) * 1e-3));
+                    assert!(v["entities"].as_array().unwrap().iter().all(no_arrows));
                 }
             }
         }
@@ -325,6 +332,9 @@ fn mcap_gives_back_the_frames_and_says_what_ran() {
     assert_eq!(seen["/can/ServoStatus"], 1000);
     assert_eq!(seen["/joints"], 500);
     assert_eq!(seen["/verdicts"], 6);
+    assert!(!seen.contains_key("/grasp"), "{seen:?}");
+    // The full scene once a second, nothing in between.
+    assert_eq!(seen["/scene"], 3);
     // 2.5 s of poses at 200 Hz, 3D topics at 50 Hz.
     assert!((120..=130).contains(&seen["/tf"]), "{seen:?}");
 }
@@ -532,4 +542,222 @@ fn a_background_recording_dropped_by_a_panic_is_complete() {
     });
     assert!(result.is_err());
     assert_complete(&dir, "panic", &frames);
+}
+
+/// The ids of a `/scene` message's entities.
+fn entity_ids(scene: &serde_json::Value) -> Vec<&str> {
+    scene["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["id"].as_str().unwrap())
+        .collect()
+}
+
+/// The entity `id` of a `/scene` message.
+fn entity<'a>(scene: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    let entities = scene["entities"].as_array().unwrap();
+    entities.iter().find(|e| e["id"] == id).unwrap()
+}
+
+fn no_arrows(entity: &serde_json::Value) -> bool {
+    entity["arrows"].as_array().is_some_and(Vec::is_empty)
+}
+
+/// Where the test's viscera are at `t_ns`: pulled out 10 mm per 100 ms from 180 mm.
+fn viscera_depth_mm(t_ns: u64) -> f64 {
+    180.0 - t_ns as f64 * 1e-7
+}
+
+/// The one contact of [`grasp_pose`]: the middle finger's middle knuckle, 5 N.
+const POINT_MM: [f64; 3] = [10.0, -4.0, 150.0];
+const FORCE_N: [f64; 3] = [3.0, 0.0, 4.0];
+
+/// [`pose`] with a grasp: the viscera moving, one contact, held from 0.5 s.
+fn grasp_pose(t_ns: u64) -> Pose {
+    let mut contacts = [[recorder::Contact::default(); 3]; 3];
+    contacts[0][1] = recorder::Contact {
+        point_mm: POINT_MM,
+        force_n: FORCE_N,
+    };
+    Pose {
+        grasp: Some(recorder::GraspPose {
+            viscera_depth_mm: viscera_depth_mm(t_ns),
+            held: t_ns >= 500_000_000,
+            grip_n: 5.0,
+            contact_n: [5.0, 0.0, 0.0],
+            slip_mm: 0.25,
+            contacts,
+        }),
+        ..pose(t_ns)
+    }
+}
+
+/// `v` rotated by the unit quaternion `q` ({x, y, z, w}): q v q*.
+fn rotate(q: &serde_json::Value, v: [f64; 3]) -> [f64; 3] {
+    let c = |k: &str| q[k].as_f64().unwrap();
+    let (w, u) = (c("w"), [c("x"), c("y"), c("z")]);
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let t = cross(u, v).map(|x| 2.0 * x);
+    let ut = cross(u, t);
+    [0, 1, 2].map(|i| v[i] + w * t[i] + ut[i])
+}
+
+fn xyz(v: &serde_json::Value) -> [f64; 3] {
+    ["x", "y", "z"].map(|k| v[k].as_f64().unwrap())
+}
+
+#[test]
+fn a_grasp_is_drawn_where_it_is_and_recorded_on_its_channel() {
+    let dir = out_dir("grasp");
+    let mut rec = Recording::create(&dir, &meta("grasp")).unwrap();
+    // 1.5 s of poses every 10 ms.
+    let times: Vec<u64> = (0..150).map(|i| i * 10_000_000).collect();
+    for &t in &times {
+        rec.pose(&grasp_pose(t)).unwrap();
+    }
+    rec.end_run(&end()).unwrap();
+    let files = rec.finish().unwrap();
+
+    let bytes = std::fs::read(&files.mcap).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let schema = summary
+        .channels
+        .values()
+        .find(|c| c.topic == "/scene")
+        .unwrap()
+        .schema
+        .clone()
+        .unwrap();
+    let schema: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+    let arrow = &schema["properties"]["entities"]["items"]["properties"]["arrows"]["items"];
+    assert_eq!(arrow["title"], "foxglove.ArrowPrimitive");
+    for field in [
+        "pose",
+        "shaft_length",
+        "shaft_diameter",
+        "head_length",
+        "head_diameter",
+        "color",
+    ] {
+        assert!(arrow["properties"][field].is_object(), "{field}");
+    }
+
+    let mut grasps = Vec::new();
+    let mut scenes = Vec::new();
+    let mut tf = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        match m.channel.topic.as_str() {
+            "/grasp" => {
+                assert_eq!(m.channel.schema.as_ref().unwrap().name, "effector.Grasp");
+                grasps.push((m.log_time, proto::Grasp::decode(&m.data[..]).unwrap()));
+            }
+            "/scene" => {
+                let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                scenes.push((m.log_time, v));
+            }
+            "/tf" => tf += 1,
+            _ => {}
+        }
+    }
+
+    // Every pose on /grasp, as given.
+    assert_eq!(grasps.len(), times.len());
+    for ((t, g), &t0) in grasps.iter().zip(&times) {
+        assert_eq!(*t, t0);
+        let stamp = g.timestamp.unwrap();
+        assert_eq!(
+            stamp.seconds as u64 * 1_000_000_000 + stamp.nanos as u64,
+            t0
+        );
+        assert_eq!(
+            (g.grip_n, g.middle_n, g.left_n, g.right_n),
+            (5.0, 5.0, 0.0, 0.0)
+        );
+        assert_eq!(g.viscera_depth_mm, viscera_depth_mm(t0));
+        assert_eq!((g.slip_mm, g.held), (0.25, t0 >= 500_000_000));
+    }
+
+    // The viscera and the contacts move with /tf (50 Hz), the rest once a second.
+    assert_eq!(scenes.len(), tf);
+    assert!((70..=80).contains(&tf), "{tf}");
+    let full: Vec<u64> = scenes
+        .iter()
+        .filter(|(_, v)| entity_ids(v).contains(&"carcass"))
+        .map(|(t, _)| *t)
+        .collect();
+    assert_eq!(full, [0, 1_000_000_000]);
+    for (t, v) in &scenes {
+        let ids = entity_ids(v);
+        assert!(
+            ids.contains(&"viscera") && ids.contains(&"contacts"),
+            "{ids:?}"
+        );
+        if !full.contains(t) {
+            assert_eq!(ids, ["viscera", "contacts"]);
+        }
+
+        // The ellipsoid's centre: the top's depth plus the z semi-axis, in the carcass frame.
+        let viscera = entity(v, "viscera");
+        assert_eq!(viscera["frame_id"], "carcass");
+        let sphere = &viscera["spheres"][0];
+        let [x, y, z] = xyz(&sphere["pose"]["position"]);
+        let expected_z = (viscera_depth_mm(*t) + 90.0) * 1e-3;
+        assert_eq!((x, y), (0.0, 0.0));
+        assert!((z - expected_z).abs() < 1e-12, "{t}: {z} vs {expected_z}");
+        assert_eq!(xyz(&sphere["size"]), [0.073, 0.073, 0.180]);
+        // Held from 0.5 s: green; touched before: amber.
+        let (r, g) = (
+            sphere["color"]["r"].as_f64().unwrap(),
+            sphere["color"]["g"].as_f64().unwrap(),
+        );
+        if *t >= 500_000_000 {
+            assert!(g > r, "{t}: held is green");
+        } else {
+            assert!(r > g && g > 0.5, "{t}: touched is amber");
+        }
+
+        // One arrow, in the hand frame, from the contact point along the force, 5 mm/N.
+        let contacts = entity(v, "contacts");
+        assert_eq!(contacts["frame_id"], "hand");
+        assert_eq!(contacts["frame_locked"], true);
+        let arrows = contacts["arrows"].as_array().unwrap();
+        assert_eq!(arrows.len(), 1, "the knuckles without force have no arrow");
+        let a = &arrows[0];
+        let tail = xyz(&a["pose"]["position"]);
+        for i in 0..3 {
+            assert!((tail[i] - POINT_MM[i] * 1e-3).abs() < 1e-12, "{tail:?}");
+        }
+        let length = a["shaft_length"].as_f64().unwrap() + a["head_length"].as_f64().unwrap();
+        let newtons = FORCE_N.iter().map(|f| f * f).sum::<f64>().sqrt();
+        assert!((length - 5.0 * newtons * 1e-3).abs() < 1e-12, "{length}");
+        let dir = rotate(&a["pose"]["orientation"], [1.0, 0.0, 0.0]);
+        for i in 0..3 {
+            assert!((dir[i] - FORCE_N[i] / newtons).abs() < 1e-12, "{dir:?}");
+        }
+        assert!(a["shaft_diameter"].as_f64().unwrap() > 0.0);
+        assert!(a["head_diameter"].as_f64().unwrap() > a["shaft_diameter"].as_f64().unwrap());
+        // Only the contacts entity has arrows.
+        let entities = v["entities"].as_array().unwrap();
+        assert!(
+            entities
+                .iter()
+                .filter(|e| e["id"] != "contacts")
+                .all(no_arrows)
+        );
+    }
+
+    let svg = std::fs::read_to_string(&files.plot).unwrap();
+    assert!(
+        svg.contains("force (N)") && svg.contains("grip (N)"),
+        "force panel"
+    );
+    assert!(svg.contains("angle (deg)") && svg.contains("stroke (mm)"));
 }

@@ -154,10 +154,14 @@ def test_foxglove_messages_have_the_expected_fields(mcap_messages):
             landed = [origin[a] + tip[i] for i, a in enumerate("xyz")]
             assert landed == pytest.approx([after["translation"][a] for a in "xyz"], abs=1e-9)
         assert entities[f"{finger}/tip"]["spheres"]
-    carcass = next(e for s in scenes for e in s["entities"] if e["id"] == "carcass")
-    viscera = carcass["spheres"][0]["size"]
-    assert (viscera["x"], viscera["y"], viscera["z"]) == pytest.approx((0.073, 0.073, 0.180))
-    assert carcass["spheres"][0]["pose"]["position"]["z"] == pytest.approx(0.270)
+    assert any(e["id"] == "carcass" for s in scenes for e in s["entities"])
+    # The demo's poses carry no grasp: the viscera at rest, no contact arrows.
+    (viscera,) = next(e for s in scenes for e in s["entities"] if e["id"] == "viscera")["spheres"]
+    size = viscera["size"]
+    assert (size["x"], size["y"], size["z"]) == pytest.approx((0.073, 0.073, 0.180))
+    assert viscera["pose"]["position"]["z"] == pytest.approx(0.270)
+    assert not any(e["id"] == "contacts" or e["arrows"] for s in scenes for e in s["entities"])
+    assert "/grasp" not in by_topic
 
     joints = by_topic["/joints"][-1]
     assert set(joints["left"]) == {"theta1_deg", "theta2_deg", "theta3_deg"}
