@@ -383,7 +383,9 @@ fn draw_forces(
 ) -> Result<(), Failure> {
     let (plot_area, legend_area) = row.split_horizontally(WIDTH_PX - LEGEND_PX);
     let forces = || s.iter().filter_map(|p| Some((p.t_s, p.force_n?)));
-    let y = range(forces().flat_map(|(_, f)| f).chain([0.0]));
+    // Forces are ≥ 0: the axis starts just below 0.
+    let top = range(forces().flat_map(|(_, f)| f).chain([0.0])).end;
+    let y = -0.03 * top..top;
     let mut chart = ChartBuilder::on(&plot_area)
         .caption("grip and contact forces on the viscera", (FONT, 18))
         .margin(8)
