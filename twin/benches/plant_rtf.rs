@@ -169,11 +169,15 @@ fn extraction(cfg: &TwinConfig) {
         cfg.sim.contact = contact;
         let start = Instant::now();
         let mut out = 0.0;
+        let (mut pull, mut lowest) = (0.0f64, f64::INFINITY);
         for _ in 0..cycles {
             let mut plant = Plant::new(&cfg);
             for (inp, ms) in &phases {
                 for _ in 0..*ms {
                     plant.step(DurationNs::from_ms(1), inp);
+                    let g = &plant.state().grasp;
+                    pull = pull.max(g.stage_load_n);
+                    lowest = lowest.min(g.viscera_depth_mm);
                 }
             }
             out = plant.state().grasp.viscera_depth_mm;
@@ -181,7 +185,8 @@ fn extraction(cfg: &TwinConfig) {
         let wall = start.elapsed().as_secs_f64();
         let simulated = (cycles * cycle_ms) as f64 * 1e-3;
         println!(
-            "  contact {:3}  {:.0}× real time, {:.0} ns per 1 ms step; viscera top ends at {out:.1} mm",
+            "  contact {:3}  {:.0}× real time, {:.0} ns per 1 ms step; viscera top out to \
+             {lowest:.1} mm, ends at {out:.1} mm; peak pull on the stage {pull:.2} N",
             if contact { "on" } else { "off" },
             simulated / wall,
             wall * 1e9 / (cycles * cycle_ms) as f64

@@ -184,6 +184,7 @@ pub fn run_on_bus(
             &opts.bus,
             seed,
             opts.twin_config.as_deref(),
+            &job.scenario.carcass,
         )?),
         None => None,
     };

@@ -9,6 +9,7 @@ use transport::TransportError;
 use transport::control::ControlSink;
 
 use super::BusAddress;
+use crate::scenario::Carcass;
 
 /// A `twin serve` child process, stopped (SIGTERM, then SIGKILL) when dropped.
 pub struct TwinProcess {
@@ -16,7 +17,8 @@ pub struct TwinProcess {
 }
 
 impl TwinProcess {
-    /// Starts `twin serve` on `bus` with `--seed SEED --control-stdin`, in its own process
+    /// Starts `twin serve` on `bus` with `--seed SEED --control-stdin` and the scenario's
+    /// carcass (`--carcass`, `--viscera-scale`, `--empty-cavity`), in its own process
     /// group so that a Ctrl-C on the terminal reaches only the harness (which then sends the
     /// E-stop the twin must still be there to see). Its output goes to the harness's
     /// stderr; its stdin is a pipe for fault injections ([`TwinProcess::take_control`]).
@@ -25,6 +27,7 @@ impl TwinProcess {
         bus: &BusAddress,
         seed: u64,
         config: Option<&Path>,
+        carcass: &Carcass,
     ) -> Result<Self, TransportError> {
         use std::os::fd::AsFd;
         use std::os::unix::process::CommandExt;
@@ -40,6 +43,12 @@ impl TwinProcess {
         ]);
         if let Some(config) = config {
             cmd.arg("--config").arg(config);
+        }
+        // The scenario's carcass, over the config's.
+        cmd.args(["--carcass", carcass.preset.name()]);
+        cmd.args(["--viscera-scale", &carcass.viscera_scale.to_string()]);
+        if carcass.empty {
+            cmd.arg("--empty-cavity");
         }
         let child = cmd
             .stdin(Stdio::piped())

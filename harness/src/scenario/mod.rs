@@ -50,10 +50,10 @@ use recorder::files::{self, SCENARIO_MAX_BYTES};
 
 pub use error::{ErrorKind, ScenarioError};
 pub use model::{
-    BoardId, BusHealth, CarcassPreset, CheckName, Checks, Condition, CycleTime, ExpectedFailure,
-    Fault, FaultCode, FaultMatch, Faults, Finger, GraspTarget, Interference, Joint, JointLimits,
-    Range, STEP_KINDS, Scenario, Signal, SignalCondition, Step, StepKind, StrokeCheck,
-    UnknownSignal,
+    BoardId, BusHealth, Carcass, CarcassPreset, CheckName, Checks, Condition, CycleTime,
+    ExpectedFailure, Fault, FaultCode, FaultMatch, Faults, Finger, GraspTarget, Interference,
+    Joint, JointLimits, Range, STEP_KINDS, Scenario, Signal, SignalCondition, Step, StepKind,
+    StrokeCheck, UnknownSignal,
 };
 pub use schema::schema_json;
 pub use unique::{check_unique, same_file};

@@ -19,6 +19,8 @@ use clap::Args;
 use super::CliError;
 use crate::boards::BoardId;
 use crate::injection::{control_line, read_control};
+use crate::model::CarcassPreset;
+use crate::model::config::CarcassConfig;
 use crate::{Injection, Twin};
 use hil_time::DurationNs;
 
@@ -61,6 +63,39 @@ pub struct ServeArgs {
     /// `{"tendon_slack":{"extra_mm":1.5}}`), each applied in the tick it arrives in.
     #[arg(long)]
     pub control_stdin: bool,
+    /// Carcass preset (`cherry-valley-duck`, `broiler`, `large-duck`), over the config's
+    /// carcass; `--spawn-twin` passes the scenario's.
+    #[arg(long, value_name = "PRESET", value_parser = carcass_preset)]
+    pub carcass: Option<CarcassPreset>,
+    /// The viscera's size against the preset's, 0.5 to 1.5 (with `--carcass`).
+    #[arg(long, value_name = "X", value_parser = viscera_scale, requires = "carcass")]
+    pub viscera_scale: Option<f64>,
+    /// An empty cavity: no viscera (with `--carcass`).
+    #[arg(long, requires = "carcass")]
+    pub empty_cavity: bool,
+}
+
+/// A carcass preset by its name.
+fn carcass_preset(s: &str) -> Result<CarcassPreset, String> {
+    CarcassPreset::ALL
+        .into_iter()
+        .find(|p| p.name() == s)
+        .ok_or_else(|| {
+            let names: Vec<&str> = CarcassPreset::ALL.map(CarcassPreset::name).to_vec();
+            format!(
+                "`{s}` is not a carcass preset; presets are {}",
+                names.join(", ")
+            )
+        })
+}
+
+/// A viscera scale in [0.5, 1.5].
+fn viscera_scale(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.5..=1.5).contains(&v) => Ok(v),
+        Ok(v) if v.is_finite() => Err(format!("{v} is outside [0.5, 1.5]")),
+        _ => Err(format!("`{s}` is not a number")),
+    }
 }
 
 /// Starts the thread that reads the control channel from stdin (fd 0, duplicated: the
@@ -163,6 +198,16 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
         }
         None => crate::Config::default(),
     };
+    let mut cfg = cfg;
+    if let Some(preset) = args.carcass {
+        cfg.model.carcass = CarcassConfig {
+            viscera_present: !args.empty_cavity,
+            ..preset.carcass(args.viscera_scale.unwrap_or(1.0))
+        };
+    }
+    cfg.model
+        .validate()
+        .map_err(|e| CliError::Usage(format!("the twin's configuration: {e}")))?;
     let mut bus = CanBus::open(&args.bus).map_err(|e| CliError::Bus(e.to_string()))?;
     // SIGINT and SIGTERM end the loop between ticks; a second signal is handled the same way.
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
