@@ -43,20 +43,23 @@ steps:
   # 73 mm-wide viscera and the fingers around them stretch the 35 mm vent cut on the way
   # out: the carcass clearance is not a limit here, finger-finger clearance still is.
   - retract:
-      depth_mm: 0
+      depth_mm: 25
       speed_mm_s: 60
       within_s: 6
-      checks:
+      # Passing the vent, the 73 mm-wide viscera and the closed fingers around them stretch
+      # the 35 mm cut (carcass clearance down to -40 mm) and the ring squeezes the fingers onto
+      # the pack: the grip peaks at ~19 N, over the 15 N default, until the hand lets go.
+      checks: &through-the-vent
         interference: { min_carcass_clearance_mm: -40 }
-        # Passing the vent ring squeezes the closed fingers onto the pack: the grip peaks
-        # over the 15 N default there.
         grip: { max_squeeze_n: 20 }
-  # Out: the top of the pack is past the vent plane (depth below 0).
-  - expect:
-      signal: viscera.depth_mm
-      within_s: 0.5
-      below: 0
-      checks:
-        interference: { min_carcass_clearance_mm: -40 }
-  - release: { speed_mm_s: 20, within_s: 2 }
-  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }
+  # Still held, the pack's top out of the vent (~30 mm: viscera.depth_mm, the twin's truth;
+  # harness/tests/suite_verdicts.rs checks it). The tips stay 25 mm inside the vent: the
+  # stage cannot take them further out than depth 0, and where the rim lets go of the
+  # knuckles at the vent plane the pack can slip (MODEL.md § Contact). Only measured signals
+  # in the steps, so that the cycle runs on a bench too.
+  - hold: { for_s: 0.2, signal: viscera.held, value: 1, tolerance: 0.5, checks: *through-the-vent }
+  # Let go with the pack's top out of the vent, then take the open hand out. The gear stays
+  # at 0: turning the side fingers with the pack's cap still between them would bring them
+  # together (the next cycle starts with its own rotate).
+  - release: { speed_mm_s: 20, within_s: 2, checks: *through-the-vent }
+  - retract: { depth_mm: 0, speed_mm_s: 60, within_s: 2, checks: *through-the-vent }

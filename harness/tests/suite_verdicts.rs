@@ -395,8 +395,12 @@ fn grasp_scenarios_fail_for_their_stated_reasons() {
     for truth in [false, true] {
         let v = grip(&run("crushing-grasp"), truth).first.unwrap();
         assert!(v.value > 15.0, "crushed above the 15 N default: {v}");
-        let v = grip(&run("slack-drops-viscera"), truth).first.unwrap();
-        assert!(v.value < 1.0, "dropped below the 1 N default: {v}");
+        let slack = job("slack-drops-viscera");
+        let min_hold = slack.scenario.checks.grip.min_hold_n;
+        let v = grip(&suite::run_in_process(&slack, 1, None).unwrap(), truth)
+            .first
+            .unwrap();
+        assert!(v.value < min_hold, "dropped below its {min_hold} N: {v}");
         let weak = run("weak-grip-slips");
         assert!(
             grip(&weak, truth).failed(),
@@ -444,4 +448,85 @@ fn the_grip_check_without_ground_truth_is_not_evaluated() {
     let g = out.iter().find(|c| c.check == CheckName::Grip).unwrap();
     assert!(!g.enabled && !g.failed());
     assert!(g.not_evaluated.is_some());
+}
+
+/// The shipped cycle extracts the viscera: held from the grasp through the retraction, the
+/// pack's top out past the vent plane before the hand lets go, and the connective tissue torn
+/// (the twin's ground truth, which the steps cannot use: they run on benches too).
+#[test]
+fn the_full_cycle_pulls_the_viscera_out_through_the_vent() {
+    use harness::observe::Observed;
+    use harness::runner::{self, Judged, Sink};
+    use hil_time::{DurationNs, TimeNs};
+    use transport::inprocess::InProcessBus;
+
+    #[derive(Default)]
+    struct Grasp {
+        /// (time, viscera depth, held) per sample.
+        samples: Vec<(TimeNs, f64, bool)>,
+        /// When the release step started.
+        release: Option<TimeNs>,
+    }
+    impl Sink for Grasp {
+        fn sample(&mut self, t: TimeNs, m: &Observed) {
+            self.samples
+                .push((t, m.grasp.viscera_depth_mm, m.grasp.held));
+        }
+        fn verdict(&mut self, _t: TimeNs, judged: Judged<'_>) {
+            if let Judged::Step(s) = judged
+                && s.kind == "release"
+                && self.release.is_none_or(|r| s.start > r)
+            {
+                self.release = Some(s.start);
+            }
+        }
+    }
+    let full = job("full-cycle");
+    let twin = twin::Twin::new(
+        twin::Config {
+            model: full.scenario.carcass.twin_config(),
+            ..twin::Config::default()
+        },
+        1,
+    );
+    let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));
+    let mut seen = Grasp::default();
+    let report = runner::run_twin(&full.scenario, 1, &mut bus, &mut seen).unwrap();
+    assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
+    let top0 = twin::model::TwinConfig::default()
+        .carcass
+        .vent_to_viscera_top_mm;
+    // The last release is the one outside; the grasp's hold began before the retraction.
+    let release = seen.release.expect("a release step");
+    let first_held = seen
+        .samples
+        .iter()
+        .find(|s| s.2)
+        .map(|s| s.0)
+        .expect("held at some point");
+    let before: Vec<_> = seen
+        .samples
+        .iter()
+        .filter(|s| s.0 >= first_held && s.0 < release)
+        .collect();
+    let held = before.iter().filter(|s| s.2).count();
+    assert!(
+        held as f64 >= 0.99 * before.len() as f64,
+        "held in {held} of {} samples between the grasp and the release",
+        before.len()
+    );
+    let out_at_release = seen
+        .samples
+        .iter()
+        .rfind(|s| s.0 <= release)
+        .map(|s| s.1)
+        .unwrap();
+    assert!(
+        out_at_release < 0.0 && out_at_release < top0 - 150.0,
+        "the pack's top at {out_at_release} mm when the hand let go (rest {top0} mm)"
+    );
+    assert!(
+        !bus.twin().plant().state().grasp.attached,
+        "tissue not torn"
+    );
 }

@@ -13,8 +13,11 @@ checks:
   # The retraction does not wait (the slack comes during it): the vent cut's stretch around
   # the viscera is allowed for the whole run, as full-cycle allows it on its way out.
   interference: { min_carcass_clearance_mm: -40 }
-  # ... and the vent ring's squeeze on the closed fingers, as full-cycle allows it.
-  grip: { max_squeeze_n: 20 }
+  # ... and the vent ring's squeeze on the closed fingers, as full-cycle allows it. Held
+  # means at least 4 N here: a third of the 12 N grasp. With the tendon slack the opened
+  # fingers still brush the pack at ~0.75 N each (their rest posture touches its flank),
+  # which the 1 N default would count as a hold.
+  grip: { max_squeeze_n: 20, min_hold_n: 4 }
 steps:
   - enable: {}
   - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }

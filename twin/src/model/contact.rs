@@ -98,9 +98,6 @@ impl Default for VisceraState {
 /// Everything contact produced in one evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactForces {
-    /// `[finger][knuckle]`, knuckles base, middle, distal, in the hand frame (filled only
-    /// when evaluated with h = 0, as the plant's state is).
-    pub knuckles: [[KnuckleContact; 3]; 3],
     /// Contact torque on θ2, θ3 of each finger (positive increases the angle), N·mm.
     pub joint_torque_n_mm: [[f64; 2]; 3],
     /// Sum of the normal forces on the viscera, per finger, N.
@@ -138,6 +135,8 @@ pub struct HandPose<'a> {
     pub axes: &'a [[f64; 3]; 3],
     /// (sin, cos) of each finger's mount yaw: its frame to the hand frame.
     pub yaw_sin_cos: &'a [(f64, f64); 3],
+    /// A finger whose points, axis and rates are those of an earlier one (its index).
+    pub same_as: [Option<usize>; 3],
     /// θ̇2, θ̇3 of each finger.
     pub omega_rad_s: &'a [[f64; 2]; 3],
     /// Stage depth, mm.
@@ -149,7 +148,6 @@ pub struct HandPose<'a> {
 /// One finger's contact, in its own frame.
 #[derive(Debug, Clone, Copy, Default)]
 struct FingerContact {
-    knuckles: [KnuckleContact; 3],
     torque_n_mm: [f64; 2],
     viscera_n: f64,
     hand_axial_n: f64,
@@ -298,11 +296,13 @@ impl ContactModel {
         h: f64,
     ) -> ContactForces {
         let mut out = ContactForces::default();
-        self.evaluate_into(hand, viscera, bristles, h, &mut out);
+        self.evaluate_into(hand, viscera, bristles, h, &mut out, None);
         out
     }
 
-    /// [`Self::evaluate`] into `out` (overwritten), without building the result on the stack.
+    /// [`Self::evaluate`] into `out` (overwritten), without building the result on the
+    /// stack; with `detail`, also each knuckle's contact point and forces in the hand frame
+    /// (`[finger][knuckle]`: base, middle, distal), for the state.
     pub fn evaluate_into(
         &self,
         hand: &HandPose<'_>,
@@ -310,19 +310,38 @@ impl ContactModel {
         bristles: &Bristles,
         h: f64,
         out: &mut ContactForces,
+        mut detail: Option<&mut [[KnuckleContact; 3]; 3]>,
     ) {
-        *out = ContactForces::default();
+        out.hand_axial_n = 0.0;
+        out.viscera_axial_n = 0.0;
+        out.energy_n_mm = 0.0;
         let mut done = [FingerContact::default(); 3];
         for f in 0..3 {
-            done[f] = match (0..f).find(|&g| self.same_inputs(hand, bristles, f, g)) {
-                Some(g) => done[g],
-                None => self.finger(hand, viscera, &bristles[f], h, f),
-            };
+            let same = (0..f).find(|&g| self.same_inputs(hand, bristles, f, g));
+            // The knuckles' detail, in the finger's own frame, when asked for.
+            let mut local = [KnuckleContact::default(); 3];
+            match same {
+                Some(g) => done[f] = done[g],
+                None => {
+                    let knuckles = detail.is_some().then_some(&mut local);
+                    done[f] = self.finger(hand, viscera, &bristles[f], h, f, knuckles);
+                }
+            }
             let fc = &done[f];
-            // The per-knuckle detail is for the state (h = 0), not for the sub-steps.
-            if h == 0.0 {
+            if let Some(d) = detail.as_deref_mut() {
                 let yaw = hand.yaw_sin_cos[f];
-                out.knuckles[f] = fc.knuckles.map(|k| KnuckleContact {
+                let (gs, gc) = same.map_or((0.0, 1.0), |g| hand.yaw_sin_cos[g]);
+                if same.is_some() {
+                    // The shared finger's detail, turned from its frame back into its own.
+                    let back = |v: &[f64; 3]| rotate(v, (-gs, gc));
+                    local = d[same.unwrap_or(0)].map(|k| KnuckleContact {
+                        point_mm: back(&k.point_mm),
+                        viscera_force_n: back(&k.viscera_force_n),
+                        viscera_normal_n: k.viscera_normal_n,
+                        wall_force_n: back(&k.wall_force_n),
+                    });
+                }
+                d[f] = local.map(|k| KnuckleContact {
                     point_mm: rotate(&k.point_mm, yaw),
                     viscera_force_n: rotate(&k.viscera_force_n, yaw),
                     viscera_normal_n: k.viscera_normal_n,
@@ -338,16 +357,15 @@ impl ContactModel {
         }
     }
 
-    /// Whether fingers `f` and `g` meet contact in exactly the same state (own frames).
+    /// Whether fingers `f` and `g` meet contact in exactly the same state (own frames): the
+    /// caller marks a finger that shares another's pose and rates (`HandPose::same_as`), and
+    /// their friction bristles must agree to the bit as well.
     fn same_inputs(&self, hand: &HandPose<'_>, bristles: &Bristles, f: usize, g: usize) -> bool {
-        let bits3 = |v: &[f64; 3]| v.map(f64::to_bits);
-        hand.points_mm[f].map(|p| bits3(&p)) == hand.points_mm[g].map(|p| bits3(&p))
-            && bits3(&hand.axes[f]) == bits3(&hand.axes[g])
-            && hand.omega_rad_s[f].map(f64::to_bits) == hand.omega_rad_s[g].map(f64::to_bits)
-            && bristles[f].map(|z| bits3(&z)) == bristles[g].map(|z| bits3(&z))
+        hand.same_as[f] == Some(g)
+            && bristles[f].map(|z| z.map(f64::to_bits)) == bristles[g].map(|z| z.map(f64::to_bits))
     }
 
-    /// One finger's contacts, in its own frame.
+    /// One finger's contacts, in its own frame (each knuckle's into `knuckles` when given).
     fn finger(
         &self,
         hand: &HandPose<'_>,
@@ -355,6 +373,7 @@ impl ContactModel {
         bristles: &[[f64; 3]; 3],
         h: f64,
         f: usize,
+        mut knuckles: Option<&mut [KnuckleContact; 3]>,
     ) -> FingerContact {
         let mut out = FingerContact::default();
         let off = hand.depth_mm - self.vent_z0_mm;
@@ -406,7 +425,9 @@ impl ContactModel {
                 add_torques(&mut out.torque_n_mm, pts, axis, k, &p, &force);
             }
             out.hand_axial_n += kc.viscera_force_n[2] + kc.wall_force_n[2];
-            out.knuckles[k] = kc;
+            if let Some(d) = knuckles.as_deref_mut() {
+                d[k] = kc;
+            }
         }
         out
     }

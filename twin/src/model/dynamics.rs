@@ -275,6 +275,8 @@ pub struct Plant {
     viscera: VisceraState,
     contact_forces: ContactForces,
     bristles: Bristles,
+    /// (sin, cos) of each finger's θ1 at the gear angle with these bits.
+    theta1_trig: core::cell::Cell<Option<(u64, Theta1Trig)>>,
     joints: [[Joint; 2]; 3],
     /// The joints as a sub-step found them (to tell identical fingers apart).
     before: [[Joint; 2]; 3],
@@ -293,6 +295,12 @@ const KG_MM2_TO_N_MM_S2: f64 = 1e-3;
 /// contact alike: the gear's approach to 0° leaves the side fingers 1e-16…1e-28° off the
 /// middle finger's 0 for ever, far below anything contact can resolve.
 const SAME_THETA1_DEG: f64 = 1e-9;
+
+/// (sin, cos) of u = π/2 − θ2 and of v = −θ3.
+type JointTrig = ((f64, f64), (f64, f64));
+
+/// (sin, cos) of each finger's θ1.
+type Theta1Trig = [(f64, f64); 3];
 const KG_TO_N_S2_PER_MM: f64 = 1e-3;
 
 /// Integral gain of every drive's speed loop, 1/s. Chosen: 20 (well below the speed
@@ -413,6 +421,7 @@ impl Plant {
             viscera: VisceraState::default(),
             contact_forces: ContactForces::default(),
             bristles: Bristles::default(),
+            theta1_trig: core::cell::Cell::new(None),
             joints: [[joint(0), joint(1)]; 3],
             before: [[joint(0), joint(1)]; 3],
             tension_n: [0.0; 3],
@@ -516,9 +525,37 @@ impl Plant {
 
     /// The contact forces at the current joints, gear and stage (none while the hand is
     /// wholly outside the carcass).
-    fn contacts_now(&self, h: f64, out: &mut ContactForces) {
+    /// (sin, cos) of u = π/2 − θ2 and of v = −θ3 for each finger (eq. 3's angles; the
+    /// forward kinematics takes the same numbers), computed once for identical fingers.
+    fn joint_trig(&self) -> [JointTrig; 3] {
+        let mut trig = [((0.0, 0.0), (0.0, 0.0)); 3];
+        for f in 0..3 {
+            let bits = |j: &[Joint; 2]| j.map(|j| j.theta_rad.to_bits());
+            if let Some(g) = (0..f).find(|&g| bits(&self.joints[g]) == bits(&self.joints[f])) {
+                trig[f] = trig[g];
+                continue;
+            }
+            let [j2, j3] = self.joints[f];
+            trig[f] = (
+                (core::f64::consts::FRAC_PI_2 - j2.theta_rad).sin_cos(),
+                (-j3.theta_rad).sin_cos(),
+            );
+        }
+        trig
+    }
+
+    fn contacts_now(
+        &self,
+        h: f64,
+        out: &mut ContactForces,
+        trig: &[JointTrig; 3],
+        detail: Option<&mut [[KnuckleContact; 3]; 3]>,
+    ) {
         if !self.p.contact || self.stage.pos + self.p.reach_mm <= self.p.vent_z0_mm {
             *out = ContactForces::default();
+            if let Some(d) = detail {
+                *d = [[KnuckleContact::default(); 3]; 3];
+            }
             return;
         }
         // Each finger in its own frame (the hand frame turned by minus its mount yaw, see
@@ -527,30 +564,40 @@ impl Plant {
         let kin = self.geometry.kinematics();
         let mut points = [[[0.0; 3]; 4]; 3];
         let mut axes = [[0.0; 3]; 3];
+        let mut same_as = [None; 3];
+        // θ1 changes only while the gear turns: its (sin, cos) are kept by the gear's bits.
+        let gear_bits = self.gear.pos.to_bits();
+        let theta1_trig = match self.theta1_trig.get() {
+            Some((bits, t)) if bits == gear_bits => t,
+            _ => {
+                let t = theta1.map(|t| t.to_radians().sin_cos());
+                self.theta1_trig.set(Some((gear_bits, t)));
+                t
+            }
+        };
         for f in 0..3 {
-            let [j2, j3] = self.joints[f];
-            let th = [
-                theta1[f],
-                j2.theta_rad.to_degrees(),
-                j3.theta_rad.to_degrees(),
-            ];
             let shared = (0..f).find(|&g| {
                 let bits =
                     |j: &[Joint; 2]| j.map(|j| (j.theta_rad.to_bits(), j.omega_rad_s.to_bits()));
-                (theta1[g] - th[0]).abs() < SAME_THETA1_DEG
+                (theta1[g] - theta1[f]).abs() < SAME_THETA1_DEG
                     && bits(&self.joints[g]) == bits(&self.joints[f])
             });
             if let Some(g) = shared {
                 points[f] = points[g];
                 axes[f] = axes[g];
+                same_as[f] = Some(g);
                 continue;
             }
+            // θ2 = π/2 − u, θ2 + θ3 = π/2 − (u + v).
+            let ((su, cu), (sv, cv)) = trig[f];
+            let s_uv = su * cv + cu * sv;
+            let c_uv = cu * cv - su * sv;
             let r_mount = self.p.mount_radius_mm;
             points[f] = kin
                 .finger
-                .chain_points_array_mm(th)
+                .chain_points_from_trig(theta1_trig[f], [cu, su, c_uv, s_uv])
                 .map(|p| [p[0] - r_mount, p[1], p[2]]);
-            let (s, c) = th[0].to_radians().sin_cos();
+            let (s, c) = theta1_trig[f];
             axes[f] = [s, -c, 0.0];
         }
         let yaw = kin.mounts.map(|m| m.sin_cos_yaw());
@@ -559,25 +606,27 @@ impl Plant {
             points_mm: &points,
             axes: &axes,
             yaw_sin_cos: &yaw,
+            same_as,
             omega_rad_s: &omega,
             depth_mm: self.stage.pos,
             depth_rate_mm_s: self.stage.vel,
         };
         self.contact
-            .evaluate_into(&pose, &self.viscera, &self.bristles, h, out);
+            .evaluate_into(&pose, &self.viscera, &self.bristles, h, out, detail);
     }
 
     fn substep(&mut self, h: f64, inp: &PlantInputs) {
         self.before = self.joints;
-        let mut forces = core::mem::take(&mut self.contact_forces);
-        self.contacts_now(h, &mut forces);
+        let trig = self.joint_trig();
+        let mut forces = self.contact_forces;
+        self.contacts_now(h, &mut forces, &trig, None);
         self.contact_forces = forces;
         self.bristles = self.contact_forces.bristles_mm;
         let p = &self.p;
         let reel = p.roller_r * self.servo.pos;
         let reel_rate = p.roller_r * self.servo.vel;
         let mut load_n_mm = 0.0;
-        for f in 0..3 {
+        for (f, &(su_cu, sv_cv)) in trig.iter().enumerate() {
             // The fingers are alike: a finger whose state and faults are bit-for-bit those of
             // the previous one gets the same result without recomputing it (usually all three).
             if f > 0 && self.same_finger_inputs(f - 1, f) {
@@ -589,7 +638,7 @@ impl Plant {
             let [j2, j3] = self.joints[f];
             let u = core::f64::consts::FRAC_PI_2 - j2.theta_rad;
             let v = -j3.theta_rad;
-            let (stroke, g) = self.tendon.stroke_and_gradient_rad(u, v);
+            let (stroke, g) = self.tendon.stroke_and_gradient_trig(u, v, su_cu, sv_cv);
             let stretch = reel - stroke - self.faults.tendon_slack_mm[f];
             let t = if self.faults.tendon_broken[f] || stretch <= 0.0 {
                 0.0
@@ -776,7 +825,9 @@ impl Plant {
             + 0.5 * p.stage_m * self.stage.vel * self.stage.vel
             + 0.5 * m_v * self.viscera.v_mm_s * self.viscera.v_mm_s;
         let mut forces = ContactForces::default();
-        self.contacts_now(0.0, &mut forces);
+        let mut knuckles = [[KnuckleContact::default(); 3]; 3];
+        let trig = self.joint_trig();
+        self.contacts_now(0.0, &mut forces, &trig, Some(&mut knuckles));
         let (_, body_e) = if self.contact.viscera_present() {
             self.contact.body_forces(&self.viscera)
         } else {
@@ -788,7 +839,7 @@ impl Plant {
             kinetic_n_mm: kinetic,
             contact_n_mm: forces.energy_n_mm + body_e,
         };
-        self.state.grasp = self.grasp_state(&forces);
+        self.state.grasp = self.grasp_state(&forces, knuckles);
         let inp = &self.last_inputs;
         let s_tmax = p
             .servo_tmax
@@ -815,15 +866,17 @@ impl Plant {
 }
 
 impl Plant {
-    fn grasp_state(&self, forces: &ContactForces) -> GraspState {
+    fn grasp_state(
+        &self,
+        forces: &ContactForces,
+        knuckles: [[KnuckleContact; 3]; 3],
+    ) -> GraspState {
         let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         GraspState {
             viscera_present: self.contact.viscera_present(),
             grip_n: forces.grip_n(),
             contact_n: forces.finger_viscera_n,
-            wall_n: forces
-                .knuckles
-                .map(|f| f.iter().map(|k| norm(&k.wall_force_n)).sum()),
+            wall_n: knuckles.map(|f| f.iter().map(|k| norm(&k.wall_force_n)).sum()),
             joint_torque_n_mm: forces.joint_torque_n_mm,
             stage_load_n: forces.hand_axial_n,
             viscera_depth_mm: self.contact.viscera_top_mm(self.viscera.u_mm),
@@ -831,7 +884,7 @@ impl Plant {
             viscera_slip_mm: self.viscera.slip_mm,
             held: self.contact.held(&forces.finger_viscera_n),
             attached: self.viscera.attached,
-            knuckles: forces.knuckles,
+            knuckles,
         }
     }
 }

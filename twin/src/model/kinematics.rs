@@ -147,8 +147,8 @@ impl FingerKinematics {
         self.chain_points_from_trig(theta_deg[0].to_radians().sin_cos(), planar_trig(theta_deg))
     }
 
-    /// The chain points from (sin, cos) of θ1 and [`planar_trig`] of the angles.
-    fn chain_points_from_trig(
+    /// The chain points from (sin, cos) of θ1 and [sin θ2, cos θ2, sin(θ2+θ3), cos(θ2+θ3)].
+    pub fn chain_points_from_trig(
         &self,
         (s1, c1): (f64, f64),
         [s2, c2, s23, c23]: [f64; 4],

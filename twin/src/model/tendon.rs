@@ -155,9 +155,18 @@ impl TendonModel {
     /// Stroke and its gradient (see [`Self::stroke_gradient_dh`]) at once, from u =
     /// π/2 − θ2_DH and v = −θ3_DH in rad, with two `sin_cos` calls: the dynamics' hot path.
     pub fn stroke_and_gradient_rad(&self, u: f64, v: f64) -> (f64, [f64; 2]) {
+        self.stroke_and_gradient_trig(u, v, u.sin_cos(), v.sin_cos())
+    }
+
+    /// [`Self::stroke_and_gradient_rad`] with (sin, cos) of u and of v already at hand.
+    pub fn stroke_and_gradient_trig(
+        &self,
+        u: f64,
+        v: f64,
+        (su, cu): (f64, f64),
+        (sv, cv): (f64, f64),
+    ) -> (f64, [f64; 2]) {
         let (a1, a2, r) = (self.a1_mm, self.a2_mm, self.r_mm);
-        let (su, cu) = u.sin_cos();
-        let (sv, cv) = v.sin_cos();
         if u >= 0.0 {
             let s_uv = su * cv + cu * sv;
             let c_uv = cu * cv - su * sv;
