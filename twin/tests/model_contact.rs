@@ -215,20 +215,13 @@ fn grip_grows_with_stroke_against_a_fixed_body() {
 fn penetration_agrees_with_parry() {
     let cfg = TwinConfig::default();
     let model = ContactModel::new(&cfg);
-    let [a, b, c] = cfg.carcass.viscera_semi_axes_mm;
+    let [a, _, c] = cfg.carcass.viscera_semi_axes_mm;
     let zc = cfg.carcass.vent_to_viscera_top_mm + c;
-    let mut cloud = Vec::new();
-    for i in 0..=32 {
-        let v = core::f64::consts::PI * f64::from(i) / 32.0;
-        for j in 0..64 {
-            let u = 2.0 * core::f64::consts::PI * f64::from(j) / 64.0;
-            cloud.push(PVec::new(
-                a * v.sin() * u.cos(),
-                b * v.sin() * u.sin(),
-                zc + c * v.cos(),
-            ));
-        }
-    }
+    let cloud: Vec<PVec> = model
+        .viscera_surface_points(32, 64)
+        .into_iter()
+        .map(|p| PVec::new(p[0], p[1], p[2]))
+        .collect();
     let hull = ConvexPolyhedron::from_convex_hull(&cloud).expect("ellipsoid hull");
     let id = Pose::translation(0.0, 0.0, 0.0);
     let mut compared = 0;

@@ -52,6 +52,7 @@
 //! the axial distance the hand moves against the viscera while they are held.
 
 use super::config::TwinConfig;
+use super::geometry::{dot, lerp, sub};
 use serde::Serialize;
 
 /// What one knuckle touches.
@@ -188,16 +189,6 @@ pub struct ContactModel {
 }
 
 #[inline(always)]
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline(always)]
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline(always)]
 fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -260,6 +251,27 @@ impl ContactModel {
     /// Semi-axes of the viscera ellipsoid (x, y, z), mm.
     pub fn viscera_semi_axes_mm(&self) -> [f64; 3] {
         self.semi
+    }
+
+    /// Points on the viscera's surface at rest (carcass frame, mm): `rings` + 1 rings from
+    /// top to bottom, `segments` points each, for a convex mesh of the ellipsoid (the tests'
+    /// and benches' reference: parry's query on it).
+    pub fn viscera_surface_points(&self, rings: u32, segments: u32) -> Vec<[f64; 3]> {
+        let [a, b, c] = self.semi;
+        let zc = self.top0_mm + c;
+        let mut out = Vec::with_capacity(((rings + 1) * segments) as usize);
+        for i in 0..=rings {
+            let v = core::f64::consts::PI * f64::from(i) / f64::from(rings);
+            for j in 0..segments {
+                let u = 2.0 * core::f64::consts::PI * f64::from(j) / f64::from(segments);
+                out.push([
+                    a * v.sin() * u.cos(),
+                    b * v.sin() * u.sin(),
+                    zc - c * v.cos(),
+                ]);
+            }
+        }
+        out
     }
 
     /// Carcass z of the viscera's top for a displacement `u_mm`.
@@ -640,12 +652,3 @@ fn add_torques(
 /// (regularised Coulomb), mm/s: the rim's damper μ_v·k_v·e / v_s then stays within
 /// explicit sub-steps' reach for the viscera's mass.
 const VENT_SLIP_SPEED_MM_S: f64 = 2.0;
-
-#[inline(always)]
-fn lerp(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
-    [
-        a[0] + (b[0] - a[0]) * t,
-        a[1] + (b[1] - a[1]) * t,
-        a[2] + (b[2] - a[2]) * t,
-    ]
-}
