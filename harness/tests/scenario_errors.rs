@@ -184,8 +184,8 @@ const CASES: &[Case] = &[
         line: 3,
         column: 55,
         key_path: "carcass.viscera_scale",
-        message: "2 is outside [0.5, 1.5]",
-        hint: "half to one and a half times the preset's size",
+        message: "2 is outside [0.5, 1]",
+        hint: "already fill its cavity's width",
     },
     Case {
         file: "carcass-unknown-key.yaml",

@@ -542,10 +542,11 @@ fn grip_force() -> Bound {
 pub fn viscera_scale() -> Bound {
     Bound::closed(
         0.5,
-        1.5,
+        1.0,
         "",
-        "viscera from half to one and a half times the preset's size: smaller would fall \
-         between the splayed fingers, larger would not fit the cavity"
+        "viscera from half the preset's size up to its own: each preset's viscera already \
+         fill its cavity's width (73 mm for the duck), so larger ones would not fit, and \
+         smaller would fall between the splayed fingers"
             .to_owned(),
     )
 }

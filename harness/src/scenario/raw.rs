@@ -276,7 +276,8 @@ pub enum RawCarcass {
 pub struct RawCarcassMap {
     /// The bird.
     pub preset: Named<CarcassPreset>,
-    /// Size of the viscera against the preset's, 0.5 to 1.5 (default 1).
+    /// Size of the viscera against the preset's, 0.5 to 1 (default 1; the preset's viscera
+    /// already fill its cavity's width).
     pub viscera_scale: Option<Sp<f64>>,
     /// `true`: the cavity holds no viscera (an already eviscerated bird; default false).
     pub empty: Option<bool>,

@@ -67,7 +67,8 @@ pub struct ServeArgs {
     /// carcass; `--spawn-twin` passes the scenario's.
     #[arg(long, value_name = "PRESET", value_parser = carcass_preset)]
     pub carcass: Option<CarcassPreset>,
-    /// The viscera's size against the preset's, 0.5 to 1.5 (with `--carcass`).
+    /// The viscera's size against the preset's, 0.5 to 1 (with `--carcass`; the preset's
+    /// viscera already fill its cavity's width).
     #[arg(long, value_name = "X", value_parser = viscera_scale, requires = "carcass")]
     pub viscera_scale: Option<f64>,
     /// An empty cavity: no viscera (with `--carcass`).
@@ -89,11 +90,11 @@ fn carcass_preset(s: &str) -> Result<CarcassPreset, String> {
         })
 }
 
-/// A viscera scale in [0.5, 1.5].
+/// A viscera scale in [0.5, 1].
 fn viscera_scale(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
-        Ok(v) if (0.5..=1.5).contains(&v) => Ok(v),
-        Ok(v) if v.is_finite() => Err(format!("{v} is outside [0.5, 1.5]")),
+        Ok(v) if (0.5..=1.0).contains(&v) => Ok(v),
+        Ok(v) if v.is_finite() => Err(format!("{v} is outside [0.5, 1]")),
         _ => Err(format!("`{s}` is not a number")),
     }
 }
