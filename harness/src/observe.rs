@@ -119,7 +119,8 @@ impl Observed {
                 let n = [m.middle_n(), m.left_n(), m.right_n()].map(f64::from);
                 self.grasp.contact_n = n;
                 self.grasp.grip_n = n.iter().sum();
-                self.grasp.held = held(&n);
+                self.grasp.held =
+                    twin::model::contact::held(&n, twin::model::config::DEFAULT_HOLD_MIN_N);
                 self.grasp.contact_seen = true;
             }
             Messages::ServoStatus(m) => {
@@ -207,16 +208,6 @@ fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
         state,
         seen: true,
     }
-}
-
-/// Whether per-finger normal forces amount to a hold: two fingers or more pressing with at
-/// least the twin's default `tissue.hold_min_n` (the twin's own rule).
-pub fn held(contact_n: &[f64; 3]) -> bool {
-    contact_n
-        .iter()
-        .filter(|&&f| f >= twin::model::config::DEFAULT_HOLD_MIN_N)
-        .count()
-        >= 2
 }
 
 /// The fault event a fault message carries; a code the DBC does not name reads as `None`.

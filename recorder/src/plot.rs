@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::foxglove::FINGER_RGB;
@@ -124,6 +125,40 @@ struct Legend<'a> {
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Failure = Box<dyn std::error::Error>;
+
+/// A chart's coordinates: time and one value axis.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The legend's label of the failed-check markers.
+const FAIL_LABEL: &str = "failed check";
+
+/// The grid, the time axis and the value axis `y_desc`, in the plot's style.
+fn draw_mesh(chart: &mut Chart<'_, '_>, y_desc: &str) -> Result<(), Failure> {
+    chart
+        .configure_mesh()
+        .max_light_lines(LIGHT_LINES)
+        .x_desc("time (s)")
+        .y_desc(y_desc)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()?;
+    Ok(())
+}
+
+/// A vertical marker across `y` at each failed check's time.
+fn draw_failures(
+    chart: &mut Chart<'_, '_>,
+    failures: &[f64],
+    y: &std::ops::Range<f64>,
+) -> Result<(), Failure> {
+    for &tf in failures {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(tf, y.start), (tf, y.end)],
+            FAIL_COLOR.stroke_width(2),
+        )))?;
+    }
+    Ok(())
+}
 
 /// The fraction of a row's height ([`ROW_PX`], more than its plot area)
 /// that a thinned line may be off by: a tenth of a pixel or less, so even a zoomed-in SVG
@@ -259,7 +294,6 @@ fn draw_inner(
     let t0 = s[0].t_s;
     let t = t0..s[s.len() - 1].t_s.max(t0 + 1e-3);
     let rows = root.split_evenly((n_rows, 1));
-    let fail_label = "failed check";
 
     for (f, finger) in ["middle", "left", "right"].iter().enumerate() {
         let (plot_area, legend_area) = rows[f].split_horizontally(WIDTH_PX - LEGEND_PX);
@@ -274,14 +308,7 @@ fn draw_inner(
             .x_label_area_size(36)
             .y_label_area_size(70)
             .build_cartesian_2d(t.clone(), y.clone())?;
-        chart
-            .configure_mesh()
-            .max_light_lines(LIGHT_LINES)
-            .x_desc("time (s)")
-            .y_desc("angle (deg)")
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 15))
-            .draw()?;
+        draw_mesh(&mut chart, "angle (deg)")?;
         let mut legend = Legend {
             entries: Vec::new(),
         };
@@ -300,14 +327,9 @@ fn draw_inner(
             ))?;
             legend.entries.push(("gear γ (deg)", GEAR_COLOR));
         }
-        for &tf in failures {
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(tf, y.start), (tf, y.end)],
-                FAIL_COLOR.stroke_width(2),
-            )))?;
-        }
+        draw_failures(&mut chart, failures, &y)?;
         if !failures.is_empty() {
-            legend.entries.push((fail_label, FAIL_COLOR));
+            legend.entries.push((FAIL_LABEL, FAIL_COLOR));
         }
         draw_legend(&legend_area, &legend)?;
     }
@@ -323,14 +345,7 @@ fn draw_inner(
         .right_y_label_area_size(70)
         .build_cartesian_2d(t.clone(), stroke.clone())?
         .set_secondary_coord(t.clone(), depth.clone());
-    chart
-        .configure_mesh()
-        .max_light_lines(LIGHT_LINES)
-        .x_desc("time (s)")
-        .y_desc("stroke (mm)")
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 15))
-        .draw()?;
+    draw_mesh(&mut chart, "stroke (mm)")?;
     chart
         .configure_secondary_axes()
         .y_desc("depth (mm)")
@@ -351,12 +366,7 @@ fn draw_inner(
         ),
         DEPTH_COLOR.stroke_width(2),
     ))?;
-    for &tf in failures {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(tf, stroke.start), (tf, stroke.end)],
-            FAIL_COLOR.stroke_width(2),
-        )))?;
-    }
+    draw_failures(&mut chart, failures, &stroke)?;
     let mut legend = Legend {
         entries: vec![
             ("stroke (mm, left)", STROKE_COLOR),
@@ -364,7 +374,7 @@ fn draw_inner(
         ],
     };
     if !failures.is_empty() {
-        legend.entries.push((fail_label, FAIL_COLOR));
+        legend.entries.push((FAIL_LABEL, FAIL_COLOR));
     }
     draw_legend(&legend_area, &legend)?;
     if with_forces {
@@ -392,14 +402,7 @@ fn draw_forces(
         .x_label_area_size(36)
         .y_label_area_size(70)
         .build_cartesian_2d(t.clone(), y.clone())?;
-    chart
-        .configure_mesh()
-        .max_light_lines(LIGHT_LINES)
-        .x_desc("time (s)")
-        .y_desc("force (N)")
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 15))
-        .draw()?;
+    draw_mesh(&mut chart, "force (N)")?;
     let tol = (y.end - y.start) * THIN_FRACTION;
     let finger = |(r, g, b)| RGBColor(r, g, b);
     let series = [
@@ -418,14 +421,9 @@ fn draw_forces(
         ))?;
         legend.entries.push((label, color));
     }
-    for &tf in failures {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(tf, y.start), (tf, y.end)],
-            FAIL_COLOR.stroke_width(2),
-        )))?;
-    }
+    draw_failures(&mut chart, failures, &y)?;
     if !failures.is_empty() {
-        legend.entries.push(("failed check", FAIL_COLOR));
+        legend.entries.push((FAIL_LABEL, FAIL_COLOR));
     }
     draw_legend(&legend_area, &legend)
 }

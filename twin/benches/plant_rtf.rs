@@ -5,7 +5,7 @@
 use hil_time::DurationNs;
 use rapier3d_f64::parry::math::{Pose, Vector as PVec};
 use rapier3d_f64::parry::query;
-use rapier3d_f64::parry::shape::{Capsule, ConvexPolyhedron};
+use rapier3d_f64::parry::shape::Capsule;
 use std::hint::black_box;
 use std::time::Instant;
 use twin::model::contact::ContactModel;
@@ -198,12 +198,7 @@ fn extraction(cfg: &TwinConfig) {
 /// convex mesh of the ellipsoid (why the twin does not use parry here).
 fn penetration_queries(cfg: &TwinConfig) {
     let model = ContactModel::new(cfg);
-    let cloud: Vec<PVec> = model
-        .viscera_surface_points(32, 64)
-        .into_iter()
-        .map(|p| PVec::new(p[0], p[1], p[2]))
-        .collect();
-    let hull = ConvexPolyhedron::from_convex_hull(&cloud).expect("ellipsoid hull");
+    let hull = model.viscera_mesh(32, 64).expect("ellipsoid hull");
     let id = Pose::translation(0.0, 0.0, 0.0);
     let n = 100_000u64;
     let seg = |k: u64| {
@@ -228,9 +223,9 @@ fn penetration_queries(cfg: &TwinConfig) {
     }
     let parry = start.elapsed().as_secs_f64() * 1e9 / (n / 10) as f64;
     println!(
-        "  capsule–viscera depth: {mine:.0} ns hand-written, {parry:.0} ns parry (convex mesh, {} points); \
+        "  capsule–viscera depth: {mine:.0} ns hand-written, {parry:.0} ns parry (convex mesh, {} vertices); \
          at 9 knuckles × 5 sub-steps per 1 ms step: {:.2} µs vs {:.1} µs",
-        cloud.len(),
+        hull.points().len(),
         45.0 * mine * 1e-3,
         45.0 * parry * 1e-3
     );

@@ -5,7 +5,7 @@
 use hil_time::DurationNs;
 use rapier3d_f64::parry::math::{Pose, Vector as PVec};
 use rapier3d_f64::parry::query;
-use rapier3d_f64::parry::shape::{Capsule, ConvexPolyhedron};
+use rapier3d_f64::parry::shape::Capsule;
 use twin::model::contact::ContactModel;
 use twin::model::{DriveInput, HandKinematics, Plant, PlantInputs, TendonModel, TwinConfig};
 
@@ -217,12 +217,7 @@ fn penetration_agrees_with_parry() {
     let model = ContactModel::new(&cfg);
     let [a, _, c] = cfg.carcass.viscera_semi_axes_mm;
     let zc = cfg.carcass.vent_to_viscera_top_mm + c;
-    let cloud: Vec<PVec> = model
-        .viscera_surface_points(32, 64)
-        .into_iter()
-        .map(|p| PVec::new(p[0], p[1], p[2]))
-        .collect();
-    let hull = ConvexPolyhedron::from_convex_hull(&cloud).expect("ellipsoid hull");
+    let hull = model.viscera_mesh(32, 64).expect("ellipsoid hull");
     let id = Pose::translation(0.0, 0.0, 0.0);
     let mut compared = 0;
     let mut worst = 0.0f64;

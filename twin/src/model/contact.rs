@@ -18,9 +18,10 @@
 //! with d the distance from the capsule axis to the ellipsoid, taken at the axis point that
 //! is deepest in the ellipsoid's unit-sphere space (x ↦ S·x, S = diag(1/a, 1/a, 1/c)) and
 //! measured to first order: d = (|S·x| − 1)·|S·x| / |S²·x| (exact for a sphere; the normal is
-//! S²·x / |S²·x|). This query is written by hand because it is ~40 flops: parry's GJK/EPA on
-//! a convex mesh of the ellipsoid gives the same depth (a test compares them) at ~2 µs per
-//! knuckle (the `twin_step` bench prints both), 9 knuckles × 5 sub-steps per 1 ms step.
+//! S²·x / |S²·x|). This query is written by hand because it is a few dozen flops (~37 ns):
+//! parry's GJK/EPA on a convex mesh of the ellipsoid gives the same depth (a test compares
+//! them) at ~59 µs per knuckle (the `plant_rtf` bench prints both), 9 knuckles × 5 sub-steps
+//! per 1 ms step.
 //!
 //! Normal force `F_n = max(0, k·δ^1.5·(1 + α·δ̇))`. Friction is an elasto-plastic spring
 //! (a "bristle") per knuckle: its stretch z grows with the sliding velocity v_t of the
@@ -53,6 +54,8 @@
 
 use super::config::TwinConfig;
 use super::geometry::{dot, lerp, sub};
+use rapier3d_f64::parry::math::Vector as PVec;
+use rapier3d_f64::parry::shape::ConvexPolyhedron;
 use serde::Serialize;
 
 /// What one knuckle touches.
@@ -253,25 +256,25 @@ impl ContactModel {
         self.semi
     }
 
-    /// Points on the viscera's surface at rest (carcass frame, mm): `rings` + 1 rings from
-    /// top to bottom, `segments` points each, for a convex mesh of the ellipsoid (the tests'
-    /// and benches' reference: parry's query on it).
-    pub fn viscera_surface_points(&self, rings: u32, segments: u32) -> Vec<[f64; 3]> {
+    /// A convex mesh of the viscera at rest (carcass frame, mm) through `rings` + 1 rings of
+    /// `segments` surface points each: the reference the tests and the bench put parry's
+    /// contact query on. `None` for a degenerate mesh (too few points).
+    pub fn viscera_mesh(&self, rings: u32, segments: u32) -> Option<ConvexPolyhedron> {
         let [a, b, c] = self.semi;
         let zc = self.top0_mm + c;
-        let mut out = Vec::with_capacity(((rings + 1) * segments) as usize);
+        let mut points = Vec::with_capacity(((rings + 1) * segments) as usize);
         for i in 0..=rings {
             let v = core::f64::consts::PI * f64::from(i) / f64::from(rings);
             for j in 0..segments {
                 let u = 2.0 * core::f64::consts::PI * f64::from(j) / f64::from(segments);
-                out.push([
+                points.push(PVec::new(
                     a * v.sin() * u.cos(),
                     b * v.sin() * u.sin(),
                     zc - c * v.cos(),
-                ]);
+                ));
             }
         }
-        out
+        ConvexPolyhedron::from_convex_hull(&points)
     }
 
     /// Carcass z of the viscera's top for a displacement `u_mm`.
@@ -279,43 +282,21 @@ impl ContactModel {
         self.top0_mm + u_mm
     }
 
-    /// Hand-frame z of the viscera's centre at stage depth `depth_mm`.
-    pub fn viscera_centre_hand_z_mm(&self, u_mm: f64, depth_mm: f64) -> f64 {
-        self.top0_mm + u_mm + self.semi[2] + self.vent_z0_mm - depth_mm
-    }
-
     /// The viscera's mass, kg.
     pub fn viscera_mass_kg(&self) -> f64 {
         self.mass_n_s2_per_mm * 1e3
     }
 
-    /// Whether the per-finger normal forces amount to a hold (two fingers or more).
+    /// Whether the per-finger normal forces amount to a hold ([`held`]).
     pub fn held(&self, finger_viscera_n: &[f64; 3]) -> bool {
-        finger_viscera_n
-            .iter()
-            .filter(|&&f| f >= self.hold_min_n && f > 0.0)
-            .count()
-            >= 2
+        held(finger_viscera_n, self.hold_min_n)
     }
 
-    /// The contact forces at one instant; the friction bristles advance by `h` seconds of
-    /// sliding from `bristles` (h = 0: read the forces without advancing).
+    /// The contact forces at one instant, into `out` (overwritten); the friction bristles
+    /// advance by `h` seconds of sliding from `bristles` (h = 0: read the forces without
+    /// advancing). With `detail`, also each knuckle's contact point and forces in the hand
+    /// frame (`[finger][knuckle]`: base, middle, distal), for the state.
     pub fn evaluate(
-        &self,
-        hand: &HandPose<'_>,
-        viscera: &VisceraState,
-        bristles: &Bristles,
-        h: f64,
-    ) -> ContactForces {
-        let mut out = ContactForces::default();
-        self.evaluate_into(hand, viscera, bristles, h, &mut out, None);
-        out
-    }
-
-    /// [`Self::evaluate`] into `out` (overwritten), without building the result on the
-    /// stack; with `detail`, also each knuckle's contact point and forces in the hand frame
-    /// (`[finger][knuckle]`: base, middle, distal), for the state.
-    pub fn evaluate_into(
         &self,
         hand: &HandPose<'_>,
         viscera: &VisceraState,
@@ -328,32 +309,27 @@ impl ContactModel {
         out.viscera_axial_n = 0.0;
         out.energy_n_mm = 0.0;
         let mut done = [FingerContact::default(); 3];
+        // The knuckles' detail in each finger's own frame, kept only when asked for.
+        let mut local = detail
+            .is_some()
+            .then(|| [[KnuckleContact::default(); 3]; 3]);
         for f in 0..3 {
-            let same = (0..f).find(|&g| self.same_inputs(hand, bristles, f, g));
-            // The knuckles' detail, in the finger's own frame, when asked for.
-            let mut local = [KnuckleContact::default(); 3];
-            match same {
-                Some(g) => done[f] = done[g],
+            match (0..f).find(|&g| self.same_inputs(hand, bristles, f, g)) {
+                Some(g) => {
+                    done[f] = done[g];
+                    if let Some(l) = local.as_mut() {
+                        l[f] = l[g];
+                    }
+                }
                 None => {
-                    let knuckles = detail.is_some().then_some(&mut local);
+                    let knuckles = local.as_mut().map(|l| &mut l[f]);
                     done[f] = self.finger(hand, viscera, &bristles[f], h, f, knuckles);
                 }
             }
             let fc = &done[f];
-            if let Some(d) = detail.as_deref_mut() {
+            if let (Some(d), Some(l)) = (detail.as_deref_mut(), local.as_ref()) {
                 let yaw = hand.yaw_sin_cos[f];
-                let (gs, gc) = same.map_or((0.0, 1.0), |g| hand.yaw_sin_cos[g]);
-                if same.is_some() {
-                    // The shared finger's detail, turned from its frame back into its own.
-                    let back = |v: &[f64; 3]| rotate(v, (-gs, gc));
-                    local = d[same.unwrap_or(0)].map(|k| KnuckleContact {
-                        point_mm: back(&k.point_mm),
-                        viscera_force_n: back(&k.viscera_force_n),
-                        viscera_normal_n: k.viscera_normal_n,
-                        wall_force_n: back(&k.wall_force_n),
-                    });
-                }
-                d[f] = local.map(|k| KnuckleContact {
+                d[f] = l[f].map(|k| KnuckleContact {
                     point_mm: rotate(&k.point_mm, yaw),
                     viscera_force_n: rotate(&k.viscera_force_n, yaw),
                     viscera_normal_n: k.viscera_normal_n,
@@ -629,6 +605,17 @@ impl ContactModel {
         }
         (f, e)
     }
+}
+
+/// Whether per-finger normal forces on the viscera amount to a hold: two fingers or more
+/// pressing with at least `hold_min_n` (and more than nothing). The harness applies the same
+/// rule to the forces the knuckle sensors report.
+pub fn held(finger_viscera_n: &[f64; 3], hold_min_n: f64) -> bool {
+    finger_viscera_n
+        .iter()
+        .filter(|&&f| f >= hold_min_n && f > 0.0)
+        .count()
+        >= 2
 }
 
 /// Adds the torques of `force` at `p` on knuckle `k` to the joints proximal to it

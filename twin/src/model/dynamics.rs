@@ -612,7 +612,7 @@ impl Plant {
             depth_rate_mm_s: self.stage.vel,
         };
         self.contact
-            .evaluate_into(&pose, &self.viscera, &self.bristles, h, out, detail);
+            .evaluate(&pose, &self.viscera, &self.bristles, h, out, detail);
     }
 
     fn substep(&mut self, h: f64, inp: &PlantInputs) {

@@ -254,12 +254,6 @@ impl FingerMount {
         self.sin_cos_yaw
     }
 
-    /// Turns a direction from this finger's frame 0 into the hand frame (no translation).
-    pub fn rotate_array(&self, v: [f64; 3]) -> [f64; 3] {
-        let (s, c) = self.sin_cos_yaw;
-        [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
-    }
-
     /// [`Self::to_hand`] on plain arrays.
     pub fn to_hand_array(&self, p: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.sin_cos_yaw;
