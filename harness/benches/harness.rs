@@ -95,7 +95,7 @@ fn main() {
     let full = job("full-cycle.yaml");
     const RUNS: usize = 30;
     let (wall, median, report) = timed(RUNS, || {
-        suite::run_in_process(&full, 1, None).expect("runs")
+        suite::run_in_process(&full, 1, None, &twin::Config::default()).expect("runs")
     });
     let sim = report.sim.as_secs_f64();
     println!(
@@ -108,7 +108,7 @@ fn main() {
 
     let out = std::env::temp_dir().join(format!("effector-hil-bench-{}", std::process::id()));
     let (wall_rec, median_rec, _) = timed(RUNS, || {
-        suite::run_in_process(&full, 1, Some(&out)).expect("runs")
+        suite::run_in_process(&full, 1, Some(&out), &twin::Config::default()).expect("runs")
     });
     println!(
         "full-cycle, in-process, recording on:  {sim:.2} s simulated in {:.1} ms = {:.0}× real time (median of {RUNS}: {:.1} ms = {:.0}×)",

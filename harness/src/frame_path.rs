@@ -71,6 +71,12 @@ impl FramePath {
         }
     }
 
+    /// Measures the clearances against `hand` instead of the default hand in the
+    /// scenario's carcass (the target's own hand, when it is known).
+    pub fn set_hand(&mut self, hand: HandGeometry) {
+        self.geometry = hand;
+    }
+
     /// One frame, either way, checked with `checks`; the fault event it carried, if any.
     pub fn on_frame(&mut self, tf: &TimedFrame, checks: &Checks) -> Option<FaultEvent> {
         let decoded = decode(&tf.frame);

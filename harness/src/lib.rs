@@ -26,4 +26,5 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod suite;
+pub mod sweep;
 pub mod traces;

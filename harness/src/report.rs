@@ -76,6 +76,7 @@ pub fn print(
     jobs: &[Job],
     results: &[Result<ScenarioReport, RunError>],
     wall_s: f64,
+    twin_config: Option<&Path>,
     out: &mut impl Write,
 ) -> Summary {
     let mut s = Summary::default();
@@ -89,7 +90,7 @@ pub fn print(
                 } else {
                     s.failed += 1;
                 }
-                scenario(job, rep, out);
+                scenario(job, rep, twin_config, out);
             }
             Err(e) => {
                 match e {
@@ -117,7 +118,7 @@ pub fn print(
 
 /// One scenario's verdict line; like a test runner, details only where something failed
 /// (or had to): each check, the failed step, the command that replays it.
-fn scenario(job: &Job, rep: &ScenarioReport, out: &mut impl Write) {
+fn scenario(job: &Job, rep: &ScenarioReport, twin_config: Option<&Path>, out: &mut impl Write) {
     let _ = writeln!(
         out,
         "{} {:<28} {:>7.2} s sim  {}",
@@ -134,20 +135,14 @@ fn scenario(job: &Job, rep: &ScenarioReport, out: &mut impl Write) {
     if let Some(step) = rep.failed_step() {
         let _ = writeln!(
             out,
-            "      ✗ step {} `{}` (line {}): {}",
-            step.index,
-            step.kind,
+            "      ✗ {} (line {}): {}",
+            step.title(),
             step.line,
             step.failure.as_deref().unwrap_or("")
         );
     }
     if !rep.outcome.ok() {
-        let _ = writeln!(
-            out,
-            "      replay: harness run {} --seed {}",
-            job.path.display(),
-            rep.seed
-        );
+        let _ = writeln!(out, "      replay: {}", replay(job, rep.seed, twin_config));
     }
 }
 
@@ -188,14 +183,25 @@ pub enum Case<'a> {
     Skipped(String),
 }
 
+/// The command that replays a scenario's run: its file, its seed, and the twin's
+/// configuration file when the run had one.
+pub fn replay(job: &Job, seed: u64, twin_config: Option<&Path>) -> String {
+    let config = twin_config.map_or(String::new(), |c| format!(" --twin-config {}", c.display()));
+    format!("harness run {} --seed {seed}{config}", job.path.display())
+}
+
 /// Writes one JUnit test case per scenario: passed, failed (with the replay command), an
 /// error (the target or the recording), or skipped with the reason. The class name is the
 /// scenario's folder (`scenarios.negative`), as JUnit viewers group by it.
-pub fn write_junit(path: &Path, cases: &[(&Job, Case<'_>)]) -> std::io::Result<()> {
+pub fn write_junit(
+    path: &Path,
+    cases: &[(&Job, Case<'_>)],
+    twin_config: Option<&Path>,
+) -> std::io::Result<()> {
     let mut report = Report::new("effector-hil");
     let mut suite = TestSuite::new("scenarios");
     for (job, case) in cases {
-        let mut test = TestCase::new(job.scenario.name.clone(), status(job, case));
+        let mut test = TestCase::new(job.scenario.name.clone(), status(job, case, twin_config));
         test.set_classname(classname(&job.path));
         if let Case::Ran(Ok(rep)) = case {
             test.set_time(std::time::Duration::from_secs_f64(rep.wall_s));
@@ -231,17 +237,13 @@ fn without_suites_skipped(xml: &str) -> String {
     }
 }
 
-fn status(job: &Job, case: &Case) -> TestCaseStatus {
+fn status(job: &Job, case: &Case, twin_config: Option<&Path>) -> TestCaseStatus {
     let (kind, message, description) = match case {
         Case::Ran(Ok(rep)) if rep.outcome.ok() => return TestCaseStatus::success(),
         Case::Ran(Ok(rep)) => (
             NonSuccessKind::Failure,
             rep.summary.clone(),
-            Some(format!(
-                "replay: harness run {} --seed {}",
-                job.path.display(),
-                rep.seed
-            )),
+            Some(format!("replay: {}", replay(job, rep.seed, twin_config))),
         ),
         Case::Ran(Err(e)) => (NonSuccessKind::Error, e.to_string(), None),
         Case::Skipped(why) => {

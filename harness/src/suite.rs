@@ -72,15 +72,17 @@ pub fn seed_of(job: &Job, suite_seed: u64) -> u64 {
     job.scenario.seed.unwrap_or(suite_seed)
 }
 
-/// Runs one scenario against a fresh in-process twin.
+/// Runs one scenario against a fresh in-process twin made from `base` (`--twin-config`, or
+/// `twin::Config::default()`) with the scenario's carcass in place of the base's.
 pub fn run_in_process(
     job: &Job,
     seed: u64,
     out_dir: Option<&Path>,
+    base: &twin::Config,
 ) -> Result<ScenarioReport, RunError> {
     let cfg = twin::Config {
-        model: job.scenario.carcass.twin_config(),
-        ..twin::Config::default()
+        model: job.scenario.carcass.apply_to(&base.model),
+        ..base.clone()
     };
     let twin = Twin::new(cfg, seed);
     let mut bus = InProcessBus::new(twin, DurationNs::from_ms(1));

@@ -126,7 +126,7 @@ fn without_a_twin_the_inject_step_fails_and_says_why() {
 fn through_a_control_channel_the_verdict_is_the_in_process_one() {
     let job = tendon_break();
     let seed = suite::seed_of(&job, 1);
-    let reference = suite::run_in_process(&job, seed, None).unwrap();
+    let reference = suite::run_in_process(&job, seed, None, &twin::Config::default()).unwrap();
     assert_eq!(reference.outcome, Outcome::Passed, "{}", reference.summary);
     let mut bus = BehindControl::new(true);
     let report = runner::run(&job.scenario, seed, &mut bus, &mut NullSink).unwrap();

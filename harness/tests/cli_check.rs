@@ -75,7 +75,7 @@ fn a_negative_scenario_checked_offline_passes_only_with_its_failure() {
     let (code, text) = check("grasp.candump.log", &over_stroke);
     assert_eq!(code, Some(1), "{text}");
     assert!(
-        text.starts_with("FAIL") && text.contains("but: interference"),
+        text.starts_with("FAIL") && text.contains("but `stroke` did not fail: interference"),
         "{text}"
     );
     // And the grasp's log against its own scenario passes plainly.

@@ -88,12 +88,19 @@ fn base() -> &'static Base {
         let _ = std::fs::remove_dir_all(&dir);
         let rec = dir.join("rec");
         for name in ["release.yaml", "rotation.yaml"] {
-            suite::run_in_process(&job(scenario_file(name), None), 1, Some(&rec)).unwrap();
+            suite::run_in_process(
+                &job(scenario_file(name), None),
+                1,
+                Some(&rec),
+                &twin::Config::default(),
+            )
+            .unwrap();
         }
         let strict_yaml_path = dir.join("release-strict.yaml");
         std::fs::write(&strict_yaml_path, strict_yaml()).unwrap();
         let strict = job(strict_yaml_path.clone(), Some(&strict_yaml()));
-        let report = suite::run_in_process(&strict, 1, Some(&rec)).unwrap();
+        let report =
+            suite::run_in_process(&strict, 1, Some(&rec), &twin::Config::default()).unwrap();
         assert!(
             !report.outcome.ok(),
             "release-strict must fail: {}",

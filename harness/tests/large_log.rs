@@ -35,7 +35,7 @@ fn pattern(dir: &Path) -> Vec<(u64, CanFrame)> {
         scenario: harness::scenario::load(&path).unwrap(),
         path,
     };
-    harness::suite::run_in_process(&job, 1, Some(dir)).unwrap();
+    harness::suite::run_in_process(&job, 1, Some(dir), &twin::Config::default()).unwrap();
     recorder::CandumpReader::open(&dir.join("release.candump.log"))
         .unwrap()
         .map(Result::unwrap)

@@ -85,8 +85,9 @@ fn negative_scenarios_expect_the_failure_they_are_named_for() {
     let expect = |name: &str, check: CheckName, signal: Option<&str>| {
         let f = get(&lib, name)
             .expected_failure
+            .as_ref()
             .unwrap_or_else(|| panic!("{name}"));
-        assert_eq!(f.check, check, "{name}");
+        assert_eq!(f.checks, [check], "{name}");
         assert_eq!(f.signal.map(Signal::name), signal, "{name}");
     };
     expect(

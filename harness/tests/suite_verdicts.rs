@@ -40,7 +40,13 @@ fn edited(name: &str, from: &str, to: &str, file: &str) -> Job {
 #[test]
 fn every_shipped_scenario_gets_its_intended_verdict() {
     for job in jobs() {
-        let report = suite::run_in_process(&job, suite::seed_of(&job, 1), None).unwrap();
+        let report = suite::run_in_process(
+            &job,
+            suite::seed_of(&job, 1),
+            None,
+            &twin::Config::default(),
+        )
+        .unwrap();
         let name = &job.scenario.name;
         match &job.scenario.expected_failure {
             None => assert_eq!(
@@ -56,14 +62,16 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
                     "{name}: {}",
                     report.summary
                 );
-                let failed = report
-                    .checks
-                    .iter()
-                    .find(|c| c.failed() && c.check == ex.check);
-                if ex.check == CheckName::Step {
-                    assert!(report.failed_step().is_some(), "{name}: a step failed");
-                } else {
-                    let failed = failed.expect("the expected check failed");
+                for &check in &ex.checks {
+                    if check == CheckName::Step {
+                        assert!(report.failed_step().is_some(), "{name}: a step failed");
+                        continue;
+                    }
+                    let failed = report
+                        .checks
+                        .iter()
+                        .find(|c| c.failed() && c.check == check)
+                        .expect("the expected check failed");
                     if let Some(sig) = ex.signal {
                         assert_eq!(
                             failed.first.as_ref().unwrap().signal,
@@ -71,17 +79,17 @@ fn every_shipped_scenario_gets_its_intended_verdict() {
                             "{name}"
                         );
                     }
-                }
-                // Safety checks abort the run with an E-stop; the grip check and a failed
-                // step do not need to.
-                if matches!(
-                    ex.check,
-                    CheckName::JointLimits | CheckName::Stroke | CheckName::Interference
-                ) {
-                    assert!(
-                        report.aborted.is_some(),
-                        "{name}: a safety violation aborts the run with an E-stop"
-                    );
+                    // Safety checks abort the run with an E-stop; the grip check and a
+                    // failed step do not need to.
+                    if matches!(
+                        check,
+                        CheckName::JointLimits | CheckName::Stroke | CheckName::Interference
+                    ) {
+                        assert!(
+                            report.aborted.is_some(),
+                            "{name}: a safety violation aborts the run with an E-stop"
+                        );
+                    }
                 }
             }
         }
@@ -113,7 +121,7 @@ fn negative_scenarios_that_do_not_fail_as_stated_are_failures() {
         ),
     ];
     for (job, outcome) in cases {
-        let report = suite::run_in_process(&job, 1, None).unwrap();
+        let report = suite::run_in_process(&job, 1, None, &twin::Config::default()).unwrap();
         assert_eq!(report.outcome, outcome, "{}", report.summary);
     }
 }
@@ -129,7 +137,7 @@ fn the_same_seed_gives_byte_identical_recordings() {
     };
     for n in ["a", "b"] {
         let _ = std::fs::remove_dir_all(dir(n));
-        suite::run_in_process(&job, 5, Some(&dir(n))).unwrap();
+        suite::run_in_process(&job, 5, Some(&dir(n)), &twin::Config::default()).unwrap();
     }
     for ext in ["candump.log", "mcap"] {
         let a = std::fs::read(dir("a").join(format!("full-cycle.{ext}"))).unwrap();
@@ -148,7 +156,7 @@ fn offline_checks_of_a_recording_agree_with_the_live_run() {
     let _ = std::fs::remove_dir_all(&dir);
     for job in jobs() {
         let name = job.scenario.name.clone();
-        let live = suite::run_in_process(&job, 1, Some(&dir)).unwrap();
+        let live = suite::run_in_process(&job, 1, Some(&dir), &twin::Config::default()).unwrap();
         // An MCAP has the step timeline; a candump log only suits scenarios without
         // step-level check overrides.
         let overrides = job
@@ -313,7 +321,7 @@ fn trace_comparison_accepts_a_rerun_and_rejects_another_scenario() {
     let all = jobs();
     let pick = |name: &str| all.iter().find(|j| j.scenario.name == name).unwrap();
     for (n, name) in [("a", "full-cycle"), ("b", "full-cycle"), ("b", "grasp")] {
-        suite::run_in_process(pick(name), 1, Some(&dir(n))).unwrap();
+        suite::run_in_process(pick(name), 1, Some(&dir(n)), &twin::Config::default()).unwrap();
     }
     let tol = harness::traces::TraceTolerance {
         angle_deg: 2.0,
@@ -383,7 +391,8 @@ fn the_targets_on_the_bus_are_the_scenarios_not_truncated_or_clamped() {
 /// cycle takes the viscera out (the grip check's defaults are 1 N, 15 N, 10 mm).
 #[test]
 fn grasp_scenarios_fail_for_their_stated_reasons() {
-    let run = |name: &str| suite::run_in_process(&job(name), 1, None).unwrap();
+    let run =
+        |name: &str| suite::run_in_process(&job(name), 1, None, &twin::Config::default()).unwrap();
     // The grip check on the bus's knuckle force sensors, and on the twin's truth.
     let grip = |r: &harness::runner::ScenarioReport, truth: bool| {
         r.checks
@@ -397,9 +406,12 @@ fn grasp_scenarios_fail_for_their_stated_reasons() {
         assert!(v.value > 15.0, "crushed above the 15 N default: {v}");
         let slack = job("slack-drops-viscera");
         let min_hold = slack.scenario.checks.grip.min_hold_n;
-        let v = grip(&suite::run_in_process(&slack, 1, None).unwrap(), truth)
-            .first
-            .unwrap();
+        let v = grip(
+            &suite::run_in_process(&slack, 1, None, &twin::Config::default()).unwrap(),
+            truth,
+        )
+        .first
+        .unwrap();
         assert!(v.value < min_hold, "dropped below its {min_hold} N: {v}");
         let weak = run("weak-grip-slips");
         assert!(

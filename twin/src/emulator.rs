@@ -40,6 +40,31 @@ pub struct Config {
     pub faults: Vec<ScheduledFault>,
 }
 
+impl Config {
+    /// Reads a YAML or JSON file of the whole twin (`model:`, `boards:`, `faults:`; missing
+    /// keys keep their defaults), the format of `twin serve --config`, and validates its
+    /// model. I/O for the command lines' edge, like [`model::TwinConfig::from_file`].
+    pub fn from_file(path: &std::path::Path) -> Result<Self, model::ConfigError> {
+        let shown = path.display().to_string();
+        let text =
+            model::config::read_config_file(path).map_err(|source| model::ConfigError::Io {
+                path: shown.clone(),
+                source,
+            })?;
+        let parsed = if path.extension().is_some_and(|e| e == "json") {
+            serde_json::from_str::<Self>(&text).map_err(|e| e.to_string())
+        } else {
+            serde_saphyr::from_str::<Self>(&text).map_err(|e| e.to_string())
+        };
+        let cfg = parsed.map_err(|message| model::ConfigError::Parse {
+            path: shown,
+            message,
+        })?;
+        cfg.model.validate()?;
+        Ok(cfg)
+    }
+}
+
 #[derive(Debug, Clone, Copy, Default)]
 struct Sensor {
     noise_std_deg: f64,

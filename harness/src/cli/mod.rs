@@ -91,12 +91,30 @@ pub enum CliError {
         /// What it lacks.
         shortfalls: Vec<recorder::Shortfall>,
     },
+    /// The twin configuration file (`--twin-config`) cannot be read or is invalid.
+    #[error("{}", twin_config_message(.path, .source))]
+    TwinConfig {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: twin::model::ConfigError,
+    },
     /// The command line asks for something that cannot be done.
     #[error("{0}")]
     Usage(String),
     /// The target is unavailable (no interface, no `twin` binary, a silent target).
     #[error("{0}")]
     Target(String),
+}
+
+/// The `--twin-config` error, naming the file once (a read or parse error names it already).
+fn twin_config_message(path: &Path, source: &twin::model::ConfigError) -> String {
+    match source {
+        twin::model::ConfigError::Invalid { .. } => {
+            format!("--twin-config {}: {source}", path.display())
+        }
+        _ => format!("--twin-config: {source}"),
+    }
 }
 
 impl CliError {
@@ -109,6 +127,7 @@ impl CliError {
             | Self::Read(_)
             | Self::Offline(_)
             | Self::Incomplete { .. }
+            | Self::TwinConfig { .. }
             | Self::Usage(_) => exit::INVALID,
         }
     }

@@ -44,8 +44,12 @@ pub(super) struct RunArgs {
     /// scenario, with the scenario's seed, and stop it afterwards.
     #[arg(long, requires = "bus")]
     spawn_twin: bool,
-    /// With --spawn-twin: the twin's configuration file (`twin serve --config FILE`).
-    #[arg(long, requires = "spawn_twin", value_name = "FILE")]
+    /// The twin's configuration file, as `twin serve --config FILE` reads it (YAML or JSON:
+    /// `model:`, `boards:`, `faults:`; missing keys keep their defaults): the in-process twin
+    /// is built from it, a `--spawn-twin` twin is started with it. Each scenario's `carcass:`
+    /// replaces the file's `model.carcass` section. Not with --bus alone: real boards take
+    /// no twin configuration.
+    #[arg(long, value_name = "FILE")]
     twin_config: Option<PathBuf>,
     /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
     #[arg(long, requires = "bus")]
@@ -76,6 +80,7 @@ fn seconds_up_to_600(s: &str) -> Result<f64, String> {
 }
 
 pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
+    let base = twin_config(&args)?;
     let mut jobs = load_all(&args.paths)?;
     let found = jobs.len();
     if let Some(p) = args.partition {
@@ -105,11 +110,31 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
     }
     match args.bus.clone() {
         Some(address) => run_bus(&args, address, jobs),
-        None => Ok(run_in_process(&args, &jobs)),
+        None => Ok(run_in_process(&args, &jobs, &base)),
     }
 }
 
-fn run_in_process(args: &RunArgs, jobs: &[Job]) -> u8 {
+/// The twin's configuration: `--twin-config`'s file, read and validated here also for a
+/// spawned twin (which reads it again), so a bad file stops the run before its first
+/// scenario; else the defaults.
+fn twin_config(args: &RunArgs) -> Result<twin::Config, CliError> {
+    let Some(path) = &args.twin_config else {
+        return Ok(twin::Config::default());
+    };
+    if args.bus.is_some() && !args.spawn_twin {
+        return Err(CliError::Usage(
+            "--twin-config configures a twin: with --bus it needs --spawn-twin (real boards \
+             take no twin configuration)"
+                .into(),
+        ));
+    }
+    twin::Config::from_file(path).map_err(|source| CliError::TwinConfig {
+        path: path.clone(),
+        source,
+    })
+}
+
+fn run_in_process(args: &RunArgs, jobs: &[Job], base: &twin::Config) -> u8 {
     let threads = args.jobs.map_or_else(
         || std::thread::available_parallelism().map_or(1, |n| n.get()),
         usize::from,
@@ -120,12 +145,18 @@ fn run_in_process(args: &RunArgs, jobs: &[Job]) -> u8 {
     let results = suite::run_all(
         jobs,
         threads,
-        |job| suite::run_in_process(job, suite::seed_of(job, args.seed), out_dir),
+        |job| suite::run_in_process(job, suite::seed_of(job, args.seed), out_dir, base),
         |job, r| progress.finished(job, r),
     );
     progress.clear();
     let wall_s = start.elapsed().as_secs_f64();
-    let summary = report::print(jobs, &results, wall_s, &mut std::io::stdout());
+    let summary = report::print(
+        jobs,
+        &results,
+        wall_s,
+        args.twin_config.as_deref(),
+        &mut std::io::stdout(),
+    );
     let cases: Vec<_> = jobs
         .iter()
         .zip(&results)
@@ -171,6 +202,7 @@ fn run_bus(args: &RunArgs, address: BusAddress, jobs: Vec<Job>) -> Result<u8, Cl
         ran,
         &results,
         start.elapsed().as_secs_f64(),
+        args.twin_config.as_deref(),
         &mut std::io::stdout(),
     );
     if !skipped.is_empty() {
@@ -228,7 +260,7 @@ fn run_one_by_one(args: &RunArgs, opts: &bus::BusOptions, jobs: &[Job]) -> Resul
 /// Writes the JUnit report (if asked for) and picks the exit code.
 fn finish(args: &RunArgs, cases: &[(&Job, report::Case<'_>)], summary: report::Summary) -> u8 {
     let junit_failed = args.junit.as_ref().is_some_and(|path| {
-        let failed = report::write_junit(path, cases);
+        let failed = report::write_junit(path, cases, args.twin_config.as_deref());
         if let Err(e) = &failed {
             crate::warn!(
                 "error: failed to write JUnit report {}: {e}",

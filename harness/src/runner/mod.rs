@@ -25,6 +25,7 @@ use can_protocol::CanFrame;
 use hil_time::{DurationNs, TimeNs};
 use transport::inprocess::InProcessBus;
 use transport::{Direction, TimedFrame, Transport, TransportError};
+use twin::model::HandGeometry;
 
 use self::master::{Drives, Master};
 use self::steps::{Progress, StepCtx, StepState};
@@ -76,6 +77,10 @@ pub trait GroundTruth<T: ?Sized> {
     /// The true state now; the finger–finger clearance exact wherever it could be below
     /// `floor_mm` (the interference check's limit).
     fn observe(&mut self, target: &T, floor_mm: f64) -> Observed;
+
+    /// The hand as the target is built (its configured fingers, mounting and carcass): the
+    /// measured clearances use it too, so a twin configured otherwise is judged as built.
+    fn hand(&self, target: &T) -> HandGeometry;
 }
 
 /// The in-process twin's ground truth ([`InProcessBus::twin`]).
@@ -87,6 +92,10 @@ pub struct TwinTruth {
 impl GroundTruth<InProcessBus> for TwinTruth {
     fn observe(&mut self, bus: &InProcessBus, floor_mm: f64) -> Observed {
         kin::truth(bus.twin(), &mut self.tracker, floor_mm)
+    }
+
+    fn hand(&self, bus: &InProcessBus) -> HandGeometry {
+        bus.twin().plant().geometry().clone()
     }
 }
 
@@ -193,13 +202,17 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         sink: &'a mut dyn Sink,
     ) -> Self {
         let t0 = target.now();
+        let mut path = FramePath::new(scenario);
+        if let Some(t) = truth.as_deref() {
+            path.set_hand(t.hand(target));
+        }
         Self {
             scenario,
             target,
             truth,
             sink,
             master: Master::new(),
-            path: FramePath::new(scenario),
+            path,
             rx: Vec::with_capacity(64),
             tx: Vec::with_capacity(8),
             steps: Vec::new(),
@@ -312,6 +325,8 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         let report = StepReport {
             index: step.index,
             line: step.line,
+            name: step.name.clone(),
+            label: step.label.clone(),
             kind: step.kind.name(),
             start,
             end: now,
@@ -321,7 +336,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         self.index += 1;
         if let Some(why) = &report.failure {
             self.failed = true;
-            let why = format!("step {} ({}) failed: {why}", step.index, step.kind.name());
+            let why = format!("{} failed: {why}", report.title());
             self.abort(why, EStopSource::HarnessAbort);
         }
         self.steps.push(report);

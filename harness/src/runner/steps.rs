@@ -118,7 +118,11 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
             speed_mm_s,
             within,
         } => grasp_until(cx, until, speed_mm_s, within),
-        StepKind::Release { speed_mm_s, within } => reel_to(cx, Reel::Release, speed_mm_s, within),
+        StepKind::Release {
+            to_stroke_mm,
+            speed_mm_s,
+            within,
+        } => reel_to(cx, Reel::Release(to_stroke_mm), speed_mm_s, within),
         StepKind::Expect { expect, within } => expect_within(cx, expect, within),
         StepKind::Hold { hold, duration } => hold_for(cx, hold, duration),
         StepKind::Wait { duration } => wait(cx, duration),
@@ -258,16 +262,17 @@ fn move_to(
 enum Reel {
     /// In to a stroke.
     Grasp(f64),
-    /// Out to rest, 0 mm ("arrived" is twice as loose, and one-sided: the springs settle
-    /// the last tenth of a millimetre slowly).
-    Release,
+    /// Out to a stroke, 0 mm for rest ("arrived" is one-sided, and twice as loose at rest:
+    /// the springs settle the last tenth of a millimetre slowly).
+    Release(f64),
 }
 
 fn reel_to(cx: &mut StepCtx, reel: Reel, speed_mm_s: f64, within: Option<DurationNs>) -> Progress {
     let at = cx.obs.servo.position;
     let (stroke_mm, arrived) = match reel {
         Reel::Grasp(s) => (s, (at - s).abs() <= STROKE_TOL_MM),
-        Reel::Release => (0.0, at <= STROKE_TOL_MM * 2.0),
+        Reel::Release(s) if s <= 0.0 => (0.0, at <= STROKE_TOL_MM * 2.0),
+        Reel::Release(s) => (s, at <= s + STROKE_TOL_MM),
     };
     let set = |m: &mut Master| m.servo = setpoint(stroke_mm, speed_mm_s);
     motion(cx, within, set, arrived, || {

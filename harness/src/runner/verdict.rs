@@ -3,7 +3,7 @@
 
 use hil_time::{DurationNs, TimeNs};
 
-use crate::checks::{BusCounters, CheckOutcome, Quantity, Violation};
+use crate::checks::{BusCounters, CheckOutcome, Quantity};
 use crate::scenario::model::{ExpectedFailure, Scenario};
 use crate::scenario::raw::CheckName;
 
@@ -42,10 +42,14 @@ impl Outcome {
 /// One step's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepReport {
-    /// Index in the scenario.
+    /// Index in the scenario, in playing order (`repeat`s unrolled).
     pub index: usize,
     /// Line in the scenario file.
     pub line: u64,
+    /// The step's `name:`, if it has one.
+    pub name: Option<String>,
+    /// Its name and `repeat` iterations for reports (`"pull out", cycle 3/5`), or empty.
+    pub label: String,
     /// Step kind, as in the file.
     pub kind: &'static str,
     /// When it started.
@@ -54,6 +58,18 @@ pub struct StepReport {
     pub end: TimeNs,
     /// `None` if it passed, else why not.
     pub failure: Option<String>,
+}
+
+impl StepReport {
+    /// The step as reports name it: `step 7 grasp`, with its label when it has one
+    /// (`step 7 grasp ["pull out", cycle 3/5]`).
+    pub fn title(&self) -> String {
+        if self.label.is_empty() {
+            format!("step {} {}", self.index, self.kind)
+        } else {
+            format!("step {} {} [{}]", self.index, self.kind, self.label)
+        }
+    }
 }
 
 /// The result of one scenario run.
@@ -121,12 +137,9 @@ pub fn verdict(scenario: &Scenario, checks: &[CheckOutcome], run: StepsSeen) -> 
         (None, true) => (Outcome::Failed, first()),
         (Some(ex), false) => (
             Outcome::UnexpectedPass,
-            format!(
-                "expected `{}` to fail, but every check passed",
-                ex.check.name()
-            ),
+            format!("expected `{}` to fail, but every check passed", ex.names()),
         ),
-        (Some(ex), true) => expected(ex, checks, run.failed, first),
+        (Some(ex), true) => expected(ex, checks, run, first),
     }
 }
 
@@ -147,37 +160,93 @@ fn passed(checks: &[CheckOutcome]) -> String {
     }
 }
 
-/// A negative scenario that failed: for its stated reason, or another.
+/// A negative scenario that failed: for its stated reason (every expected check failed,
+/// first inside the named step when there is one), or another.
 fn expected(
     ex: &ExpectedFailure,
     checks: &[CheckOutcome],
-    step_failed: bool,
+    run: StepsSeen,
     first: impl Fn() -> String,
 ) -> (Outcome, String) {
-    let hit = checks
-        .iter()
-        .find(|c| c.failed() && c.check == ex.check)
-        .map(|c| c.first.as_ref());
-    let signal_ok = |v: Option<&Violation>| {
-        ex.signal
-            .is_none_or(|s| v.is_some_and(|v| v.signal == Quantity::Signal(s)))
+    let mut seen = Vec::new();
+    for &check in &ex.checks {
+        match expected_one(ex, check, checks, run) {
+            Ok(words) => seen.push(words),
+            Err(why) => {
+                return (
+                    Outcome::WrongFailure,
+                    format!(
+                        "expected `{}` to fail{}, but {why}: {}",
+                        ex.names(),
+                        during(ex),
+                        first()
+                    ),
+                );
+            }
+        }
+    }
+    (
+        Outcome::ExpectedFailure,
+        format!("failed as expected{}: {}", during(ex), seen.join("; ")),
+    )
+}
+
+/// ` in step "…"` when the expected failure names a step.
+fn during(ex: &ExpectedFailure) -> String {
+    ex.step
+        .as_deref()
+        .map_or(String::new(), |s| format!(" in step \"{s}\""))
+}
+
+/// One expected check: how it failed, or why it does not count.
+fn expected_one(
+    ex: &ExpectedFailure,
+    check: CheckName,
+    checks: &[CheckOutcome],
+    run: StepsSeen,
+) -> Result<String, String> {
+    let in_step = |t_ns: u64| {
+        ex.step.as_deref().is_none_or(|name| {
+            run.steps
+                .iter()
+                .any(|s| s.name.as_deref() == Some(name) && s.start.0 <= t_ns && t_ns <= s.end.0)
+        })
     };
-    match hit {
-        Some(v) if signal_ok(v) => (
-            Outcome::ExpectedFailure,
-            format!(
-                "failed as expected: {}",
-                v.map_or(String::new(), Violation::to_string)
-            ),
-        ),
-        _ if ex.check == CheckName::Step && step_failed => (
-            Outcome::ExpectedFailure,
-            format!("failed as expected: {}", first()),
-        ),
-        _ => (
-            Outcome::WrongFailure,
-            format!("expected `{}` to fail, but: {}", ex.check.name(), first()),
-        ),
+    if check == CheckName::Step {
+        let failed = run.steps.iter().find(|s| s.failure.is_some());
+        return match failed {
+            Some(s) if ex.step.is_none() || s.name == ex.step => {
+                Ok(s.failure.clone().unwrap_or_default())
+            }
+            Some(s) => Err(format!("step {} failed instead", s.index)),
+            None if run.failed && ex.step.is_none() => Ok(run.aborted.unwrap_or("").to_owned()),
+            None => Err("no step failed".to_owned()),
+        };
+    }
+    let Some(outcome) = checks.iter().find(|c| c.failed() && c.check == check) else {
+        return Err(format!("`{}` did not fail", check.name()));
+    };
+    let v = outcome.first.as_ref();
+    if ex
+        .signal
+        .is_some_and(|s| v.is_none_or(|v| v.signal != Quantity::Signal(s)))
+    {
+        return Err(format!("`{}` failed on another signal", check.name()));
+    }
+    if ex.step.is_some() && run.steps.is_empty() {
+        return Err("there is no step timeline to place its failure in".to_owned());
+    }
+    match v {
+        Some(v) if in_step(v.t_ns) => Ok(v.to_string()),
+        Some(v) => Err(format!(
+            "`{}` first failed outside that step ({v})",
+            check.name()
+        )),
+        None if ex.step.is_none() => Ok(check.name().to_owned()),
+        None => Err(format!(
+            "`{}` failed with no time to place it",
+            check.name()
+        )),
     }
 }
 
@@ -195,9 +264,8 @@ fn first_failure(checks: &[CheckOutcome], run: StepsSeen) -> Option<String> {
     }
     if let Some(s) = run.steps.iter().find(|s| s.failure.is_some()) {
         return Some(format!(
-            "step {} {} (line {}): {}",
-            s.index,
-            s.kind,
+            "{} (line {}): {}",
+            s.title(),
             s.line,
             s.failure.as_deref().unwrap_or_default()
         ));

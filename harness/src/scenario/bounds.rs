@@ -538,6 +538,28 @@ fn grip_force() -> Bound {
     )
 }
 
+/// Most steps a scenario may expand to, `repeat`s unrolled: a soak of a thousand ten-step
+/// working cycles is 10 000; each step holds its own checks (about half a kilobyte).
+pub const MAX_STEPS: usize = 100_000;
+
+/// `repeat.times`.
+pub fn repeat_times() -> Bound {
+    Bound::closed(
+        1.0,
+        MAX_STEPS as f64,
+        "",
+        format!(
+            "a loop runs at least once, and a scenario expands to at most {MAX_STEPS} steps \
+             (a thousand ten-step working cycles are 10 000)"
+        ),
+    )
+}
+
+/// `release.to_stroke_mm`: where a partial release stops, a stroke the servo can be sent.
+pub fn release_stroke() -> Bound {
+    grasp_stroke()
+}
+
 /// `carcass.viscera_scale`: the viscera's size against the preset's.
 pub fn viscera_scale() -> Bound {
     Bound::closed(

@@ -501,6 +501,23 @@ pub enum RawStep {
     Inject(RawInject),
     /// Within a deadline, a board must report a fault.
     ExpectFault(RawExpectFault),
+    /// Play `steps` `times` times in a row (a soak loop); reports number each iteration.
+    Repeat(RawRepeat),
+}
+
+/// `repeat` step: `{ times: 5, steps: [ … ] }`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRepeat {
+    /// How many times, 1 or more.
+    pub times: Sp<u32>,
+    /// A name for the loop, shown in reports with the iteration (`cycle 3/5`).
+    pub name: Option<Sp<String>>,
+    /// Check overrides for every step inside (each step's own overrides apply on top).
+    pub checks: Option<RawChecks>,
+    /// The steps of one iteration.
+    #[schemars(length(min = 1))]
+    pub steps: Sp<Vec<Sp<RawStep>>>,
 }
 
 /// Declares a motion step (`insert`, `rotate`, `grasp`, `release`, `retract`): the struct as
@@ -525,6 +542,8 @@ macro_rules! motion_step {
             /// Start the motion and go straight on to the next step (to act while it is still
             /// moving, e.g. an `estop` mid-grasp); `within_s` must then be left out.
             pub no_wait: Option<Sp<bool>>,
+            /// A name for this step, shown in reports and named by `expected_failure.step`.
+            pub name: Option<Sp<String>>,
             /// Check overrides for this step.
             pub checks: Option<RawChecks>,
         }
@@ -563,6 +582,8 @@ macro_rules! condition_step {
             pub above: Option<Sp<f64>>,
             $(#[$between_attr])*
             pub between: Option<Sp<[f64; 2]>>,
+            /// A name for this step, shown in reports and named by `expected_failure.step`.
+            pub name: Option<Sp<String>>,
             /// Check overrides for this step.
             pub checks: Option<RawChecks>,
         }
@@ -594,6 +615,8 @@ pub struct RawEnable {
     pub stage: Option<bool>,
     /// Seconds for the boards to report enabled (default 1).
     pub within_s: Option<Sp<f64>>,
+    /// A name for this step, shown in reports and named by `expected_failure.step`.
+    pub name: Option<Sp<String>>,
     /// Check overrides for this step.
     pub checks: Option<RawChecks>,
 }
@@ -673,6 +696,9 @@ pub(crate) struct ConditionKeys<'a> {
 motion_step! {
     /// `release` step.
     pub struct RawRelease {
+        /// Stroke to let the tendon out to, mm (default 0: all the way, the rest posture);
+        /// a partial release stops there, below the stroke it starts from.
+        pub to_stroke_mm: Option<Sp<f64>>,
         /// Unreel speed, mm/s (default 20).
         pub speed_mm_s: Option<Sp<f64>>,
     }
@@ -730,6 +756,8 @@ condition_step! {
 pub struct RawWait {
     /// How long, seconds.
     pub for_s: Sp<f64>,
+    /// A name for this step, shown in reports and named by `expected_failure.step`.
+    pub name: Option<Sp<String>>,
     /// Check overrides for this step.
     pub checks: Option<RawChecks>,
 }
@@ -738,6 +766,8 @@ pub struct RawWait {
 #[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawEstop {
+    /// A name for this step, shown in reports and named by `expected_failure.step`.
+    pub name: Option<Sp<String>>,
     /// Check overrides for this step.
     pub checks: Option<RawChecks>,
 }
@@ -818,6 +848,8 @@ pub struct RawInject {
     pub offset_deg: Option<Sp<f64>>,
     /// `board_silent`: the board that goes silent.
     pub board: Option<Sp<Named<BoardId>>>,
+    /// A name for this step, shown in reports and named by `expected_failure.step`.
+    pub name: Option<Sp<String>>,
     /// Check overrides for this step.
     pub checks: Option<RawChecks>,
 }
@@ -832,6 +864,8 @@ pub struct RawExpectFault {
     pub code: Sp<Named<FaultCode>>,
     /// Deadline, seconds.
     pub within_s: Sp<f64>,
+    /// A name for this step, shown in reports and named by `expected_failure.step`.
+    pub name: Option<Sp<String>>,
     /// Check overrides for this step.
     pub checks: Option<RawChecks>,
 }
@@ -840,10 +874,15 @@ pub struct RawExpectFault {
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawExpectedFailure {
-    /// The check that must fail.
-    pub check: Sp<CheckName>,
-    /// The signal the violation must name (optional).
+    /// The check that must fail (or give `checks`).
+    pub check: Option<Sp<CheckName>>,
+    /// The checks that must all fail (or give `check`).
+    pub checks: Option<Sp<Vec<Sp<CheckName>>>>,
+    /// The signal the violation must name (optional; with one check only).
     pub signal: Option<Sp<SignalName>>,
+    /// The name of the step during which each named check must fail first (optional): a
+    /// step's `name:`, in any iteration of a `repeat`.
+    pub step: Option<Sp<String>>,
 }
 
 /// Names of the checks a failure can come from.

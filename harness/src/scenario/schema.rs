@@ -62,6 +62,15 @@ pub(crate) fn schema() -> (Value, Vec<String>) {
         });
         add(p, obj(rule));
     });
+    for def in STEP_DEFS {
+        at(&mut root, def, "name", &|p| {
+            let rule = json!({
+                "pattern": text::step_name_pattern(),
+                "maxLength": text::NAME_MAX_CHARS,
+            });
+            add(p, obj(rule));
+        });
+    }
     at(&mut root, "", "seed", &|p| {
         add(p, obj(json!({ "maximum": u64::MAX })));
     });
@@ -126,6 +135,23 @@ fn rules(root: &mut Value, missing: &mut Vec<String>) {
     all_of("RawExpectedFailure", expected_failure_rules());
 }
 
+/// The definitions of the step kinds (and `repeat`), which each have a `name`.
+const STEP_DEFS: [&str; 13] = [
+    "RawEnable",
+    "RawInsert",
+    "RawRotate",
+    "RawGrasp",
+    "RawRelease",
+    "RawRetract",
+    "RawExpect",
+    "RawHold",
+    "RawWait",
+    "RawEstop",
+    "RawInject",
+    "RawExpectFault",
+    "RawRepeat",
+];
+
 /// Every number key with its bound, as `(definition, property, bound)`; `""` is the root.
 fn numeric_bounds() -> Vec<(&'static str, &'static str, Bound)> {
     let d = bounds::duration;
@@ -145,6 +171,8 @@ fn numeric_bounds() -> Vec<(&'static str, &'static str, Bound)> {
         ("RawGrasp", "stroke_mm", bounds::grasp_stroke()),
         ("RawGrasp", "speed_mm_s", bounds::servo_speed()),
         ("RawRelease", "speed_mm_s", bounds::servo_speed()),
+        ("RawRelease", "to_stroke_mm", bounds::release_stroke()),
+        ("RawRepeat", "times", bounds::repeat_times()),
         ("RawJointLimits", "tolerance_deg", bounds::joint_tolerance()),
         ("RawStrokeCheck", "min_mm", bounds::stroke_limit()),
         ("RawStrokeCheck", "max_mm", bounds::stroke_limit()),
@@ -273,9 +301,18 @@ fn fault_rules() -> Vec<Value> {
         .collect()
 }
 
-/// The signal of an expected failure is one its check can report.
+/// An expected failure names `check` or `checks` (not both); its signal needs `check`, and
+/// is one that check can report.
 fn expected_failure_rules() -> Vec<Value> {
-    [
+    let mut rules = vec![
+        json!({ "oneOf": [given("check"), given("checks")] }),
+        json!({ "if": given("signal"), "then": given("check") }),
+        json!({ "properties": { "checks": { "anyOf": [
+            { "type": "null" },
+            { "minItems": 1, "uniqueItems": true },
+        ] } } }),
+    ];
+    let per_check = [
         CheckName::JointLimits,
         CheckName::Stroke,
         CheckName::Interference,
@@ -297,8 +334,9 @@ fn expected_failure_rules() -> Vec<Value> {
             "if": { "required": ["check"], "properties": { "check": { "const": check.name() } } },
             "then": { "properties": { "signal": signal } },
         })
-    })
-    .collect()
+    });
+    rules.extend(per_check);
+    rules
 }
 
 fn obj(v: Value) -> Map<String, Value> {

@@ -76,8 +76,10 @@ pub enum StepKind {
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
         within: Option<DurationNs>,
     },
-    /// Let the tendon out to rest.
+    /// Let the tendon out, to rest or part of the way.
     Release {
+        /// Stroke to stop at, mm (0: the rest posture).
+        to_stroke_mm: f64,
         /// Speed, mm/s.
         speed_mm_s: f64,
         /// Deadline for the motion to finish; `None` (`no_wait`): start it and go on.
@@ -170,8 +172,13 @@ impl StepKind {
 pub struct Step {
     /// Index in `steps` (0-based, as in key paths `steps[3]`).
     pub index: usize,
-    /// Line of the step in the file (1-based), for reports.
+    /// Line of the step in its file (1-based), for reports.
     pub line: u64,
+    /// Its `name:`, if it has one.
+    pub name: Option<String>,
+    /// Where it sits, for reports: its name and the `repeat` iterations around it, e.g.
+    /// `"pull out", cycle 3/5`; empty for a plain step.
+    pub label: String,
     /// What it does.
     pub kind: StepKind,
     /// Checks in force during this step: the whole-run checks with the step's overrides.
@@ -179,12 +186,22 @@ pub struct Step {
 }
 
 /// The failure a negative scenario must produce.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ExpectedFailure {
-    /// The check that must fail.
-    pub check: CheckName,
-    /// The signal the violation must name, if given.
+    /// The checks that must all fail (at least one).
+    pub checks: Vec<CheckName>,
+    /// The signal the violation must name, if given (one check only).
     pub signal: Option<Signal>,
+    /// The name of the step during which each check must fail first, if given.
+    pub step: Option<String>,
+}
+
+impl ExpectedFailure {
+    /// The checks' names, as written: `grip` or `grip + interference`.
+    pub fn names(&self) -> String {
+        let names: Vec<&str> = self.checks.iter().map(|c| c.name()).collect();
+        names.join(" + ")
+    }
 }
 
 /// A validated scenario.
@@ -244,18 +261,24 @@ impl Carcass {
 
     /// The twin's physics with this carcass.
     pub fn twin_config(&self) -> twin::model::TwinConfig {
+        self.apply_to(&twin::model::TwinConfig::default())
+    }
+
+    /// `base` with its whole `carcass` section replaced by this carcass (as `twin serve
+    /// --carcass` does to its `--config`).
+    pub fn apply_to(&self, base: &twin::model::TwinConfig) -> twin::model::TwinConfig {
         twin::model::TwinConfig {
             carcass: twin::model::config::CarcassConfig {
                 viscera_present: !self.empty,
                 ..self.preset.carcass(self.viscera_scale)
             },
-            ..Default::default()
+            ..base.clone()
         }
     }
 }
 
 /// Step kinds, as written in scenario files.
-pub const STEP_KINDS: [&str; 12] = [
+pub const STEP_KINDS: [&str; 13] = [
     "enable",
     "insert",
     "rotate",
@@ -268,4 +291,5 @@ pub const STEP_KINDS: [&str; 12] = [
     "estop",
     "inject",
     "expect_fault",
+    "repeat",
 ];

@@ -25,6 +25,41 @@ pub fn forbidden(c: char) -> bool {
         || matches!(c, '\u{2028}' | '\u{2029}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
 }
 
+/// The pattern of step names (`name:` on a step or a `repeat`), as the schema states it
+/// (equivalent to [`step_name_problem`]): 1 to [`NAME_MAX_CHARS`] characters on one line,
+/// no `"` (reports quote the name), not starting or ending with a space.
+pub fn step_name_pattern() -> String {
+    format!("^[^{FORBIDDEN_CLASS}\" ](?:[^{FORBIDDEN_CLASS}\"]{{0,62}}[^{FORBIDDEN_CLASS}\" ])?$")
+}
+
+/// Why `name` is not a step name, if it is not.
+pub fn step_name_problem(name: &str) -> Option<String> {
+    if let Some(problem) = length_problem("the step name", name) {
+        return Some(problem);
+    }
+    if let Some(c) = name.chars().find(|&c| forbidden(c) || c == '"') {
+        return Some(format!("the step name contains {}", describe_char(c)));
+    }
+    if name.starts_with(' ') || name.ends_with(' ') {
+        return Some("the step name starts or ends with a space".to_owned());
+    }
+    None
+}
+
+/// Why `name` (`what`: "the name") is empty or longer than [`NAME_MAX_CHARS`], if it is.
+fn length_problem(what: &str, name: &str) -> Option<String> {
+    let chars = name.chars().count();
+    if chars == 0 {
+        Some(format!("{what} is empty"))
+    } else if chars > NAME_MAX_CHARS {
+        Some(format!(
+            "{what} has {chars} characters, limit {NAME_MAX_CHARS}"
+        ))
+    } else {
+        None
+    }
+}
+
 /// The whitespace a description may start and end with (a folded `>` block ends in a newline).
 const EDGE: [char; 4] = [' ', '\t', '\n', '\r'];
 
@@ -37,14 +72,8 @@ pub fn description_pattern() -> String {
 
 /// Why `name` is not a scenario name, if it is not.
 pub fn name_problem(name: &str) -> Option<String> {
-    let chars = name.chars().count();
-    if chars == 0 {
-        return Some("the name is empty".to_owned());
-    }
-    if chars > NAME_MAX_CHARS {
-        return Some(format!(
-            "the name has {chars} characters, limit {NAME_MAX_CHARS}"
-        ));
+    if let Some(problem) = length_problem("the name", name) {
+        return Some(problem);
     }
     if let Some(c) = name
         .chars()

@@ -490,7 +490,7 @@ step("unknown-key-step-checks.yaml", "wait: { for_s: 1, checks: { §timing: {} }
      "steps[1].wait.checks.timing", ["unknown key `timing`"], ["allowed keys here"], U)
 steps("unknown-key-expected-failure.yaml",
       "steps:\n  - wait: { for_s: 1 }\nexpected_failure: { check: stroke, §reason: x }\n", "UnknownKey",
-      "expected_failure.reason", ["unknown key `reason`"], ["`check`, `signal`"], U)
+      "expected_failure.reason", ["unknown key `reason`"], ["`check`, `checks`, `signal`, `step`"], U)
 steps("unknown-step-kind-typo.yaml", "steps:\n  - §wiat: { for_s: 1 }\n", "UnknownStep", "steps[0].wiat",
       ["unknown step kind `wiat`"], ["did you mean `wait`?"], U)
 steps("unknown-check-name.yaml", "steps:\n  - wait: { for_s: 1 }\nexpected_failure: { check: §timing }\n",
@@ -511,7 +511,7 @@ step("missing-fault.yaml", "inject: §{}", "MissingKey", "steps[1].inject", ["mi
 step("missing-code.yaml", "expect_fault: §{ board: servo, within_s: 1 }", "MissingKey", "steps[1].expect_fault",
      ["missing key `code`"], ["add `code: …`"], M)
 steps("missing-check.yaml", "steps:\n  - wait: { for_s: 1 }\nexpected_failure: §{ signal: stroke_mm }\n",
-      "MissingKey", "expected_failure", ["missing key `check`"], ["add `check: …`"], M)
+      "Contradiction", "expected_failure", ["exactly one of `check` and `checks`"], ["checks: [grip, interference]"], M)
 
 # YAML itself: tabs, duplicates, documents, tags, encodings, line ends.
 L = "yaml"

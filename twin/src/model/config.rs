@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use thiserror::Error;
 
+mod paths;
+
+pub use paths::{ConfigValue, PathError};
+
 /// Why a configuration could not be loaded or is not usable.
 #[derive(Debug, Error)]
 pub enum ConfigError {
@@ -30,7 +34,7 @@ pub enum ConfigError {
     /// A value is outside what the model can work with.
     #[error("invalid config value `{field}`: {reason}")]
     Invalid {
-        /// Dotted key path of the offending value.
+        /// Dotted path of the offending value or section ([`TwinConfig::paths`]).
         field: &'static str,
         /// What is wrong with it.
         reason: String,
@@ -680,9 +684,9 @@ impl TwinConfig {
         positive("carcass.cavity_width_mm", self.carcass.cavity_width_mm)?;
         let c = &self.carcass;
         for (field, v) in [
-            ("carcass.viscera_semi_axes_mm[0]", c.viscera_semi_axes_mm[0]),
-            ("carcass.viscera_semi_axes_mm[1]", c.viscera_semi_axes_mm[1]),
-            ("carcass.viscera_semi_axes_mm[2]", c.viscera_semi_axes_mm[2]),
+            ("carcass.viscera_semi_axes_mm.0", c.viscera_semi_axes_mm[0]),
+            ("carcass.viscera_semi_axes_mm.1", c.viscera_semi_axes_mm[1]),
+            ("carcass.viscera_semi_axes_mm.2", c.viscera_semi_axes_mm[2]),
         ] {
             positive(field, v)?;
         }

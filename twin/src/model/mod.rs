@@ -4,7 +4,8 @@
 //! version of this page. Units: mm, deg (rad inside), N, N·mm, s; time as [`crate::time`].
 //!
 //! # Layout
-//! - [`config`]: [`TwinConfig`], every parameter with its source.
+//! - [`config`]: [`TwinConfig`], every parameter with its source, each by a dotted path
+//!   ([`TwinConfig::paths`], [`TwinConfig::get_path`], [`TwinConfig::with_path`]).
 //! - [`kinematics`]: D-H chain, FK, all-solution IK, finger placement on the base.
 //! - [`tendon`]: eq. 3 as printed, the inclination ↔ D-H mapping, the stroke.
 //! - [`dynamics`]: [`Plant`], the steppable servo/tendon/spring/gear/stage model.
@@ -119,7 +120,7 @@ pub mod geometry;
 pub mod kinematics;
 pub mod tendon;
 
-pub use config::{CarcassPreset, ConfigError, TwinConfig};
+pub use config::{CarcassPreset, ConfigError, ConfigValue, PathError, TwinConfig};
 pub use contact::{ContactForces, ContactModel, KnuckleContact, VisceraState};
 pub use dynamics::{
     DriveInput, DriveReading, Energy, FingerState, GraspState, Plant, PlantFaults, PlantInputs,

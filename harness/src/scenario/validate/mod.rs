@@ -91,7 +91,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
     let steps = all_steps(&raw.steps, &checks)?;
     let expected_failure = match &raw.expected_failure {
         None => None,
-        Some(f) => Some(expected_failure(&f.value, &checks, &steps)?),
+        Some(f) => Some(expected_failure(f, &checks, &steps)?),
     };
     fits_timeout(&steps, timeout, raw.timeout_s.as_ref())?;
     Ok(Scenario {
@@ -175,42 +175,130 @@ fn all_steps(raw: &Sp<Vec<Sp<raw::RawStep>>>, checks: &Checks) -> V<Vec<Step>> {
             )),
         ));
     }
-    raw.value
-        .iter()
-        .enumerate()
-        .map(|(i, s)| steps::step(s, i, checks))
-        .collect()
+    let mut out = Vec::new();
+    let around = steps::Around { checks, loops: "" };
+    steps::expand(raw, "steps", around, &mut out)?;
+    Ok(out)
 }
 
-/// The expected failure: its check must be enabled somewhere (for the whole run, which is in
-/// force after the last step, or in a step) and able to report its signal.
+/// The expected failure: one check (`check`) or several (`checks`), each enabled somewhere
+/// (for the whole run, which is in force after the last step, or in a step); its signal one
+/// its single check can report; its step the name of a step.
 fn expected_failure(
-    raw: &raw::RawExpectedFailure,
+    raw: &Sp<raw::RawExpectedFailure>,
     checks: &Checks,
     steps: &[Step],
 ) -> V<ExpectedFailure> {
-    let check = raw.check.value;
-    let name = check.name();
-    if !checks.is_enabled(check) && steps.iter().all(|s| !s.checks.is_enabled(check)) {
-        return Err(issue(
-            ErrorKind::Contradiction,
-            raw.check.loc,
-            "expected_failure.check",
-            format!(
-                "the expected failure names check `{name}`, which is disabled for the whole run \
-                 and in every step"
-            ),
-            Some(format!(
-                "enable `checks.{name}` for the whole run or in the step that should fail, or \
-                 expect another check"
-            )),
-        ));
-    }
-    let signal = match &raw.signal {
-        None => None,
-        Some(s) => Some(reported_signal(check, s)?),
+    let path = "expected_failure";
+    let named: Vec<&Sp<CheckName>> = match (&raw.value.check, &raw.value.checks) {
+        (Some(c), None) => vec![c],
+        (None, Some(list)) if !list.value.is_empty() => list.value.iter().collect(),
+        (None, Some(list)) => {
+            return Err(issue(
+                ErrorKind::Contradiction,
+                list.loc,
+                "expected_failure.checks",
+                "`checks` lists no check".to_owned(),
+                Some("name at least one check, e.g. `checks: [grip]`".to_owned()),
+            ));
+        }
+        (c, _) => {
+            return Err(issue(
+                ErrorKind::Contradiction,
+                c.as_ref().map_or(raw.loc, |c| c.loc),
+                path,
+                "an expected failure needs exactly one of `check` and `checks`".to_owned(),
+                Some(
+                    "e.g. `expected_failure: { check: grip }` or \
+                     `expected_failure: { checks: [grip, interference], step: pull out }`"
+                        .to_owned(),
+                ),
+            ));
+        }
     };
-    Ok(ExpectedFailure { check, signal })
+    let mut list = Vec::new();
+    for c in named {
+        if list.contains(&c.value) {
+            return Err(issue(
+                ErrorKind::Contradiction,
+                c.loc,
+                "expected_failure.checks",
+                format!("check `{}` is named twice", c.value.name()),
+                Some("name each check once".to_owned()),
+            ));
+        }
+        enabled_somewhere(c, checks, steps)?;
+        list.push(c.value);
+    }
+    let signal = match &raw.value.signal {
+        None => None,
+        Some(s) if list.len() > 1 => {
+            return Err(issue(
+                ErrorKind::Contradiction,
+                s.loc,
+                "expected_failure.signal",
+                "`signal` needs a single expected check, and `checks` names several".to_owned(),
+                Some("use `check:` with `signal:`, or drop `signal`".to_owned()),
+            ));
+        }
+        Some(s) => Some(reported_signal(list[0], s)?),
+    };
+    let step = match &raw.value.step {
+        None => None,
+        Some(s) => Some(named_step(s, steps)?),
+    };
+    Ok(ExpectedFailure {
+        checks: list,
+        signal,
+        step,
+    })
+}
+
+/// A check an expected failure names must be able to fail: enabled for the run or a step.
+fn enabled_somewhere(c: &Sp<CheckName>, checks: &Checks, steps: &[Step]) -> V<()> {
+    let check = c.value;
+    if checks.is_enabled(check) || steps.iter().any(|s| s.checks.is_enabled(check)) {
+        return Ok(());
+    }
+    let name = check.name();
+    Err(issue(
+        ErrorKind::Contradiction,
+        c.loc,
+        "expected_failure.check",
+        format!(
+            "the expected failure names check `{name}`, which is disabled for the whole run \
+             and in every step"
+        ),
+        Some(format!(
+            "enable `checks.{name}` for the whole run or in the step that should fail, or \
+             expect another check"
+        )),
+    ))
+}
+
+/// `expected_failure.step`: the `name:` of a step.
+fn named_step(s: &Sp<String>, steps: &[Step]) -> V<String> {
+    let want = s.value.trim();
+    if steps.iter().any(|st| st.name.as_deref() == Some(want)) {
+        return Ok(want.to_owned());
+    }
+    let mut names: Vec<&str> = steps.iter().filter_map(|st| st.name.as_deref()).collect();
+    names.dedup();
+    let help = if names.is_empty() {
+        "no step has a `name:`; give the step that should fail one, e.g. \
+         `- grasp: { name: pull out, … }`"
+            .to_owned()
+    } else {
+        let shown: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+        format!("the named steps are {}", shown.join(", "))
+    };
+    Err(issue(
+        ErrorKind::Contradiction,
+        s.loc,
+        "expected_failure.step",
+        format!("no step is named `{}`", text::shown(want)),
+        Some(help),
+    ))
 }
 
 /// The signal of an expected failure, which its check must be able to report.

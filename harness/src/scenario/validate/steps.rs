@@ -5,12 +5,13 @@ use hil_time::DurationNs;
 use serde_saphyr::Location;
 
 use super::condition::condition;
-use super::values::{duration, signal, speed, within};
-use super::{ErrorKind, V, checks, faults, invalid, issue, join};
+use super::values::{count, duration, signal, speed, within};
+use super::{ErrorKind, Issue, V, checks, faults, invalid, issue, join};
 use crate::scenario::bounds;
 use crate::scenario::params::Checks;
 use crate::scenario::raw::{self, ConditionKeys, RawStep, Sp};
 use crate::scenario::steps::{GraspTarget, Step, StepKind};
+use crate::scenario::text;
 use crate::scenario::vocab::SignalCondition;
 
 /// Where a step's mapping is: its location and its key path (`steps[3].grasp`).
@@ -27,17 +28,121 @@ impl At<'_> {
     }
 }
 
-/// Step `index` of the scenario, with the `base` checks and its own overrides.
-pub(super) fn step(raw: &Sp<RawStep>, index: usize, base: &Checks) -> V<Step> {
-    let (name, overrides) = name_and_checks(&raw.value);
-    let path = join(&format!("steps[{index}]"), name);
+/// What surrounds a step: the checks in force there and the `repeat` iterations it is in
+/// (`cycle 3/5`; empty at the top level).
+#[derive(Clone, Copy)]
+pub(super) struct Around<'a> {
+    pub checks: &'a Checks,
+    pub loops: &'a str,
+}
+
+/// The steps `raw` at key path `path` (`steps`, `steps[2].repeat.steps`), validated into
+/// `out` in playing order, each `repeat` unrolled.
+pub(super) fn expand(
+    raw: &Sp<Vec<Sp<RawStep>>>,
+    path: &str,
+    around: Around<'_>,
+    out: &mut Vec<Step>,
+) -> V<()> {
+    for (i, s) in raw.value.iter().enumerate() {
+        let at = format!("{path}[{i}]");
+        if let RawStep::Repeat(r) = &s.value {
+            repeat(r, &join(&at, "repeat"), around, out)?;
+            continue;
+        }
+        if out.len() >= bounds::MAX_STEPS {
+            return Err(too_many_steps(s.loc, &at));
+        }
+        let step = step(s, &at, out.len(), around)?;
+        out.push(step);
+    }
+    Ok(())
+}
+
+fn too_many_steps(loc: Location, path: &str) -> Issue {
+    issue(
+        ErrorKind::TooLarge,
+        loc,
+        path,
+        format!(
+            "the scenario expands to more than {} steps (`repeat`s unrolled)",
+            bounds::MAX_STEPS
+        ),
+        Some("run fewer iterations, or split the soak into several scenarios".to_owned()),
+    )
+}
+
+/// A `repeat`: its steps validated once per iteration, each labelled with the iteration.
+fn repeat(r: &raw::RawRepeat, path: &str, around: Around<'_>, out: &mut Vec<Step>) -> V<()> {
+    let times = count(&r.times, &join(path, "times"), &bounds::repeat_times())?;
+    let name = match &r.name {
+        Some(n) => step_name(n, &join(path, "name"))?,
+        None => "repeat".to_owned(),
+    };
+    let checks = match &r.checks {
+        Some(o) => checks::apply(around.checks, o, &join(path, "checks"))?,
+        None => around.checks.clone(),
+    };
+    if r.steps.value.is_empty() {
+        return Err(issue(
+            ErrorKind::EmptySteps,
+            r.steps.loc,
+            &join(path, "steps"),
+            "a `repeat` needs at least one step".to_owned(),
+            Some("list the steps of one iteration under `steps:`, or drop the `repeat`".to_owned()),
+        ));
+    }
+    let steps_path = join(path, "steps");
+    for it in 1..=times {
+        let here = format!("{name} {it}/{times}");
+        let loops = if around.loops.is_empty() {
+            here
+        } else {
+            format!("{}, {here}", around.loops)
+        };
+        let inner = Around {
+            checks: &checks,
+            loops: &loops,
+        };
+        expand(&r.steps, &steps_path, inner, out)?;
+    }
+    Ok(())
+}
+
+/// A step's or a loop's `name:` ([`text::step_name_problem`]).
+pub(super) fn step_name(v: &Sp<String>, path: &str) -> V<String> {
+    match text::step_name_problem(&v.value) {
+        None => Ok(v.value.clone()),
+        Some(problem) => Err(issue(
+            ErrorKind::InvalidText,
+            v.loc,
+            path,
+            format!("{problem}: `{}`", text::shown(&v.value)),
+            Some(
+                "name a step with a few words on one line, e.g. `name: pull out`; reports \
+                 quote it"
+                    .to_owned(),
+            ),
+        )),
+    }
+}
+
+/// The step at key path `at` (`steps[3]`), number `index` in playing order, with the checks
+/// around it and its own overrides.
+fn step(raw: &Sp<RawStep>, at: &str, index: usize, around: Around<'_>) -> V<Step> {
+    let (kind_name, overrides, name) = name_and_checks(&raw.value);
+    let path = join(at, kind_name);
     let at = At {
         loc: raw.loc,
         path: &path,
     };
+    let name = match name {
+        Some(n) => Some(step_name(n, &at.key("name"))?),
+        None => None,
+    };
     let mut checks = match overrides {
-        Some(o) => checks::apply(base, o, &at.key("checks"))?,
-        None => base.clone(),
+        Some(o) => checks::apply(around.checks, o, &at.key("checks"))?,
+        None => around.checks.clone(),
     };
     checks.grip.releasing = matches!(raw.value, RawStep::Release(_));
     let kind = match &raw.value {
@@ -53,30 +158,50 @@ pub(super) fn step(raw: &Sp<RawStep>, index: usize, base: &Checks) -> V<Step> {
         RawStep::Estop(_) => Ok(StepKind::EStop),
         RawStep::Inject(s) => faults::inject(s, at.path).map(|fault| StepKind::Inject { fault }),
         RawStep::ExpectFault(s) => expect_fault(s, at),
+        RawStep::Repeat(_) => unreachable_repeat(at),
     }?;
+    let label = match (&name, around.loops.is_empty()) {
+        (Some(n), true) => format!("\"{n}\""),
+        (Some(n), false) => format!("\"{n}\", {}", around.loops),
+        (None, _) => around.loops.to_owned(),
+    };
     Ok(Step {
         index,
         line: raw.loc.line(),
+        name,
+        label,
         kind,
         checks,
     })
 }
 
-/// The step's key and its check overrides.
-fn name_and_checks(raw: &RawStep) -> (&'static str, &Option<raw::RawChecks>) {
+/// `expand` unrolls every `repeat` before a step is validated.
+fn unreachable_repeat(at: At<'_>) -> V<StepKind> {
+    Err(issue(
+        ErrorKind::InvalidValue,
+        at.loc,
+        at.path,
+        "internal: a `repeat` reached the step validator".to_owned(),
+        Some("report this as a bug".to_owned()),
+    ))
+}
+
+/// The step's key, its check overrides and its name.
+fn name_and_checks(raw: &RawStep) -> (&'static str, &Option<raw::RawChecks>, Option<&Sp<String>>) {
     match raw {
-        RawStep::Enable(s) => ("enable", &s.checks),
-        RawStep::Insert(s) => ("insert", &s.checks),
-        RawStep::Rotate(s) => ("rotate", &s.checks),
-        RawStep::Grasp(s) => ("grasp", &s.checks),
-        RawStep::Release(s) => ("release", &s.checks),
-        RawStep::Retract(s) => ("retract", &s.checks),
-        RawStep::Expect(s) => ("expect", &s.checks),
-        RawStep::Hold(s) => ("hold", &s.checks),
-        RawStep::Wait(s) => ("wait", &s.checks),
-        RawStep::Estop(s) => ("estop", &s.checks),
-        RawStep::Inject(s) => ("inject", &s.checks),
-        RawStep::ExpectFault(s) => ("expect_fault", &s.checks),
+        RawStep::Enable(s) => ("enable", &s.checks, s.name.as_ref()),
+        RawStep::Insert(s) => ("insert", &s.checks, s.name.as_ref()),
+        RawStep::Rotate(s) => ("rotate", &s.checks, s.name.as_ref()),
+        RawStep::Grasp(s) => ("grasp", &s.checks, s.name.as_ref()),
+        RawStep::Release(s) => ("release", &s.checks, s.name.as_ref()),
+        RawStep::Retract(s) => ("retract", &s.checks, s.name.as_ref()),
+        RawStep::Expect(s) => ("expect", &s.checks, s.name.as_ref()),
+        RawStep::Hold(s) => ("hold", &s.checks, s.name.as_ref()),
+        RawStep::Wait(s) => ("wait", &s.checks, s.name.as_ref()),
+        RawStep::Estop(s) => ("estop", &s.checks, s.name.as_ref()),
+        RawStep::Inject(s) => ("inject", &s.checks, s.name.as_ref()),
+        RawStep::ExpectFault(s) => ("expect_fault", &s.checks, s.name.as_ref()),
+        RawStep::Repeat(s) => ("repeat", &s.checks, s.name.as_ref()),
     }
 }
 
@@ -217,6 +342,10 @@ fn grasp_target(s: &raw::RawGrasp, at: At<'_>) -> V<GraspTarget> {
 
 fn release(s: &raw::RawRelease, at: At<'_>) -> V<StepKind> {
     Ok(StepKind::Release {
+        to_stroke_mm: match &s.to_stroke_mm {
+            None => 0.0,
+            Some(v) => within(v, &at.key("to_stroke_mm"), &bounds::release_stroke())?,
+        },
         speed_mm_s: servo_speed(&s.speed_mm_s, 20.0, at)?,
         within: motion_deadline(&s.within_s, &s.no_wait, at)?,
     })

@@ -1,0 +1,29 @@
+//! Parameter sweeps: one scenario run many times against the in-process twin, each sample
+//! with twin-config parameters drawn from distributions, and what the samples add up to.
+//!
+//! This module is the pure core of `harness sweep`; running the samples is the driver's.
+//!
+//! # Layout
+//! - [`dist`]: `uniform(a,b)`, `normal(mu,sigma)`, `pct(±p)`, `list(…)`, `grid(a,b,n)`
+//!   and the `PATH=DIST` of one `--vary`, read from text.
+//! - [`plan`]: the samples' values (list/grid enumerated, the rest by Latin hypercube), their
+//!   run seeds, and shards.
+//! - [`stats`]: Wilson interval, quantiles, histograms, Spearman's rank correlation.
+//! - [`result`]: each sample's [`SampleOutcome`], a shard's results file (JSON), the CSV.
+//! - [`merge`](mod@merge): shards' results into the whole sweep's, checked.
+//! - [`report`]: the [`SweepReport`] and its terminal summary; [`svg`]: its plot.
+
+pub mod dist;
+pub mod merge;
+pub mod plan;
+pub mod report;
+pub mod result;
+pub mod stats;
+pub mod svg;
+
+pub use dist::{Dist, DistError, Vary};
+pub use merge::{MergeError, merge, merge_files, merge_labelled};
+pub use plan::{Plan, PlanError, SamplePoint, Shard, in_shard, run_seed};
+pub use report::{ReportError, SweepReport};
+pub use result::{ResultError, SampleOutcome, ShardResults, SweepHeader, write_csv};
+pub use svg::{SvgError, write_svg};
