@@ -8,10 +8,7 @@ carcass: cherry-valley-duck
 timeout_s: 12
 steps:
   - enable: {}
-  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }
-  - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }
-  - expect: { signal: middle.theta2_deg, within_s: 0.5, below: 86.5 }
-  - insert: { depth_mm: 180, speed_mm_s: 120, within_s: 3 }
+  - use: sequences/insertion-posture.yaml
   - grasp: { stroke_mm: 7.5, speed_mm_s: 15, within_s: 2 }
   - hold: { for_s: 0.3, signal: stroke_mm, between: [7.3, 7.7] }
   - expect: { signal: middle.theta2_deg, within_s: 0.2, value: 86, tolerance: 0.5 }

@@ -9,12 +9,8 @@ carcass: cherry-valley-duck
 timeout_s: 10
 steps:
   - enable: {}
-  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }
-  # Reeled briskly the middle knuckles reach their stops before the distal ones bend.
-  - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }
-  - expect: { signal: middle.theta2_deg, within_s: 0.5, below: 86.5 }
-  # 180 mm at 120 mm/s is 1.5 s; 3 s leaves room for acceleration.
-  - insert: { depth_mm: 180, speed_mm_s: 120, within_s: 3 }
+  # Rotate 60°, close the middle knuckles on their chamfers, in to the viscera's top.
+  - use: { file: sequences/insertion-posture.yaml, with: { depth_mm: 180 } }
   - expect: { signal: stage.depth_mm, within_s: 0.5, value: 180, tolerance: 1 }
   - hold: { for_s: 0.2, signal: left.theta1_deg, value: 60, tolerance: 1 }
   - hold: { for_s: 0.2, signal: right.theta1_deg, value: -60, tolerance: 1 }

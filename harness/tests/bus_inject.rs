@@ -1,6 +1,6 @@
 //! Fault injection through the `Transport` trait, as on a bus: a target without a twin
 //! fails the `inject` step with why; a twin behind a control channel (the JSON lines
-//! `twin serve --control-stdin` reads) gives the in-process verdict.
+//! `twin serve --control-stdin` reads, injections and clears) gives the in-process verdict.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -17,8 +17,14 @@ use transport::inprocess::InProcessBus;
 use transport::{BusStats, TimedFrame, Transport, TransportError};
 
 fn tendon_break() -> Job {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/negative/tendon-break.yaml");
+    shipped("tendon-break")
+}
+
+/// The shipped fault scenario `scenarios/negative/{name}.yaml`.
+fn shipped(name: &str) -> Job {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/negative")
+        .join(format!("{name}.yaml"));
     Job {
         scenario: scenario::load(&path).unwrap(),
         path,
@@ -91,8 +97,8 @@ impl Transport for BehindControl {
     fn describe(&self) -> String {
         "can0".into()
     }
-    fn inject(&mut self, i: &twin::Injection) -> Result<(), TransportError> {
-        self.control.inject(i, "can0")
+    fn inject(&mut self, change: &twin::injection::FaultChange) -> Result<(), TransportError> {
+        self.control.inject(change, "can0")
     }
 }
 
@@ -136,4 +142,18 @@ fn through_a_control_channel_the_verdict_is_the_in_process_one() {
     assert_eq!(report.summary, reference.summary);
     let kinds = |r: &runner::ScenarioReport| r.steps.iter().map(|s| s.kind).collect::<Vec<_>>();
     assert_eq!(kinds(&report), kinds(&reference));
+}
+
+#[test]
+fn a_clear_through_a_control_channel_gives_the_in_process_verdict() {
+    let job = shipped("stall-cleared");
+    let seed = suite::seed_of(&job, 1);
+    let reference = suite::run_in_process(&job, seed, None, &twin::Config::default()).unwrap();
+    assert_eq!(reference.outcome, Outcome::Passed, "{}", reference.summary);
+    let mut bus = BehindControl::new(true);
+    let report = runner::run(&job.scenario, seed, &mut bus, &mut NullSink).unwrap();
+    assert_eq!(bus.lines, 2, "one injection and its clear, one line each");
+    assert!(!bus.bus.twin().plant().faults().servo_stall, "cleared");
+    assert_eq!(report.outcome, reference.outcome, "{}", report.summary);
+    assert_eq!(report.summary, reference.summary);
 }

@@ -58,7 +58,10 @@ fn a_weak_servo_in_the_twin_config_fails_the_grasp() {
     assert_eq!(code, Some(1), "{out}{err}");
     assert!(out.starts_with("FAIL  grasp"), "{out}");
     assert!(
-        out.contains("grasp (line 12): deadline of 1.000 s missed: stroke at 0.004 mm"),
+        out.contains(
+            "grasp [from sequences/insertion-posture.yaml] (line 13): deadline of 1.000 s missed: \
+             stroke at 0.004 mm"
+        ),
         "{out}"
     );
     // The replay command carries the configuration, so replaying it fails again.

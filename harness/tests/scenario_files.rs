@@ -11,13 +11,16 @@ use harness::suite::{self, Job};
 use recorder::files::SCENARIO_MAX_BYTES;
 
 const GOOD: &str = include_str!("../../scenarios/grasp.yaml");
+const POSTURE: &str = include_str!("../../scenarios/sequences/insertion-posture.yaml");
 
 fn temp(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("scenario-files")
         .join(name);
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    // `GOOD` (the shipped grasp) uses the shipped insertion posture, relative to itself.
+    std::fs::create_dir_all(dir.join("sequences")).expect("temp dir");
+    std::fs::write(dir.join("sequences/insertion-posture.yaml"), POSTURE).expect("write");
     dir
 }
 

@@ -213,3 +213,256 @@ fn an_expected_failure_must_name_a_step_that_exists() {
     .expect_err("signal with two checks");
     assert_eq!(e.key_path(), "expected_failure.signal", "{e}");
 }
+
+/// A grasp at two speeds on two carcasses: four cases.
+const PARAMETERISED: &str = concat!(
+    "name: grasp-cases\ndescription: a grasp at two speeds\n",
+    "parameters:\n  speed_mm_s: [15, 30]\n  bird: [cherry-valley-duck, broiler]\n",
+    "carcass: $bird\nseed: 1\nsteps:\n  - enable: {}\n",
+    "  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }\n",
+    "  - grasp: { stroke_mm: 5, speed_mm_s: $speed_mm_s, within_s: 2 }\n",
+    "  - release: { speed_mm_s: \"$speed_mm_s\", within_s: 2 }\n",
+);
+
+#[test]
+fn parameters_make_one_case_per_combination_named_by_its_values() {
+    let cases = scenario::load_cases_str("cases.yaml", PARAMETERISED).expect("valid");
+    let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "grasp-cases[speed_mm_s=15,bird=cherry-valley-duck]",
+            "grasp-cases[speed_mm_s=15,bird=broiler]",
+            "grasp-cases[speed_mm_s=30,bird=cherry-valley-duck]",
+            "grasp-cases[speed_mm_s=30,bird=broiler]",
+        ]
+    );
+    for (case, (speed, broiler)) in
+        cases
+            .iter()
+            .zip([(15.0, false), (15.0, true), (30.0, false), (30.0, true)])
+    {
+        let StepKind::Grasp { speed_mm_s, .. } = case.steps[2].kind else {
+            panic!("grasp")
+        };
+        assert_eq!(speed_mm_s, speed);
+        // A quoted reference is replaced the same way: the number, not the text.
+        let StepKind::Release { speed_mm_s, .. } = case.steps[3].kind else {
+            panic!("release")
+        };
+        assert_eq!(speed_mm_s, speed);
+        assert_eq!(
+            case.carcass.preset == scenario::CarcassPreset::Broiler,
+            broiler
+        );
+        // What ran is recorded: the case's own text.
+        assert!(
+            case.text.contains(&format!("speed_mm_s: {speed}")),
+            "{}",
+            case.text
+        );
+    }
+    // Each case is the scenario as if typed in: the first plays like the literal file.
+    let literal = load(
+        "steps:\n  - enable: {}\n  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }\n  \
+         - grasp: { stroke_mm: 5, speed_mm_s: 15, within_s: 2 }\n  \
+         - release: { speed_mm_s: 15, within_s: 2 }\n",
+    )
+    .expect("valid");
+    let (a, b) = (run(&cases[0]), run(&literal));
+    assert_eq!(a.outcome, Outcome::Passed, "{}", a.summary);
+    assert_eq!(a.sim, b.sim);
+    // One scenario wanted, four cases given: a clear error.
+    let e = scenario::load_str("cases.yaml", PARAMETERISED).expect_err("four cases");
+    assert_eq!(e.kind(), ErrorKind::Parameter, "{e}");
+    assert!(e.to_string().contains("4 cases"), "{e}");
+}
+
+#[test]
+fn bad_parameters_are_errors_that_say_where() {
+    let with = |params: &str, step: &str| {
+        scenario::load_cases_str(
+            "p.yaml",
+            &format!("{HEAD}parameters:\n{params}steps:\n  - enable: {{}}\n  - {step}\n"),
+        )
+        .expect_err("invalid")
+    };
+    let e = with(
+        "  speed: [15, 30]\n",
+        "grasp: { stroke_mm: 5, speed_mm_s: $sped, within_s: 2 }",
+    );
+    assert_eq!(e.kind(), ErrorKind::Parameter, "{e}");
+    assert_eq!(e.key_path(), "steps[1].grasp.speed_mm_s", "{e}");
+    assert!(e.help().is_some_and(|h| h.contains("`$speed`")), "{e}");
+    let e = with(
+        "  speed: [15, 30]\n  unused: [1]\n",
+        "grasp: { stroke_mm: 5, speed_mm_s: $speed, within_s: 2 }",
+    );
+    assert!(
+        e.to_string()
+            .contains("`unused` is declared but never used"),
+        "{e}"
+    );
+    let e = with(
+        "  speed: []\n",
+        "grasp: { stroke_mm: 5, speed_mm_s: $speed, within_s: 2 }",
+    );
+    assert_eq!(e.key_path(), "parameters.speed", "{e}");
+    let e = with(
+        "  speed: [15, \"a b\"]\n",
+        "grasp: { stroke_mm: 5, speed_mm_s: $speed, within_s: 2 }",
+    );
+    assert_eq!(e.key_path(), "parameters.speed[1]", "{e}");
+    // A value out of bounds in one case: the validator's error, naming the case.
+    let e = with(
+        "  speed: [15, 5000]\n",
+        "grasp: { stroke_mm: 5, speed_mm_s: $speed, within_s: 2 }",
+    );
+    assert_eq!(e.key_path(), "steps[1].grasp.speed_mm_s", "{e}");
+    assert!(e.message().starts_with("in case [speed=5000]:"), "{e}");
+    // 11 × 10 × 10 cases: past the limit.
+    let list = |n: usize| {
+        format!(
+            "[{}]",
+            (1..=n)
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let e = with(
+        &format!("  a: {}\n  b: {}\n  c: {}\n", list(11), list(10), list(10)),
+        "wait: { for_s: $a, checks: { stroke: { max_mm: $b, min_mm: $c } } }",
+    );
+    assert_eq!(e.kind(), ErrorKind::TooLarge, "{e}");
+    // Without `parameters:`, a `$name` is an unknown parameter; other `$` text is text.
+    let e = load("steps:\n  - wait: { for_s: $t }\n").expect_err("undeclared");
+    assert_eq!(e.kind(), ErrorKind::Parameter, "{e}");
+    assert!(scenario::load_str("d.yaml", "name: d\ndescription: costs $5 a bird\ncarcass: broiler\nsteps:\n  - wait: { for_s: 1 }\n").is_ok());
+}
+
+/// A scratch folder with a scenario and its sequences.
+fn folder(name: &str, files: &[(&str, &str)]) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("use")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    for (file, text) in files {
+        let path = dir.join(file);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, text).unwrap();
+    }
+    dir
+}
+
+const SEQ: &str = concat!(
+    "description: in\nparameters:\n  depth_mm: 180\nsteps:\n",
+    "  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }\n",
+    "  - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }\n",
+    "  - insert: { depth_mm: $depth_mm, speed_mm_s: 120, within_s: 3 }\n",
+);
+
+#[test]
+fn a_used_sequence_plays_its_steps_with_its_parameters_in_place() {
+    let body = format!(
+        "{HEAD}steps:\n  - enable: {{}}\n  - use: {{ file: seq/in.yaml, with: {{ depth_mm: 150 }} }}\n  \
+         - use: seq/in.yaml\n"
+    );
+    let dir = folder("plays", &[("s.yaml", &body), ("seq/in.yaml", SEQ)]);
+    let s = scenario::load(&dir.join("s.yaml")).expect("valid");
+    assert_eq!(s.steps.len(), 7);
+    let depths: Vec<f64> = s
+        .steps
+        .iter()
+        .filter_map(|st| match st.kind {
+            StepKind::Insert { depth_mm, .. } => Some(depth_mm),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(depths, [150.0, 180.0]);
+    // Lines are the sequence's own; the label says where the steps come from.
+    assert_eq!(s.steps[2].line, 6);
+    assert_eq!(s.steps[2].label, "from seq/in.yaml");
+    let r = run(&s);
+    assert_eq!(r.outcome, Outcome::Passed, "{}", r.summary);
+    // The shipped sequence gives exactly the steps it replaced (grasp.yaml used to spell
+    // them out).
+    let grasp = scenario::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/grasp.yaml"
+    )))
+    .expect("shipped");
+    let spelled = load(
+        "steps:\n  - enable: {}\n  - rotate: { theta1_deg: 60, speed_deg_s: 90, within_s: 2 }\n  \
+         - grasp: { stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }\n  \
+         - expect: { signal: middle.theta2_deg, within_s: 0.5, below: 86.5 }\n  \
+         - insert: { depth_mm: 180, speed_mm_s: 120, within_s: 3 }\n",
+    )
+    .expect("valid");
+    for (a, b) in grasp.steps.iter().zip(&spelled.steps) {
+        assert_eq!(a.kind, b.kind);
+    }
+}
+
+#[test]
+fn missing_sequences_cycles_and_errors_inside_say_both_places() {
+    let use_it = |file: &str| format!("{HEAD}steps:\n  - enable: {{}}\n  - use: {file}\n");
+    let dir = folder("missing", &[("s.yaml", &use_it("seq/nope.yaml"))]);
+    let e = scenario::load(&dir.join("s.yaml")).expect_err("missing");
+    assert_eq!(e.kind(), ErrorKind::Io, "{e}");
+    assert_eq!((e.line(), e.key_path()), (7, "steps[1].use.file"), "{e}");
+    assert!(e.to_string().contains("nope.yaml"), "{e}");
+
+    let a = "steps:\n  - use: b.yaml\n";
+    let b = "steps:\n  - wait: { for_s: 0.1 }\n  - use: a.yaml\n";
+    let dir = folder(
+        "cycle",
+        &[
+            ("s.yaml", &use_it("seq/a.yaml")),
+            ("seq/a.yaml", a),
+            ("seq/b.yaml", b),
+        ],
+    );
+    let e = scenario::load(&dir.join("s.yaml")).expect_err("cycle");
+    assert_eq!(e.kind(), ErrorKind::Contradiction, "{e}");
+    assert!(e.file().ends_with("b.yaml"), "{e}");
+    assert_eq!(e.line(), 3, "{e}");
+    assert!(e.help().is_some_and(|h| h.contains("used from")), "{e}");
+
+    let bad = "steps:\n  - insert: { depth_mm: 180, speed_mm_s: 12000, within_s: 3 }\n";
+    let dir = folder(
+        "inside",
+        &[("s.yaml", &use_it("seq/bad.yaml")), ("seq/bad.yaml", bad)],
+    );
+    let e = scenario::load(&dir.join("s.yaml")).expect_err("bad step");
+    assert!(e.file().ends_with("bad.yaml"), "{e}");
+    assert_eq!(
+        (e.line(), e.key_path()),
+        (2, "steps[0].insert.speed_mm_s"),
+        "{e}"
+    );
+    assert!(e.help().is_some_and(|h| h.contains("s.yaml:7")), "{e}");
+
+    let body =
+        format!("{HEAD}steps:\n  - use: {{ file: seq/in.yaml, with: {{ depht_mm: 150 }} }}\n");
+    let dir = folder("with", &[("s.yaml", &body), ("seq/in.yaml", SEQ)]);
+    let e = scenario::load(&dir.join("s.yaml")).expect_err("typo");
+    assert_eq!(e.key_path(), "steps[0].use.with.depht_mm", "{e}");
+    assert!(e.help().is_some_and(|h| h.contains("`depth_mm`")), "{e}");
+}
+
+#[test]
+fn discover_passes_over_the_sequences_folder() {
+    let dir = folder(
+        "discover",
+        &[
+            (
+                "s.yaml",
+                &format!("{HEAD}steps:\n  - use: sequences/in.yaml\n"),
+            ),
+            ("sequences/in.yaml", SEQ),
+        ],
+    );
+    let found = scenario::discover(std::slice::from_ref(&dir)).expect("found");
+    assert_eq!(found, [dir.join("s.yaml")]);
+}

@@ -43,6 +43,7 @@ fn every_shipped_scenario_loads_and_is_named_after_its_file() {
         "heartbeat-loss",
         "tendon-break",
         "estop-mid-grasp",
+        "stall-cleared",
     ] {
         assert!(
             names.contains(&want),
@@ -98,7 +99,12 @@ fn negative_scenarios_expect_the_failure_they_are_named_for() {
     expect("over-stroke", CheckName::Stroke, Some("stroke_mm"));
     // Vent rim or a neighbouring finger, whichever the spreading hand touches first.
     expect("spread-in-vent", CheckName::Interference, None);
-    for name in ["heartbeat-loss", "tendon-break", "estop-mid-grasp"] {
+    for name in [
+        "heartbeat-loss",
+        "tendon-break",
+        "estop-mid-grasp",
+        "stall-cleared",
+    ] {
         assert!(
             get(&lib, name).expected_failure.is_none(),
             "{name} passes via expect_fault"
@@ -146,7 +152,9 @@ fn fault_scenarios_expect_the_right_codes() {
             .iter()
             .all(|c| *c == FaultCode::EStop)
     );
+    assert_eq!(codes("stall-cleared"), vec![FaultCode::Stall]);
     assert!(get(&lib, "tendon-break").needs_twin());
+    assert!(get(&lib, "stall-cleared").needs_twin());
     assert!(!get(&lib, "full-cycle").needs_twin());
 }
 
@@ -196,7 +204,7 @@ fn discover_is_sorted_recursive_and_deduplicated() {
         .iter()
         .filter(|f| f.parent().is_some_and(|p| p.ends_with("negative")))
         .collect();
-    assert_eq!(negative.len(), 10);
+    assert_eq!(negative.len(), 11);
     let mut sorted = files.clone();
     sorted.sort();
     assert_eq!(files, sorted);

@@ -236,8 +236,11 @@ impl transport::Transport for AsBench {
     fn describe(&self) -> String {
         "bench".into()
     }
-    fn inject(&mut self, i: &twin::Injection) -> Result<(), transport::TransportError> {
-        self.0.inject(i)
+    fn inject(
+        &mut self,
+        change: &twin::injection::FaultChange,
+    ) -> Result<(), transport::TransportError> {
+        self.0.inject(change)
     }
 }
 
@@ -541,4 +544,69 @@ fn the_full_cycle_pulls_the_viscera_out_through_the_vent() {
         !bus.twin().plant().state().grasp.attached,
         "tissue not torn"
     );
+}
+
+/// `job` run in-process with seed 1.
+fn run(job: &Job) -> harness::runner::ScenarioReport {
+    suite::run_in_process(job, 1, None, &twin::Config::default()).unwrap()
+}
+
+#[test]
+fn a_cleared_stall_needs_both_the_clear_and_the_boards_reset() {
+    let report = run(&job("stall-cleared"));
+    assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
+    let kinds: Vec<&str> = report.steps.iter().map(|s| s.kind).collect();
+    let clear = kinds.iter().position(|k| *k == "clear_fault").unwrap();
+    assert_eq!(kinds[clear - 3..clear], ["inject", "expect_fault", "hold"]);
+    // Without the clear the roller stays jammed, and holds the fingers closed.
+    let jammed = edited(
+        "stall-cleared",
+        "  - clear_fault: { fault: servo_stall }\n",
+        "  - wait: { for_s: 0.1 }\n",
+        "jammed.yaml",
+    );
+    // Without the reset the board keeps the Stall it latched: the servo stays off.
+    let latched = edited(
+        "stall-cleared",
+        "  - enable: { name: reset }\n",
+        "",
+        "latched.yaml",
+    );
+    for (job, why) in [(jammed, "middle.theta2_deg"), (latched, "stroke at")] {
+        let report = run(&job);
+        assert_eq!(report.outcome, Outcome::Failed, "{}", report.summary);
+        let step = report.failed_step().expect("a step failed");
+        let failure = step.failure.as_deref().unwrap_or_default();
+        assert!(failure.contains(why), "{}: {failure}", job.path.display());
+    }
+}
+
+#[test]
+fn a_cleared_heartbeat_stop_resumes_the_heartbeat_and_enable_recovers() {
+    let text = "name: heartbeat-back\n\
+        description: The heartbeat stops, every drive trips its watchdog, the heartbeat resumes and an enable recovers them.\n\
+        carcass: cherry-valley-duck\n\
+        timeout_s: 10\n\
+        steps:\n  - enable: {}\n  - inject: { fault: heartbeat_stop }\n\
+        \x20 - expect_fault: { board: servo, code: Watchdog, within_s: 0.5 }\n\
+        \x20 - expect_fault: { board: gear, code: Watchdog, within_s: 0.5 }\n\
+        \x20 - expect_fault: { board: stage, code: Watchdog, within_s: 0.5 }\n\
+        \x20 - clear_fault: { fault: heartbeat_stop }\n\
+        \x20 - wait: { for_s: 0.05 }\n\
+        \x20 - enable: {}\n\
+        \x20 - rotate: { theta1_deg: 30, speed_deg_s: 90, within_s: 2 }\n";
+    let job = |text: &str| Job {
+        scenario: scenario::load_str("heartbeat-back.yaml", text).unwrap(),
+        path: PathBuf::from("heartbeat-back.yaml"),
+    };
+    // The `wait` lets a status frame report the watchdog's Fault: `enable` judges the last
+    // status it saw, which in the tick the fault event arrives still says Enabled.
+    let report = run(&job(text));
+    assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
+    // Without the clear, no board enables without its master.
+    let report = run(&job(
+        &text.replace("  - clear_fault: { fault: heartbeat_stop }\n", "")
+    ));
+    assert_eq!(report.outcome, Outcome::Failed, "{}", report.summary);
+    assert_eq!(report.failed_step().map(|s| s.kind), Some("enable"));
 }

@@ -582,6 +582,7 @@ fn outcome(index: u64, values: &[f64], failed: &[&str], margins: &[(&str, f64)])
     SampleOutcome {
         index,
         seed: run_seed(3, index),
+        scenario: "scenarios/grasp.yaml".into(),
         values: values.to_vec(),
         passed: failed.is_empty(),
         failed_checks: failed.iter().map(|s| s.to_string()).collect(),
@@ -767,6 +768,7 @@ fn synthetic() -> (SweepHeader, Vec<SampleOutcome>) {
             SampleOutcome {
                 index: s.index,
                 seed: s.seed,
+                scenario: if s.index < 30 { "grasp" } else { "release" }.into(),
                 values: s.values,
                 passed: failed.is_empty(),
                 failed_checks: failed,
@@ -945,9 +947,9 @@ fn the_csv_has_one_quoted_row_per_sample_in_index_order() {
     write_csv(&h, &o, &mut out).expect("csv");
     let text = String::from_utf8(out).expect("utf-8");
     let expected = format!(
-        "index,seed,joints.k,passed,failed_checks,grip.margin_n\n\
-         0,{},1.5,true,,0.25\n\
-         1,{},2,false,\"grip,slip;say \"\"hi\"\"\",\n",
+        "index,seed,scenario,joints.k,passed,failed_checks,grip.margin_n\n\
+         0,{},scenarios/grasp.yaml,1.5,true,,0.25\n\
+         1,{},scenarios/grasp.yaml,2,false,\"grip,slip;say \"\"hi\"\"\",\n",
         run_seed(3, 0),
         run_seed(3, 1)
     );

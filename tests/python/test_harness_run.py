@@ -23,7 +23,10 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml"))
+# The shipped scenarios; `sequences/` folders hold the steps they `use`.
+SCENARIOS = sorted(
+    p for p in (ROOT / "scenarios").rglob("*.yaml") if "sequences" not in p.parts
+)
 
 
 @pytest.fixture(scope="module")

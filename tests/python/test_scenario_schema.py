@@ -26,8 +26,16 @@ from ruamel.yaml import events as ev
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = json.loads((ROOT / "scenarios" / "scenario.schema.json").read_text())
+SEQUENCE_SCHEMA = json.loads((ROOT / "scenarios" / "sequence.schema.json").read_text())
+
+
+def shipped_scenarios():
+    """The shipped scenario files: `sequences/` folders hold what they `use`, not scenarios."""
+    return [p for p in (ROOT / "scenarios").rglob("*.yaml") if "sequences" not in p.parts]
+
+
 FILES = sorted(
-    list((ROOT / "scenarios").rglob("*.yaml"))
+    shipped_scenarios()
     + list((ROOT / "harness" / "tests" / "bad_scenarios").glob("*.yaml"))
     + list((ROOT / "harness" / "tests" / "scenario_corpus" / "files").glob("*.yaml"))
 )
@@ -51,6 +59,12 @@ DISAGREEMENTS = {
     "too-many-aliases.yaml": "the parser's alias budget (a limit of the file, not of its values)",
     "seed-exponent.yaml": "`1e3` is a float to YAML but 1000 to JSON Schema, whose integers are "
     "values, not spellings",
+    "clear-never-injected.yaml": "a `clear_fault` needs an earlier `inject` of its fault: a rule "
+    "between steps",
+    "clear-before-inject-in-repeat.yaml": "a `clear_fault` needs an earlier `inject` of its fault "
+    "(in playing order, `repeat`s unrolled): a rule between steps",
+    "clear-other-fault-injected.yaml": "a `clear_fault` needs an earlier `inject` of its fault: a "
+    "rule between steps",
 }
 
 FLOAT = re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$")
@@ -181,7 +195,7 @@ class Builder:
         return None
 
 
-def schema_verdict(path):
+def schema_verdict(path, schema=None):
     """True when the file is a YAML 1.2 document the schema accepts."""
     try:
         text = path.read_bytes().decode("utf-8-sig")
@@ -190,7 +204,7 @@ def schema_verdict(path):
         doc = json.loads(json.dumps(doc, allow_nan=False))
     except Exception:  # NotJson, UnicodeDecodeError, ruamel's parser errors, RecursionError
         return False
-    return jsonschema.Draft7Validator(SCHEMA).is_valid(doc)
+    return jsonschema.Draft7Validator(schema or SCHEMA).is_valid(doc)
 
 
 @pytest.fixture(scope="module")
@@ -224,6 +238,15 @@ def test_the_schema_and_the_validator_agree_but_for_rules_json_schema_cannot_sta
 
 
 def test_every_shipped_scenario_is_valid_for_both(harness):
-    for path in sorted((ROOT / "scenarios").rglob("*.yaml")):
+    for path in sorted(shipped_scenarios()):
         assert harness_verdict(harness, path), path
         assert schema_verdict(path), path
+
+
+def test_every_shipped_sequence_is_valid_for_the_sequence_schema():
+    sequences = sorted((ROOT / "scenarios" / "sequences").glob("*.yaml"))
+    assert sequences
+    for path in sequences:
+        assert schema_verdict(path, SEQUENCE_SCHEMA), path
+        # A sequence is not a scenario: the scenario schema refuses it (no name).
+        assert not schema_verdict(path), path

@@ -1,12 +1,15 @@
-//! The control channel of a twin on a real bus: fault injections as JSON lines, the way
-//! `twin serve --control-stdin` reads them (format: [`twin::injection`]).
-//! A bus with real boards has no such channel: injecting there is an error, never a no-op.
+//! The control channel of a twin on a real bus: fault injections and their ends as JSON
+//! lines, the way `twin serve --control-stdin` reads them (format: [`twin::injection`]).
+//! A bus with real boards has no such channel: injecting (or clearing) there is an error,
+//! never a no-op.
 
 use std::io::Write;
 
+use twin::injection::FaultChange;
+
 use crate::TransportError;
 
-/// Where a bus transport sends fault injections: a spawned twin's stdin, or nowhere
+/// Where a bus transport sends fault changes: a spawned twin's stdin, or nowhere
 /// (`ControlSink::default()`: real boards).
 #[derive(Default)]
 pub struct ControlSink {
@@ -32,19 +35,15 @@ impl ControlSink {
         self.sink.is_some()
     }
 
-    /// Sends `injection` as one JSON line (one write, then a flush, so the twin sees it at
+    /// Sends `change` as one JSON line (one write, then a flush, so the twin sees it at
     /// once); [`TransportError::NoTwin`] without a sink. `target` names the bus in errors.
-    pub fn inject(
-        &mut self,
-        injection: &twin::Injection,
-        target: &str,
-    ) -> Result<(), TransportError> {
+    pub fn inject(&mut self, change: &FaultChange, target: &str) -> Result<(), TransportError> {
         let Some(sink) = self.sink.as_mut() else {
             return Err(TransportError::NoTwin {
                 target: target.to_string(),
             });
         };
-        let mut line = twin::injection::control_line(injection);
+        let mut line = twin::injection::control_line(change);
         line.push('\n');
         sink.write_all(line.as_bytes())
             .and_then(|()| sink.flush())
@@ -92,7 +91,7 @@ mod tests {
     fn without_a_sink_injection_is_an_error_that_says_what_to_do() {
         let mut c = ControlSink::default();
         assert!(!c.is_connected());
-        match c.inject(&twin::Injection::TendonBreak, "can0") {
+        match c.inject(&twin::Injection::TendonBreak.into(), "can0") {
             Err(e @ TransportError::NoTwin { .. }) => {
                 let msg = e.to_string();
                 assert!(
@@ -107,13 +106,14 @@ mod tests {
     }
 
     #[test]
-    fn with_a_sink_each_injection_is_one_line_the_twin_parses() {
+    fn with_a_sink_each_change_is_one_line_the_twin_parses() {
         let buf = Shared::default();
         let mut c = ControlSink::new(Box::new(buf.clone()));
         assert!(c.is_connected());
-        let sent = [
-            twin::Injection::TendonBreak,
-            twin::Injection::TendonSlack { extra_mm: 1.25 },
+        let sent: [FaultChange; 3] = [
+            twin::Injection::TendonBreak.into(),
+            twin::Injection::TendonSlack { extra_mm: 1.25 }.into(),
+            twin::injection::Clear::TendonSlack.into(),
         ];
         for i in &sent {
             c.inject(i, "vcan0").unwrap();
@@ -131,7 +131,7 @@ mod tests {
     #[test]
     fn a_closed_channel_is_an_io_error_naming_the_twin() {
         let mut c = ControlSink::new(Box::new(Broken));
-        match c.inject(&twin::Injection::GearStall, "vcan0") {
+        match c.inject(&twin::Injection::GearStall.into(), "vcan0") {
             Err(e @ TransportError::Control { .. }) => {
                 let msg = e.to_string();
                 assert!(msg.contains("\"gear_stall\""), "{msg}");

@@ -3,6 +3,7 @@
 use can_protocol::CanFrame;
 use hil_time::{DurationNs, TimeNs};
 use twin::Twin;
+use twin::injection::FaultChange;
 
 use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
 
@@ -66,8 +67,8 @@ impl Transport for InProcessBus {
         "in-process twin".to_string()
     }
 
-    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
-        self.twin.inject(injection);
+    fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError> {
+        self.twin.apply(change);
         Ok(())
     }
 }
@@ -83,7 +84,7 @@ mod tests {
             DurationNs::from_ms(1),
         );
         assert_eq!(bus.twin.plant().faults().tendon_broken, [false; 3]);
-        bus.inject(&twin::Injection::TendonBreak).unwrap();
+        bus.inject(&twin::Injection::TendonBreak.into()).unwrap();
         assert_eq!(bus.twin.plant().faults().tendon_broken, [true; 3]);
 
         // And the boards act on it: a silent servo board sends nothing more.
@@ -92,9 +93,12 @@ mod tests {
         bus.advance(TimeNs(DurationNs::from_ms(200).0), &mut rx)
             .unwrap();
         assert!(rx.iter().any(|f| servo_ids.contains(&f.frame.raw_id())));
-        bus.inject(&twin::Injection::BoardSilent {
-            board: twin::boards::BoardId::Servo,
-        })
+        bus.inject(
+            &twin::Injection::BoardSilent {
+                board: twin::boards::BoardId::Servo,
+            }
+            .into(),
+        )
         .unwrap();
         rx.clear();
         bus.advance(TimeNs(DurationNs::from_ms(400).0), &mut rx)

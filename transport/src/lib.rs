@@ -5,8 +5,8 @@
 //! - [`inprocess::InProcessBus`]: the twin in the same process, in deterministic virtual
 //!   time, far faster than real time.
 //! - [`socketcan::SocketCanBus`]: a real SocketCAN interface (`vcan0`, `can0`) in real time,
-//!   with whatever is on it (the `twin serve` process or real boards); fault injections go
-//!   to a spawned twin's control channel ([`control::ControlSink`]).
+//!   with whatever is on it (the `twin serve` process or real boards); fault injections
+//!   and their ends go to a spawned twin's control channel ([`control::ControlSink`]).
 //!
 //! Time is the target's: virtual for the in-process bus, the OS clock for real buses.
 //! What only the in-process twin knows (its physics, the ground truth) is not part of the
@@ -23,6 +23,7 @@ pub mod socketcan;
 
 use can_protocol::CanFrame;
 use hil_time::TimeNs;
+use twin::injection::FaultChange;
 
 /// A frame with the time it was seen on the bus.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,10 +113,11 @@ pub trait Transport {
     /// A short name for reports (`in-process twin`, `vcan0`).
     fn describe(&self) -> String;
 
-    /// Starts `injection` in the twin behind this transport, now: the in-process twin
-    /// directly, a spawned `twin serve` through its control channel. A target without a
-    /// twin gives [`TransportError::NoTwin`].
-    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError>;
+    /// Starts or ends a fault in the twin behind this transport, now
+    /// ([`twin::injection::FaultChange`]: an injection, or the [`twin::injection::Clear`]
+    /// of one): the in-process twin directly, a spawned `twin serve` through its control
+    /// channel. A target without a twin gives [`TransportError::NoTwin`].
+    fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError>;
 }
 
 /// A boxed transport is a transport (the real-time path opens one by its `--bus` address).
@@ -138,7 +140,7 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
     fn describe(&self) -> String {
         (**self).describe()
     }
-    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
-        (**self).inject(injection)
+    fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError> {
+        (**self).inject(change)
     }
 }

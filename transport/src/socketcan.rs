@@ -8,6 +8,7 @@ use can_socket::{CanBus, Counters, Payload, Received};
 /// Keeps a sending thread on one CPU so that `vcan` delivers its frames in order.
 pub use can_socket::PinnedThread;
 use hil_time::TimeNs;
+use twin::injection::FaultChange;
 
 use crate::control::ControlSink;
 use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
@@ -18,7 +19,7 @@ use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
 /// (`ppoll`) until the deadline while frames arrive, so a 1 ms tick costs no busy loop.
 /// Frames carry the kernel's arrival time. Error frames are counted (not passed on: the
 /// runner decodes data frames only); frames the kernel drops are counted in
-/// [`BusStats::dropped_rx`]. Fault injections go to the control channel set with
+/// [`BusStats::dropped_rx`]. Fault injections (and clears) go to the control channel set with
 /// [`SocketCanBus::with_control`] (a spawned twin's stdin); without one they fail with
 /// [`TransportError::NoTwin`].
 #[derive(Debug)]
@@ -39,8 +40,8 @@ impl SocketCanBus {
         })
     }
 
-    /// Sends fault injections to `control`: the stdin of the `twin serve --control-stdin`
-    /// process on this bus (one JSON line per injection, flushed).
+    /// Sends fault injections and clears to `control`: the stdin of the `twin serve
+    /// --control-stdin` process on this bus (one JSON line per change, flushed).
     #[must_use]
     pub fn with_control(mut self, control: ControlSink) -> Self {
         self.control = control;
@@ -102,8 +103,8 @@ impl Transport for SocketCanBus {
         self.bus.iface().to_string()
     }
 
-    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
-        self.control.inject(injection, self.bus.iface())
+    fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError> {
+        self.control.inject(change, self.bus.iface())
     }
 }
 

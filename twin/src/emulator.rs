@@ -21,7 +21,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::boards::{BoardId, BoardsConfig, Drive, DriveReading, fault_bit, in_dbc_range};
-use crate::injection::{Injection, ScheduledFault};
+use crate::injection::{Clear, FaultChange, Injection, ScheduledFault, SensorJoint};
 use crate::model::{self, Plant};
 use hil_time::{DurationNs, TimeNs};
 
@@ -231,6 +231,51 @@ impl Twin {
             Injection::BoardSilent { board } => self.silent[board as usize] = true,
         }
         self.plant.set_faults(faults);
+    }
+
+    /// Ends a fault now: what it changed goes back to nominal (see [`Clear`]). Only the
+    /// cause ends: a board keeps what it latched (a stalled drive stays in `Fault` with
+    /// its `Stall` bit until `DriveControl FaultReset`). A drive that speaks again
+    /// resumes in the state it went silent in and runs its firmware loop once before it
+    /// hears the bus: enabled, with no command heard for longer than its command timeout,
+    /// it trips its watchdog (`Fault`, `Watchdog`) — as a drive must that lost its
+    /// master for a while — whatever frame comes next.
+    pub fn clear(&mut self, clear: &Clear) {
+        let mut faults = *self.plant.faults();
+        match *clear {
+            Clear::ServoStall => faults.servo_stall = false,
+            Clear::TendonSlack => faults.tendon_slack_mm = [0.0; 3],
+            Clear::GearStall => faults.gear_stall = false,
+            Clear::StageStall => faults.stage_stall = false,
+            Clear::SensorNoise => self.sensor.noise_std_deg = 0.0,
+            Clear::SensorOffset { joint: None } => self.sensor.offset_deg = [[0.0; 3]; 3],
+            Clear::SensorOffset {
+                joint: Some(SensorJoint { finger, joint }),
+            } => {
+                if let Some(j) = usize::from(joint).checked_sub(1).filter(|j| *j < 3) {
+                    self.sensor.offset_deg[finger.index()][j] = 0.0;
+                }
+            }
+            Clear::BoardSilent { board } => {
+                self.silent[board as usize] = false;
+                if board != BoardId::Sensor {
+                    // Its events go out with the next tick's frames.
+                    let (now, reading, alive) =
+                        (self.now, self.reading(board), self.master_alive());
+                    let cfg = self.cfg.boards.clone();
+                    self.drive_mut(board).tick(now, reading, alive, &cfg);
+                }
+            }
+        }
+        self.plant.set_faults(faults);
+    }
+
+    /// Starts ([`Twin::inject`]) or ends ([`Twin::clear`]) a fault now.
+    pub fn apply(&mut self, change: &FaultChange) {
+        match change {
+            FaultChange::Start(injection) => self.inject(injection),
+            FaultChange::Clear(clear) => self.clear(clear),
+        }
     }
 
     fn master_alive(&self) -> bool {

@@ -1,9 +1,20 @@
-//! The faults the twin can be told to show, and the control-channel format that carries
-//! them to a running `twin serve --control-stdin`: one JSON [`Injection`] per line
-//! (serde's snake_case tagging: `"tendon_break"`, `{"tendon_slack":{"extra_mm":1.5}}`,
-//! `{"board_silent":{"board":"gear"}}`). The harness writes these lines
-//! ([`control_line`]); the twin reads them ([`read_control`]). Pure: a reader and a
-//! channel, no socket, no clock.
+//! The faults the twin can be told to show and to stop showing, and the control-channel
+//! format that carries them to a running `twin serve --control-stdin`: one JSON
+//! [`FaultChange`] per line. A start is the [`Injection`] itself (serde's snake_case
+//! tagging: `"tendon_break"`, `{"tendon_slack":{"extra_mm":1.5}}`,
+//! `{"board_silent":{"board":"gear"}}`); an end is its [`Clear`] under `clear`
+//! (`{"clear":"servo_stall"}`, `{"clear":{"board_silent":{"board":"gear"}}}`). The harness
+//! writes these lines ([`control_line`]); the twin reads them ([`read_control`]). Pure: a
+//! reader and a channel, no socket, no clock.
+//!
+//! # What can be cleared
+//! Every fault but [`Injection::TendonBreak`]: a stalled drive is released, slack taken
+//! up, noise and offsets set back to 0, a silent board speaks again. A broken tendon has
+//! no [`Clear`]: a repair re-threads and re-tensions the wire with the hand stopped (a new
+//! run), whereas "clearing" it mid-run would make a tendon of whatever length the roller
+//! has reeled since taut at once — a jerk no bench shows. Clearing ends the cause only:
+//! what a board latched (a `Stall` fault, its `Fault` state) stays until the harness's
+//! `FaultReset` ([`crate::boards`]).
 
 use std::io::{BufRead, Write};
 use std::sync::mpsc::Sender;
@@ -144,6 +155,89 @@ impl Injection {
     }
 }
 
+/// The end of an injected fault: what [`crate::Twin::clear`] restores to nominal. Each
+/// names the [`Injection`] it ends, with what picks one of several (a board, a joint);
+/// [`Injection::TendonBreak`] has none (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Clear {
+    /// The servo's roller turns again.
+    ServoStall,
+    /// The tendon's extra length is taken up (0 mm on every finger).
+    TendonSlack,
+    /// The gear train turns again.
+    GearStall,
+    /// The stage axis moves again.
+    StageStall,
+    /// Joint-angle readings are exact again.
+    SensorNoise,
+    /// A joint-angle reading's offset back to 0, or every offset.
+    SensorOffset {
+        /// The joint; `None`: every joint.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        joint: Option<SensorJoint>,
+    },
+    /// A silent board sends and listens again.
+    BoardSilent {
+        /// Which board.
+        board: BoardId,
+    },
+}
+
+/// One joint-angle sensor: a finger's joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorJoint {
+    /// `middle`, `left` or `right`.
+    pub finger: Finger,
+    /// 1, 2 or 3 (θ1, θ2, θ3).
+    pub joint: u8,
+}
+
+impl Clear {
+    /// The kind of injection it ends.
+    pub const fn kind(&self) -> InjectionKind {
+        match self {
+            Self::ServoStall => InjectionKind::ServoStall,
+            Self::TendonSlack => InjectionKind::TendonSlack,
+            Self::GearStall => InjectionKind::GearStall,
+            Self::StageStall => InjectionKind::StageStall,
+            Self::SensorNoise => InjectionKind::SensorNoise,
+            Self::SensorOffset { .. } => InjectionKind::SensorOffset,
+            Self::BoardSilent { .. } => InjectionKind::BoardSilent,
+        }
+    }
+}
+
+/// A change to the faults the twin shows, as the control channel and
+/// [`crate::Twin::apply`] take it: one starts, or one ends.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FaultChange {
+    /// The fault starts now.
+    Start(Injection),
+    /// The fault ends now.
+    Clear(Clear),
+}
+
+impl From<Injection> for FaultChange {
+    fn from(injection: Injection) -> Self {
+        Self::Start(injection)
+    }
+}
+
+impl From<Clear> for FaultChange {
+    fn from(clear: Clear) -> Self {
+        Self::Clear(clear)
+    }
+}
+
+/// How a clear is written on the control channel: under its one key, `clear`.
+#[derive(Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+enum ClearLine {
+    Clear(Clear),
+}
+
 /// A fault that starts at a given time of the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -155,9 +249,9 @@ pub struct ScheduledFault {
 }
 
 /// What a control line must hold, for error messages.
-pub const CONTROL_LINE_FORMAT: &str = "one fault injection as JSON, e.g. \"tendon_break\", {\"tendon_slack\":{\"extra_mm\":1.5}} or {\"board_silent\":{\"board\":\"gear\"}}";
+pub const CONTROL_LINE_FORMAT: &str = "one fault injection as JSON, e.g. \"tendon_break\", {\"tendon_slack\":{\"extra_mm\":1.5}} or {\"board_silent\":{\"board\":\"gear\"}}, or its end under `clear`, e.g. {\"clear\":\"servo_stall\"}";
 
-/// A control line that is not an injection.
+/// A control line that is not a fault change.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("control line {line}: {message}; each line must be {CONTROL_LINE_FORMAT}")]
 pub struct ControlLineError {
@@ -167,20 +261,28 @@ pub struct ControlLineError {
     pub message: String,
 }
 
-/// The control-channel form of `injection`: one line of JSON (without the newline).
-pub fn control_line(injection: &Injection) -> String {
-    // An enum of plain fields always serialises; a non-finite number becomes `null`,
-    // which the twin then rejects with a clear message.
-    serde_json::to_string(injection).unwrap_or_default()
+/// The control-channel form of `change`: one line of JSON (without the newline).
+pub fn control_line(change: &FaultChange) -> String {
+    // Enums of plain fields always serialise; a non-finite number becomes `null`, which
+    // the twin then rejects with a clear message.
+    match change {
+        FaultChange::Start(injection) => serde_json::to_string(injection),
+        FaultChange::Clear(clear) => serde_json::to_string(&ClearLine::Clear(clear.clone())),
+    }
+    .unwrap_or_default()
 }
 
-/// Parses line number `line` of the control channel: `Ok(None)` for a blank line.
-pub fn parse_control_line(line: usize, text: &str) -> Result<Option<Injection>, ControlLineError> {
+/// Parses line number `line` of the control channel: `Ok(None)` for a blank line. A
+/// mapping with the key `clear` is a [`Clear`], anything else an [`Injection`].
+pub fn parse_control_line(
+    line: usize,
+    text: &str,
+) -> Result<Option<FaultChange>, ControlLineError> {
     let text = text.trim();
     if text.is_empty() {
         return Ok(None);
     }
-    serde_json::from_str(text).map(Some).map_err(|e| {
+    let error = |e: serde_json::Error| {
         // serde_json counts lines and columns within this one line: keep the column only.
         let full = e.to_string();
         let message = match full.rfind(" at line ") {
@@ -188,15 +290,22 @@ pub fn parse_control_line(line: usize, text: &str) -> Result<Option<Injection>, 
             _ => full,
         };
         ControlLineError { line, message }
-    })
+    };
+    let value: serde_json::Value = serde_json::from_str(text).map_err(error)?;
+    let change = if value.get("clear").is_some() {
+        serde_json::from_value(value).map(|ClearLine::Clear(c)| FaultChange::Clear(c))
+    } else {
+        serde_json::from_value(value).map(FaultChange::Start)
+    };
+    change.map(Some).map_err(error)
 }
 
 /// Reads control lines from `input` until EOF (or until `tx`'s receiver is gone), sending
-/// each injection to `tx`; a malformed line is reported on `errors` and skipped. Returns
-/// the number of lines read.
+/// each change to `tx`; a malformed line is reported on `errors` and skipped. Returns the
+/// number of lines read.
 pub fn read_control(
     mut input: impl BufRead,
-    tx: &Sender<Injection>,
+    tx: &Sender<FaultChange>,
     errors: &mut dyn Write,
 ) -> usize {
     let mut buf = Vec::with_capacity(128);
@@ -222,8 +331,8 @@ pub fn read_control(
             })
             .and_then(|text| parse_control_line(line, text));
         match parsed {
-            Ok(Some(injection)) => {
-                if tx.send(injection).is_err() {
+            Ok(Some(change)) => {
+                if tx.send(change).is_err() {
                     return line;
                 }
             }

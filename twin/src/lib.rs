@@ -4,8 +4,9 @@
 //! - [`model`]: the pure physics: kinematics, tendon, dynamics, geometry, analyses.
 //! - [`boards`]: the controller boards' firmware: state machines, watchdogs, fault detection.
 //! - [`Twin`]: model + boards behind one CAN interface (`handle(frame)`, `step(dt)` → frames).
-//! - [`injection`]: the faults the twin can show ([`Injection`]) and the control-channel
-//!   format that carries them to a running `twin serve`.
+//! - [`injection`]: the faults the twin can show ([`Injection`]) and end
+//!   ([`injection::Clear`]), and the control-channel format that carries both to a running
+//!   `twin serve`.
 //! - `cli` (feature `cli`, on by default, used by the `twin` binary): the `twin` command:
 //!   `model` (JSON views of the model) and `serve` (real time on a SocketCAN bus). Users of
 //!   the library (the harness, the transports) build it without this feature, so without

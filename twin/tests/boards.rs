@@ -9,6 +9,9 @@ use can_protocol::vocab::{
 };
 use can_protocol::{CanFrame, decode, encode};
 use hil_time::DurationNs;
+use twin::boards::BoardId;
+use twin::injection::{Clear, FaultChange, SensorJoint};
+use twin::model::PlantFaults;
 use twin::{Config, Injection, Twin};
 
 /// A minimal bus master for tests: heartbeat every 20 ms, commands every 10 ms.
@@ -355,4 +358,222 @@ fn same_seed_same_frames_and_noise_depends_on_the_seed() {
     };
     assert_eq!(run(3), run(3));
     assert_ne!(run(3), run(4));
+}
+
+/// A drive's position as its status frame reports it.
+fn position(m: &Master, board: BoardId) -> f64 {
+    let (status, signal) = match board {
+        BoardId::Servo => ("ServoStatus", "Stroke_mm"),
+        BoardId::Gear => ("GearStatus", "Angle_deg"),
+        _ => ("StageStatus", "Depth_mm"),
+    };
+    m.last(status).signal(signal).unwrap()
+}
+
+fn status(m: &Master, board: BoardId) -> &Messages {
+    m.last(match board {
+        BoardId::Servo => "ServoStatus",
+        BoardId::Gear => "GearStatus",
+        _ => "StageStatus",
+    })
+}
+
+#[test]
+fn a_cleared_stall_stays_latched_until_reset_then_the_drive_moves_again() {
+    for (board, inject, clear, target) in [
+        (
+            BoardId::Servo,
+            Injection::ServoStall,
+            Clear::ServoStall,
+            6.0,
+        ),
+        (BoardId::Gear, Injection::GearStall, Clear::GearStall, 30.0),
+        (
+            BoardId::Stage,
+            Injection::StageStall,
+            Clear::StageStall,
+            50.0,
+        ),
+    ] {
+        let (mut twin, mut m) = booted_enabled();
+        twin.inject(&inject);
+        let set = |m: &mut Master, v: f64| match board {
+            BoardId::Servo => m.stroke_mm = v,
+            BoardId::Gear => m.gear_deg = v,
+            _ => m.depth_mm = v,
+        };
+        set(&mut m, target);
+        m.run(&mut twin, 600);
+        let stuck = position(&m, board);
+        assert!(stuck.abs() < 0.05, "{board:?} jammed at rest: {stuck}");
+        assert_eq!(state(status(&m, board)), FAULT, "{board:?} stall detected");
+        assert_eq!(status(&m, board).signal("FaultStall"), Some(1.0));
+
+        // The jam is gone, but the firmware latched the stall: the drive stays off.
+        twin.clear(&clear);
+        assert_eq!(*twin.plant().faults(), PlantFaults::default(), "{board:?}");
+        m.run(&mut twin, 300);
+        assert_eq!(state(status(&m, board)), FAULT, "{board:?} latched");
+        assert_eq!(status(&m, board).signal("FaultStall"), Some(1.0));
+
+        // The harness's ordinary reset path: FaultReset, Enable, and it follows again.
+        m.reset(&mut twin);
+        m.run(&mut twin, 20);
+        m.enable(&mut twin);
+        m.run(&mut twin, 1500);
+        let at = position(&m, board);
+        assert!(
+            (at - target).abs() < 0.5,
+            "{board:?} at {at}, target {target}"
+        );
+        assert_eq!(state(status(&m, board)), ENABLED, "{board:?}");
+        assert_eq!(status(&m, board).signal("FaultStall"), Some(0.0));
+    }
+}
+
+/// Every reading of the joint-angle frames since `from` equals the twin's true angles
+/// (to the DBC's 0.01° step), which no offset and no noise allow.
+fn readings_are_exact(twin: &Twin, m: &Master, from: usize) -> bool {
+    let truth = |f: usize, j: usize| twin.plant().state().fingers[f].theta_deg[j];
+    let close = |v: Option<f64>, t: f64| v.is_some_and(|v| (v - t).abs() <= 0.006);
+    let frames: Vec<&Messages> = m.rx[from..]
+        .iter()
+        .filter(|x| x.name().starts_with("JointAngles"))
+        .collect();
+    !frames.is_empty()
+        && frames.iter().all(|x| {
+            let f = match x.name() {
+                "JointAnglesMiddle" => 0,
+                "JointAnglesLeft" => 1,
+                _ => 2,
+            };
+            (if f == 0 { 1 } else { 0 }..3).all(|j| {
+                let name = ["Theta1_deg", "Theta2_deg", "Theta3_deg"][j];
+                close(x.signal(name), truth(f, j))
+            })
+        })
+}
+
+/// Frames each sender sent since `from`.
+fn senders(m: &Master, from: usize) -> Vec<(&'static str, usize)> {
+    let mut n: Vec<(&'static str, usize)> = Vec::new();
+    for x in &m.rx[from..] {
+        let s = x.spec().sender;
+        match n.iter_mut().find(|(k, _)| *k == s) {
+            Some((_, c)) => *c += 1,
+            None => n.push((s, 1)),
+        }
+    }
+    n.sort_unstable();
+    n
+}
+
+#[test]
+fn every_clear_restores_what_its_injection_changed() {
+    let left_2 = SensorJoint {
+        finger: twin::Finger::Left,
+        joint: 2,
+    };
+    let offset = |finger, joint| Injection::SensorOffset {
+        finger,
+        joint,
+        offset_deg: 4.0,
+    };
+    let cases: Vec<(Vec<Injection>, Clear)> = vec![
+        (vec![Injection::ServoStall], Clear::ServoStall),
+        (
+            vec![Injection::TendonSlack { extra_mm: 1.5 }],
+            Clear::TendonSlack,
+        ),
+        (vec![Injection::GearStall], Clear::GearStall),
+        (vec![Injection::StageStall], Clear::StageStall),
+        (
+            vec![Injection::SensorNoise { std_deg: 0.5 }],
+            Clear::SensorNoise,
+        ),
+        (
+            vec![offset(twin::Finger::Left, 2)],
+            Clear::SensorOffset {
+                joint: Some(left_2),
+            },
+        ),
+        (
+            vec![
+                offset(twin::Finger::Middle, 3),
+                offset(twin::Finger::Right, 1),
+            ],
+            Clear::SensorOffset { joint: None },
+        ),
+        (
+            vec![Injection::BoardSilent {
+                board: BoardId::Gear,
+            }],
+            Clear::BoardSilent {
+                board: BoardId::Gear,
+            },
+        ),
+        (
+            vec![Injection::BoardSilent {
+                board: BoardId::Sensor,
+            }],
+            Clear::BoardSilent {
+                board: BoardId::Sensor,
+            },
+        ),
+    ];
+    for (injections, clear) in cases {
+        let (mut nominal, mut mn) = (Twin::new(Config::default(), 7), Master::new());
+        let (mut faulted, mut mf) = (Twin::new(Config::default(), 7), Master::new());
+        mn.run(&mut nominal, 200);
+        mf.run(&mut faulted, 100);
+        for i in &injections {
+            assert_eq!(i.kind(), clear.kind());
+            faulted.apply(&FaultChange::Start(i.clone()));
+        }
+        let from = mf.rx.len();
+        mf.run(&mut faulted, 100);
+        // The fault shows: in the plant, in the readings, or in who is sending.
+        let all_send = senders(&mf, from).len() == senders(&mn, 0).len();
+        let shows = *faulted.plant().faults() != PlantFaults::default()
+            || !readings_are_exact(&faulted, &mf, from)
+            || !all_send;
+        assert!(shows, "{injections:?} shows");
+        faulted.clear(&clear);
+        // From then on the faulted twin looks like one never faulted.
+        let (from_n, from_f) = (mn.rx.len(), mf.rx.len());
+        mn.run(&mut nominal, 500);
+        mf.run(&mut faulted, 500);
+        assert_eq!(
+            faulted.plant().faults(),
+            nominal.plant().faults(),
+            "{clear:?}"
+        );
+        assert!(readings_are_exact(&faulted, &mf, from_f), "{clear:?}");
+        assert_eq!(senders(&mf, from_f), senders(&mn, from_n), "{clear:?}");
+        for b in [BoardId::Servo, BoardId::Gear, BoardId::Stage] {
+            assert_eq!(faulted.drive_state(b), nominal.drive_state(b), "{clear:?}");
+        }
+    }
+}
+
+#[test]
+fn a_drive_that_speaks_again_finds_its_commands_stale() {
+    let (mut twin, mut m) = booted_enabled();
+    let gear = Clear::BoardSilent {
+        board: BoardId::Gear,
+    };
+    twin.inject(&Injection::BoardSilent {
+        board: BoardId::Gear,
+    });
+    m.run(&mut twin, 200);
+    twin.clear(&gear);
+    m.run(&mut twin, 30);
+    // It went silent enabled and heard no command since: its watchdog trips at once.
+    assert_eq!(state(m.last("GearStatus")), FAULT);
+    assert!(m.faults("GearFault").contains(&(3, true)), "Watchdog");
+    assert_eq!(
+        state(m.last("ServoStatus")),
+        ENABLED,
+        "the others never noticed"
+    );
 }

@@ -3,7 +3,7 @@
 use twin::model::TwinConfig;
 use twin::model::analysis::{
     KnuckleForce, TABLE2_GROUPS_DEG, chamfer_study, envelope_volume_mm3, joint_torques,
-    viscera_volume_mm3,
+    mounting_study, viscera_volume_mm3,
 };
 
 #[test]
@@ -116,4 +116,51 @@ fn chamfer_study_on_a_40_mm_mounting() {
         );
     }
     assert!(!r[9].interferes && r[6].interferes);
+}
+
+#[test]
+fn over_the_mounting_the_best_clear_group_is_the_one_whose_tips_close_most() {
+    // The tip model of the 40 mm test: at full bend the tips sit √3·(R − ρ) apart (radius 4
+    // each, 120° apart), more than 2 mm of penetration interferes; the clear group whose tips
+    // close the most is the one with the largest ρ (the first of equal ones).
+    let rho = |[_, t2, t3]: [f64; 3]| {
+        let (t2, t3) = (f64::to_radians(t2), f64::to_radians(t3));
+        85.0 * t2.sin() + 41.0 * (t2 + t3).sin()
+    };
+    let clear = |r: f64, g: [f64; 3]| 8.0 - 3f64.sqrt() * (r - rho(g)) <= 2.0;
+    let radii: Vec<f64> = (0..=60).map(|i| 30.0 + 0.25 * f64::from(i)).collect();
+    let study = mounting_study(&TwinConfig::default(), &radii, &[120.0]);
+    let mut group10 = Vec::new();
+    for m in &study {
+        let r = m.radius_mm;
+        // Away from a transition of the tip model (the geometry's knuckles are not points).
+        if TABLE2_GROUPS_DEG
+            .iter()
+            .any(|&g| (8.0 - 3f64.sqrt() * (r - rho(g)) - 2.0).abs() < 0.35)
+        {
+            continue;
+        }
+        let expected: Vec<usize> = (1..=14)
+            .filter(|&g| clear(r, TABLE2_GROUPS_DEG[g - 1]))
+            .collect();
+        assert_eq!(m.clear_groups, expected, "at {r} mm");
+        let best = expected.iter().copied().reduce(|a, b| {
+            if rho(TABLE2_GROUPS_DEG[b - 1]) > rho(TABLE2_GROUPS_DEG[a - 1]) + 1e-9 {
+                b
+            } else {
+                a
+            }
+        });
+        assert_eq!(m.best_group, best, "at {r} mm");
+        if best == Some(10) {
+            group10.push(r);
+        }
+    }
+    // Group 10 (ρ = 29.69 mm) is the best clear group between R = ρ10 + 6/√3 = 33.15 mm and
+    // the radius where group 5 (ρ = 30.93 mm) clears, 34.39 mm.
+    assert!(!group10.is_empty());
+    assert!(
+        group10.iter().all(|&r| (33.15..34.39).contains(&r)),
+        "{group10:?}"
+    );
 }

@@ -110,6 +110,43 @@ fn envelope_and_chamfers_emit_one_line_each() {
     let v = call(&["model", "chamfers"], "").unwrap();
     assert_eq!(v.len(), 14);
     assert_eq!(v[9]["group"], 10);
+    // 3 radii × 2 spacings; at 33.75 mm and ±120° the paper's group 10 is the best.
+    let svg = std::env::temp_dir().join(format!("twin-mountings-{}.svg", std::process::id()));
+    let v = call(
+        &[
+            "model",
+            "mountings",
+            "--radius-from-mm",
+            "33.25",
+            "--radius-to-mm",
+            "34.25",
+            "--radius-step-mm",
+            "0.5",
+            "--spacing-deg",
+            "120",
+            "--spacing-deg",
+            "130",
+            "--svg",
+            svg.to_str().unwrap(),
+        ],
+        "",
+    )
+    .unwrap();
+    assert_eq!(v.len(), 6);
+    assert_eq!(
+        (v[1]["radius_mm"].as_f64(), v[1]["best_group"].as_u64()),
+        (Some(33.75), Some(10))
+    );
+    let drawn = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(
+        drawn
+            .matches("Table 2 groups against the mounting radius")
+            .count(),
+        2
+    );
+    std::fs::remove_file(&svg).unwrap();
+    let e = call(&["model", "mountings", "--radius-step-mm", "0.001"], "").unwrap_err();
+    assert!(e.to_string().contains("below 0.01"), "{e}");
 }
 
 #[test]

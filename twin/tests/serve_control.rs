@@ -5,7 +5,7 @@ use std::sync::mpsc;
 use clap::Parser;
 use twin::boards::BoardId;
 use twin::cli::{Cli, Command};
-use twin::injection::InjectionKind;
+use twin::injection::{Clear, FaultChange, InjectionKind, SensorJoint};
 use twin::injection::{control_line, parse_control_line, read_control};
 use twin::{Finger, Injection};
 
@@ -13,17 +13,20 @@ use twin::{Finger, Injection};
 fn good_lines_parse_to_injections() {
     assert_eq!(
         parse_control_line(1, "\"tendon_break\"\n"),
-        Ok(Some(Injection::TendonBreak))
+        Ok(Some(Injection::TendonBreak.into()))
     );
     assert_eq!(
         parse_control_line(2, r#"  {"tendon_slack": {"extra_mm": 1.5}}  "#),
-        Ok(Some(Injection::TendonSlack { extra_mm: 1.5 }))
+        Ok(Some(Injection::TendonSlack { extra_mm: 1.5 }.into()))
     );
     assert_eq!(
         parse_control_line(3, r#"{"board_silent":{"board":"gear"}}"#),
-        Ok(Some(Injection::BoardSilent {
-            board: BoardId::Gear
-        }))
+        Ok(Some(
+            Injection::BoardSilent {
+                board: BoardId::Gear
+            }
+            .into()
+        ))
     );
     assert_eq!(parse_control_line(4, "   \n"), Ok(None), "blank line");
 }
@@ -54,7 +57,8 @@ fn kinds_are_named_and_parameterised_as_serde_writes_them() {
     let kinds: Vec<InjectionKind> = all.iter().map(Injection::kind).collect();
     assert_eq!(kinds, InjectionKind::ALL, "one of each, in order");
     for i in &all {
-        let json: serde_json::Value = serde_json::from_str(&control_line(i)).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_str(&control_line(&i.clone().into())).unwrap();
         let (tag, mut params): (String, Vec<String>) = match json {
             serde_json::Value::String(tag) => (tag, Vec::new()),
             serde_json::Value::Object(m) => {
@@ -77,20 +81,87 @@ fn kinds_are_named_and_parameterised_as_serde_writes_them() {
 fn every_injection_survives_the_control_channel() {
     let all = every_kind();
     for (i, injection) in all.iter().enumerate() {
-        let line = control_line(injection);
+        let change = FaultChange::Start(injection.clone());
+        let line = control_line(&change);
         assert!(!line.contains('\n'), "one line: {line}");
-        assert_eq!(
-            parse_control_line(i + 1, &line),
-            Ok(Some(injection.clone())),
-            "{line}"
-        );
+        assert_eq!(parse_control_line(i + 1, &line), Ok(Some(change)), "{line}");
     }
     // The representation is part of the protocol between harness and twin: keep it stable.
-    assert_eq!(control_line(&Injection::TendonBreak), r#""tendon_break""#);
     assert_eq!(
-        control_line(&Injection::TendonSlack { extra_mm: 1.5 }),
+        control_line(&Injection::TendonBreak.into()),
+        r#""tendon_break""#
+    );
+    assert_eq!(
+        control_line(&Injection::TendonSlack { extra_mm: 1.5 }.into()),
         r#"{"tendon_slack":{"extra_mm":1.5}}"#
     );
+}
+
+/// One clear of every kind that has one, in `InjectionKind::ALL` order.
+fn every_clear() -> [Clear; 8] {
+    [
+        Clear::ServoStall,
+        Clear::TendonSlack,
+        Clear::GearStall,
+        Clear::StageStall,
+        Clear::SensorNoise,
+        Clear::SensorOffset { joint: None },
+        Clear::SensorOffset {
+            joint: Some(SensorJoint {
+                finger: Finger::Right,
+                joint: 3,
+            }),
+        },
+        Clear::BoardSilent {
+            board: BoardId::Sensor,
+        },
+    ]
+}
+
+#[test]
+fn every_clear_survives_the_control_channel_and_names_its_injection() {
+    for (i, clear) in every_clear().into_iter().enumerate() {
+        let change = FaultChange::Clear(clear.clone());
+        let line = control_line(&change);
+        assert!(!line.contains('\n'), "one line: {line}");
+        assert!(line.starts_with(r#"{"clear":"#), "{line}");
+        assert!(line.contains(clear.kind().name()), "{line}");
+        assert_eq!(parse_control_line(i + 1, &line), Ok(Some(change)), "{line}");
+    }
+    // Part of the protocol between harness and twin, like the injections' lines.
+    let line = |c: Clear| control_line(&c.into());
+    assert_eq!(line(Clear::ServoStall), r#"{"clear":"servo_stall"}"#);
+    assert_eq!(
+        line(Clear::SensorOffset { joint: None }),
+        r#"{"clear":{"sensor_offset":{}}}"#
+    );
+    assert_eq!(
+        line(Clear::SensorOffset {
+            joint: Some(SensorJoint {
+                finger: Finger::Left,
+                joint: 2
+            })
+        }),
+        r#"{"clear":{"sensor_offset":{"joint":{"finger":"left","joint":2}}}}"#
+    );
+    assert_eq!(
+        line(Clear::BoardSilent {
+            board: BoardId::Gear
+        }),
+        r#"{"clear":{"board_silent":{"board":"gear"}}}"#
+    );
+}
+
+#[test]
+fn a_broken_tendon_has_no_clear_line() {
+    let e = parse_control_line(5, r#"{"clear":"tendon_break"}"#).unwrap_err();
+    assert_eq!(e.line, 5);
+    assert!(e.message.contains("unknown variant `tendon_break`"), "{e}");
+    assert!(e.message.contains("`tendon_slack`"), "{e}");
+    // A clear says what it clears, and nothing else.
+    let e = parse_control_line(6, r#"{"clear":{"board_silent":{}}}"#).unwrap_err();
+    assert!(e.message.contains("missing field `board`"), "{e}");
+    assert!(parse_control_line(7, r#"{"clear":"servo_stall","at_ms":3}"#).is_err());
 }
 
 #[test]
@@ -140,9 +211,9 @@ fn the_reader_skips_bad_lines_and_ends_at_eof() {
     assert_eq!(
         rx.iter().collect::<Vec<_>>(),
         [
-            Injection::ServoStall,
-            Injection::GearStall,
-            Injection::SensorNoise { std_deg: 0.5 }
+            Injection::ServoStall.into(),
+            Injection::GearStall.into(),
+            Injection::SensorNoise { std_deg: 0.5 }.into()
         ]
     );
     let errors = String::from_utf8(errors).unwrap();
@@ -161,7 +232,7 @@ fn the_reader_skips_bad_lines_and_ends_at_eof() {
 
 #[test]
 fn the_reader_stops_when_the_loop_is_gone() {
-    let (tx, rx) = mpsc::channel::<Injection>();
+    let (tx, rx) = mpsc::channel::<FaultChange>();
     drop(rx);
     let mut errors = Vec::new();
     let lines = read_control(

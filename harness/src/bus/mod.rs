@@ -121,7 +121,8 @@ pub struct BusOptions {
 /// Why a scenario is not run on a real bus, if it is not. With a spawned twin
 /// (`--spawn-twin`) every scenario runs: its injections go to the twin's control channel.
 /// Without one (real boards, or a twin started by someone else) scenarios that inject a
-/// twin fault are skipped.
+/// twin fault are skipped. A `clear_fault` needs no rule of its own: validation puts an
+/// `inject` of its fault before it, which decides.
 pub fn skip_reason(job: &Job, twin_spawned: bool) -> Option<String> {
     if twin_spawned {
         return None;

@@ -90,8 +90,8 @@ impl<T: Transport> Transport for Watched<T> {
         self.inner.describe()
     }
 
-    fn inject(&mut self, injection: &twin::Injection) -> Result<(), TransportError> {
-        self.inner.inject(injection)
+    fn inject(&mut self, change: &twin::injection::FaultChange) -> Result<(), TransportError> {
+        self.inner.inject(change)
     }
 }
 
@@ -101,14 +101,16 @@ mod tests {
     use transport::inprocess::InProcessBus;
 
     #[test]
-    fn the_watch_passes_injections_on() {
+    fn the_watch_passes_injections_and_clears_on() {
         let twin = twin::Twin::new(twin::Config::default(), 1);
         let mut watched = Watched::new(
             InProcessBus::new(twin, DurationNs::from_ms(1)),
             Duration::from_millis(200),
         );
-        watched.inject(&twin::Injection::TendonBreak).unwrap();
-        let truth = watched.inner.twin().plant().faults().tendon_broken;
-        assert_eq!(truth, [true; 3]);
+        watched.inject(&twin::Injection::ServoStall.into()).unwrap();
+        assert!(watched.inner.twin().plant().faults().servo_stall);
+        let clear = twin::injection::Clear::ServoStall;
+        watched.inject(&clear.into()).unwrap();
+        assert!(!watched.inner.twin().plant().faults().servo_stall);
     }
 }

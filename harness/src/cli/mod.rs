@@ -5,6 +5,7 @@
 //! is the one place that maps errors to exit codes.
 
 mod run;
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -53,6 +54,10 @@ enum Command {
         #[arg(long, value_name = "N")]
         run: Option<usize>,
     },
+    /// Run scenarios many times against the in-process twin, twin-config parameters drawn
+    /// from distributions (`--vary PATH=DIST`): pass rate, failures per check, margins and
+    /// what drives them; shard with `--partition`, combine shards with `--merge`.
+    Sweep(sweep::SweepArgs),
     /// Validate scenario files without running them.
     Validate {
         /// Scenario files or folders.
@@ -60,7 +65,11 @@ enum Command {
         paths: Vec<PathBuf>,
     },
     /// Print the JSON Schema (draft-07) of scenario files, for editors.
-    Schema,
+    Schema {
+        /// The schema of step sequence files (what `use:` takes) instead.
+        #[arg(long)]
+        sequence: bool,
+    },
 }
 
 /// Why a command could not do its job (as opposed to finding a failure).
@@ -99,6 +108,15 @@ pub enum CliError {
         /// What is wrong with it.
         source: twin::model::ConfigError,
     },
+    /// A sweep that cannot start (a bad `--vary`, an unknown path, a plan too large).
+    #[error(transparent)]
+    Sweep(Box<crate::sweep::run::SweepError>),
+    /// Sweep shards that cannot be merged (unreadable, of another sweep, incomplete).
+    #[error(transparent)]
+    Merge(Box<crate::sweep::MergeError>),
+    /// A sweep's outputs could not be written.
+    #[error(transparent)]
+    Output(Box<crate::sweep::run::OutputError>),
     /// The command line asks for something that cannot be done.
     #[error("{0}")]
     Usage(String),
@@ -117,17 +135,40 @@ fn twin_config_message(path: &Path, source: &twin::model::ConfigError) -> String
     }
 }
 
+// The sweep's errors are boxed: they carry paths and lists, and every command returns a
+// `CliError`.
+impl From<crate::sweep::run::SweepError> for CliError {
+    fn from(e: crate::sweep::run::SweepError) -> Self {
+        Self::Sweep(Box::new(e))
+    }
+}
+
+impl From<crate::sweep::MergeError> for CliError {
+    fn from(e: crate::sweep::MergeError) -> Self {
+        Self::Merge(Box::new(e))
+    }
+}
+
+impl From<crate::sweep::run::OutputError> for CliError {
+    fn from(e: crate::sweep::run::OutputError) -> Self {
+        Self::Output(Box::new(e))
+    }
+}
+
 impl CliError {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Target(_) => exit::TARGET_UNAVAILABLE,
+            Self::Output(_) => exit::OUTPUT_FAILED,
             Self::Scenarios { .. }
             | Self::Scenario(_)
             | Self::Read(_)
             | Self::Offline(_)
             | Self::Incomplete { .. }
             | Self::TwinConfig { .. }
+            | Self::Sweep(_)
+            | Self::Merge(_)
             | Self::Usage(_) => exit::INVALID,
         }
     }
@@ -146,6 +187,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Validate { paths } => validate(&paths),
         Command::Check {
             log,
@@ -163,8 +205,13 @@ pub fn main() -> ExitCode {
         Command::DecodeLog(args) => crate::compare::decode_log(&args),
         Command::CompareTraces(args) => Ok(crate::traces::main(&args)),
         Command::Seal(args) => crate::compare::seal(&args),
-        Command::Schema => {
-            crate::say!("{}", scenario::schema_json());
+        Command::Schema { sequence } => {
+            let schema = if sequence {
+                scenario::sequence_schema_json()
+            } else {
+                scenario::schema_json()
+            };
+            crate::say!("{schema}");
             Ok(exit::OK)
         }
     };
@@ -234,8 +281,11 @@ fn load_all(paths: &[PathBuf]) -> Result<Vec<Job>, CliError> {
     let mut jobs = Vec::new();
     let mut bad = 0;
     for path in scenario::discover(paths)? {
-        match scenario::load(&path) {
-            Ok(scenario) => jobs.push(Job { path, scenario }),
+        match scenario::load_cases(&path) {
+            Ok(cases) => jobs.extend(cases.into_iter().map(|scenario| Job {
+                path: path.clone(),
+                scenario,
+            })),
             Err(e) => {
                 bad += 1;
                 crate::warn!("{:?}", miette::Report::new(e));

@@ -4,6 +4,7 @@
 use can_protocol::CanFrame;
 use hil_time::{DurationNs, TimeNs};
 use transport::TransportError;
+use twin::injection::FaultChange;
 
 use super::master::{Drives, HEARTBEAT_PERIOD, Master, Setpoint};
 use can_protocol::vocab::{BoardState, DriveRequest, EStopSource};
@@ -11,7 +12,7 @@ use can_protocol::vocab::{BoardState, DriveRequest, EStopSource};
 use crate::observe::{DriveStatus, FaultEvent, Observed};
 use crate::scenario::model::{BoardId, FaultCode};
 use crate::scenario::model::{
-    Checks, Condition, Fault, GraspTarget, Signal, SignalCondition, StepKind,
+    Checks, Condition, Fault, FaultClear, GraspTarget, Signal, SignalCondition, StepKind,
 };
 
 /// How far a `grasp until` reels at most: past full bend (9.35 mm), inside the reel travel.
@@ -63,8 +64,8 @@ pub(crate) struct StepCtx<'a> {
     pub checks: &'a Checks,
     /// Frames to send in this tick, besides the master's cyclic ones.
     pub tx: &'a mut Vec<CanFrame>,
-    /// Starts a fault in the twin behind the transport.
-    pub inject: &'a mut dyn FnMut(&twin::Injection) -> Result<(), TransportError>,
+    /// Starts or ends a fault in the twin behind the transport.
+    pub inject: &'a mut dyn FnMut(&FaultChange) -> Result<(), TransportError>,
 }
 
 impl StepCtx<'_> {
@@ -136,6 +137,7 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
             code,
             within,
         } => expect_fault(cx, board, code, within),
+        StepKind::ClearFault { ref fault } => clear_fault(cx, fault),
     }
 }
 
@@ -370,12 +372,29 @@ fn inject(cx: &mut StepCtx, fault: &Fault) -> Progress {
             cx.master.heartbeat_on = false;
             Progress::Done
         }
-        // The twin's: in-process directly, a spawned twin through its control channel;
-        // real boards cannot be told to fail (the step fails with why).
-        Fault::Twin(injection) => match (cx.inject)(injection) {
-            Ok(()) => Progress::Done,
-            Err(e) => Progress::Failed(e.to_string()),
-        },
+        Fault::Twin(injection) => change_twin(cx, FaultChange::Start(injection.clone())),
+    }
+}
+
+fn clear_fault(cx: &mut StepCtx, fault: &FaultClear) -> Progress {
+    match fault {
+        // The heartbeat resumes with the next tick; boards whose watchdog tripped stay in
+        // Fault until an `enable` resets them.
+        FaultClear::HeartbeatStop => {
+            cx.master.heartbeat_on = true;
+            Progress::Done
+        }
+        // What a board latched meanwhile (a stall) stays until an `enable` resets it.
+        FaultClear::Twin(clear) => change_twin(cx, FaultChange::Clear(clear.clone())),
+    }
+}
+
+/// A fault of the twin starts or ends: in-process directly, a spawned twin through its
+/// control channel; real boards cannot be told (the step fails with why).
+fn change_twin(cx: &mut StepCtx, change: FaultChange) -> Progress {
+    match (cx.inject)(&change) {
+        Ok(()) => Progress::Done,
+        Err(e) => Progress::Failed(e.to_string()),
     }
 }
 

@@ -53,6 +53,8 @@ pub enum ErrorKind {
     NotAFile,
     /// Two scenarios of one run share a name, and so their recordings.
     DuplicateName,
+    /// A `parameters:` entry, or a `$name` reference to one, that is wrong.
+    Parameter,
 }
 
 impl ErrorKind {
@@ -75,6 +77,7 @@ impl ErrorKind {
             ErrorKind::Encoding => "scenario::encoding",
             ErrorKind::NotAFile => "scenario::not_a_file",
             ErrorKind::DuplicateName => "scenario::duplicate_name",
+            ErrorKind::Parameter => "scenario::parameter",
         }
     }
 }
@@ -191,6 +194,22 @@ impl ScenarioError {
             span: None,
             io,
         }))
+    }
+
+    /// The error as it is in case `label` of a parameterised file (`speed_mm_s=15`).
+    pub(crate) fn in_case(mut self, label: &str) -> Self {
+        self.0.message = format!("in case [{label}]: {}", self.0.message);
+        self
+    }
+
+    /// The error as it is in a sequence file used from `site` (`scenario.yaml:12`).
+    pub(crate) fn used_from(mut self, site: &str) -> Self {
+        let used = format!("used from {site}");
+        self.0.help = Some(match self.0.help.take() {
+            Some(h) => format!("{h} ({used})"),
+            None => used,
+        });
+        self
     }
 
     /// What went wrong.

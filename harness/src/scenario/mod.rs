@@ -32,6 +32,7 @@
 //! ```
 
 pub mod bounds;
+pub mod cases;
 pub mod error;
 pub mod model;
 mod params;
@@ -55,8 +56,11 @@ pub use model::{
     Joint, JointLimits, Range, STEP_KINDS, Scenario, Signal, SignalCondition, Step, StepKind,
     StrokeCheck, UnknownSignal,
 };
-pub use schema::schema_json;
+pub use schema::{schema_json, sequence_schema_json};
 pub use unique::{check_unique, same_file};
+
+/// The folder name [`discover`] passes over: it holds the step sequences scenarios `use`.
+pub const SEQUENCES_DIR: &str = "sequences";
 
 /// Scenario file extensions [`discover`] picks up in directories.
 pub const EXTENSIONS: [&str; 2] = ["yaml", "yml"];
@@ -74,16 +78,30 @@ pub const MAX_EVENTS: usize = 4 * MAX_NODES;
 pub const MAX_ALIASES: usize = 1_000;
 
 /// Read and validate the scenario file at `path`, a regular file of at most
-/// [`SCENARIO_MAX_BYTES`]. Errors name the file as `path` is written.
+/// [`SCENARIO_MAX_BYTES`], which must hold one case (no `parameters:` with more than one
+/// combination; [`load_cases`] reads those). Errors name the file as `path` is written.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let bytes = files::read_regular(path, SCENARIO_MAX_BYTES).map_err(ScenarioError::unread)?;
-    let name = text::escaped(&path.display().to_string());
-    let text = utf8(&name, bytes)?;
+    let (name, text) = read(path)?;
     load_str(&name, &text)
 }
 
+/// Read and validate the scenario file at `path`: one scenario per case of its
+/// `parameters:` (one when it has none), named `name[key=value,…]`.
+pub fn load_cases(path: &Path) -> Result<Vec<Scenario>, ScenarioError> {
+    let (name, text) = read(path)?;
+    load_cases_str(&name, &text)
+}
+
+/// The file's name as errors show it, and its text.
+fn read(path: &Path) -> Result<(String, String), ScenarioError> {
+    let bytes = files::read_regular(path, SCENARIO_MAX_BYTES).map_err(ScenarioError::unread)?;
+    let name = text::escaped(&path.display().to_string());
+    let text = utf8(&name, bytes)?;
+    Ok((name, text))
+}
+
 /// The text of `bytes`, or an error at the first byte that is not UTF-8.
-fn utf8(name: &str, bytes: Vec<u8>) -> Result<String, ScenarioError> {
+pub(crate) fn utf8(name: &str, bytes: Vec<u8>) -> Result<String, ScenarioError> {
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let at = e.utf8_error().valid_up_to();
@@ -106,17 +124,51 @@ fn utf8(name: &str, bytes: Vec<u8>) -> Result<String, ScenarioError> {
     })
 }
 
-/// Validate scenario `text`; `name` is the file name errors report.
+/// Validate scenario `text` holding one case; `name` is the file name errors report.
 pub fn load_str(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
+    let mut all = load_cases_str(name, text)?;
+    match all.len() {
+        1 => Ok(all.remove(0)),
+        n => Err(ScenarioError::plain(
+            ErrorKind::Parameter,
+            name,
+            format!("the file's parameters make {n} cases, and one scenario is wanted here"),
+            "run it with `harness run`, which runs every case, or give the parameters one \
+             alternative each"
+                .to_owned(),
+        )),
+    }
+}
+
+/// Validate scenario `text`: every case of its `parameters:`, in order.
+pub fn load_cases_str(name: &str, text: &str) -> Result<Vec<Scenario>, ScenarioError> {
+    let tree = parse_tree(name, text)?;
+    let Some(cases) = cases::cases(name, text, &tree)? else {
+        return Ok(vec![load_one(name, text)?]);
+    };
+    cases
+        .iter()
+        .map(|c| {
+            let mut s = load_one(name, &c.text).map_err(|e| e.in_case(&c.label))?;
+            s.name = format!("{}[{}]", s.name, c.label);
+            Ok(s)
+        })
+        .collect()
+}
+
+/// One case's text, validated.
+fn load_one(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
     let raw = parse_raw(name, text)?;
-    let mut scenario = validate::validate(&raw, name)
-        .map_err(|i| ScenarioError::new(i.kind, name, text, i.loc, i.path, i.message, i.help))?;
+    let mut scenario = validate::validate(&raw, name).map_err(|i| match i.foreign {
+        Some(e) => *e,
+        None => ScenarioError::new(i.kind, name, text, i.loc, i.path, i.message, i.help),
+    })?;
     scenario.text = text.to_owned();
     Ok(scenario)
 }
 
-/// Parse `text` into the raw types only (shape checked, values not validated).
-pub fn parse_raw(name: &str, text: &str) -> Result<raw::RawScenario, ScenarioError> {
+/// The untyped tree of `text`, within the size limit and the parser's budget.
+pub(crate) fn parse_tree(name: &str, text: &str) -> Result<raw::Sp<tree::Node>, ScenarioError> {
     if text.len() as u64 > SCENARIO_MAX_BYTES {
         return Err(ScenarioError::new(
             ErrorKind::TooLarge,
@@ -134,12 +186,25 @@ pub fn parse_raw(name: &str, text: &str) -> Result<raw::RawScenario, ScenarioErr
     // The untyped parse comes first: if it fails, the YAML itself is broken (or past the
     // limits), and if it succeeds its node positions turn the typed parse's error location
     // into a key path.
-    let tree = tree::parse(text).map_err(|e| {
+    tree::parse(text).map_err(|e| {
         let (loc, message) = saphyr_message(&e);
         let (kind, key_path, message, help) = tree::classify_syntax(text, &e, &message);
         ScenarioError::new(kind, name, text, loc, key_path, message, help)
-    })?;
-    serde_saphyr::from_str_with_options::<raw::RawScenario>(text, options()).map_err(|e| {
+    })
+}
+
+/// Parse `text` into the raw types only (shape checked, values not validated).
+pub fn parse_raw(name: &str, text: &str) -> Result<raw::RawScenario, ScenarioError> {
+    parse_typed(name, text)
+}
+
+/// Parse `text` into `T` (a scenario, a sequence), errors with key paths.
+pub(crate) fn parse_typed<T: serde::de::DeserializeOwned>(
+    name: &str,
+    text: &str,
+) -> Result<T, ScenarioError> {
+    let tree = parse_tree(name, text)?;
+    serde_saphyr::from_str_with_options::<T>(text, options()).map_err(|e| {
         let (loc, message) = saphyr_message(&e);
         let (kind, key_path, message, help) = tree::classify(&tree, text, &e, loc, &message);
         ScenarioError::new(kind, name, text, loc, key_path, message, help)
@@ -235,7 +300,9 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), ScenarioError> {
         let path = entry.path();
         // Symlinked directories are not followed, so a link cycle cannot loop.
         let ty = entry.file_type().map_err(read_err)?;
-        if ty.is_dir() {
+        if ty.is_dir() && path.file_name().is_some_and(|n| n == SEQUENCES_DIR) {
+            // Step sequences are used by scenarios, not run on their own.
+        } else if ty.is_dir() {
             walk(&path, out)?;
         } else if path
             .extension()

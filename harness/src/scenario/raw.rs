@@ -215,6 +215,10 @@ impl Vocabulary for BoardId {
 pub struct RawScenario {
     /// Short name, used in reports (kebab-case, e.g. `full-cycle`).
     pub name: Sp<String>,
+    /// Named lists of alternatives: the file runs once per combination (a case named
+    /// `name[key=value,…]`), with each `$key` value replaced by that case's alternative.
+    #[schemars(with = "Option<std::collections::BTreeMap<String, Vec<RawParamValue>>>")]
+    pub parameters: Option<serde::de::IgnoredAny>,
     /// What the scenario proves, in a sentence or two.
     pub description: Sp<String>,
     /// The carcass the twin models: a preset's name (`cherry-valley-duck`), or a mapping
@@ -233,6 +237,28 @@ pub struct RawScenario {
     /// For a negative scenario: the failure it must produce. The run then counts as an expected
     /// failure, and as an error if it passes or fails for another reason.
     pub expected_failure: Option<Sp<RawExpectedFailure>>,
+}
+
+/// One alternative of a parameter: a plain number, flag or name.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum RawParamValue {
+    /// A number.
+    Number(f64),
+    /// A flag.
+    Flag(bool),
+    /// A name (a carcass preset, a signal, …).
+    Name(String),
+}
+
+impl std::fmt::Display for RawParamValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Number(x) => write!(f, "{x}"),
+            Self::Flag(b) => write!(f, "{b}"),
+            Self::Name(s) => f.write_str(s),
+        }
+    }
 }
 
 impl Vocabulary for CarcassPreset {
@@ -501,8 +527,64 @@ pub enum RawStep {
     Inject(RawInject),
     /// Within a deadline, a board must report a fault.
     ExpectFault(RawExpectFault),
+    /// End a fault an earlier `inject` started (twin targets only; `heartbeat_stop`: the
+    /// harness's heartbeat resumes).
+    ClearFault(RawClearFault),
     /// Play `steps` `times` times in a row (a soak loop); reports number each iteration.
     Repeat(RawRepeat),
+    /// Play the steps of a sequence file here: `use: sequences/insertion-posture.yaml`, or
+    /// `use: { file: …, with: { depth_mm: 230 } }` to set its parameters.
+    Use(RawUse),
+}
+
+/// `use` step: a sequence file (relative to the file that uses it), with its parameters.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum RawUse {
+    /// Just the file: its parameters keep their defaults.
+    File(Sp<String>),
+    /// The file, its parameters and a name.
+    Map(RawUseMap),
+}
+
+/// `use: { file, with, name }`.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawUseMap {
+    /// The sequence file, relative to the file that uses it.
+    pub file: Sp<String>,
+    /// Values for the sequence's parameters (the others keep their defaults).
+    pub with: Option<RawWith>,
+    /// A name for the sequence's steps in reports.
+    pub name: Option<Sp<String>>,
+}
+
+/// A `use` step's `with` values, by parameter name.
+pub type RawWith = Sp<std::collections::BTreeMap<String, Sp<RawParamValue>>>;
+
+impl RawUse {
+    /// The file, the `with` values and the name.
+    pub(crate) fn parts(&self) -> (&Sp<String>, Option<&RawWith>, Option<&Sp<String>>) {
+        match self {
+            RawUse::File(f) => (f, None, None),
+            RawUse::Map(m) => (&m.file, m.with.as_ref(), m.name.as_ref()),
+        }
+    }
+}
+
+/// A sequence file: steps that scenarios `use`, with parameters and their defaults.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(title = "effector-hil step sequence")]
+pub struct RawSequence {
+    /// What the sequence does.
+    pub description: Option<Sp<String>>,
+    /// Each parameter with its default value; a scenario's `use: { with: … }` sets others.
+    #[schemars(with = "Option<std::collections::BTreeMap<String, RawParamValue>>")]
+    pub parameters: Option<serde::de::IgnoredAny>,
+    /// The steps.
+    #[schemars(length(min = 1))]
+    pub steps: Sp<Vec<Sp<RawStep>>>,
 }
 
 /// `repeat` step: `{ times: 5, steps: [ … ] }`.
@@ -847,6 +929,24 @@ pub struct RawInject {
     /// `sensor_offset`: the offset, degrees.
     pub offset_deg: Option<Sp<f64>>,
     /// `board_silent`: the board that goes silent.
+    pub board: Option<Sp<Named<BoardId>>>,
+    /// A name for this step, shown in reports and named by `expected_failure.step`.
+    pub name: Option<Sp<String>>,
+    /// Check overrides for this step.
+    pub checks: Option<RawChecks>,
+}
+
+/// `clear_fault` step (twin targets only): ends a fault an earlier step injected. What a
+/// board latched meanwhile (a `Stall` fault) stays until an `enable`, the harness's reset.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawClearFault {
+    /// The fault to end (any but `tendon_break`: a broken tendon is not repaired mid-run).
+    pub fault: Sp<Named<FaultKind>>,
+    /// `sensor_offset`: the joint whose offset ends, as a joint signal such as
+    /// `left.theta2_deg`; without it every offset ends.
+    pub joint: Option<Sp<SignalName>>,
+    /// `board_silent`: the board that speaks again.
     pub board: Option<Sp<Named<BoardId>>>,
     /// A name for this step, shown in reports and named by `expected_failure.step`.
     pub name: Option<Sp<String>>,

@@ -11,9 +11,11 @@
 use serde_json::{Map, Value, json};
 
 use super::bounds::{self, Bound};
+use super::cases;
 use super::raw::{self, CheckName, FaultKind, Vocabulary};
 use super::text;
 use super::vocab::Signal;
+use twin::injection::InjectionKind;
 
 /// The JSON Schema (draft-07) of scenario files, pretty-printed with a trailing newline.
 /// The committed copy is `scenarios/scenario.schema.json`.
@@ -23,17 +25,43 @@ pub fn schema_json() -> String {
     s
 }
 
+/// The JSON Schema (draft-07) of step sequence files (what `use:` takes), as
+/// [`schema_json`]. The committed copy is `scenarios/sequence.schema.json`.
+pub fn sequence_schema_json() -> String {
+    let mut s = serde_json::to_string_pretty(&sequence_schema().0).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
 /// The schema, and the places a rule was meant for but not found (a test keeps it empty).
 pub(crate) fn schema() -> (Value, Vec<String>) {
+    build::<raw::RawScenario>(Root::Scenario)
+}
+
+/// The sequence files' schema, as [`schema`].
+pub(crate) fn sequence_schema() -> (Value, Vec<String>) {
+    build::<raw::RawSequence>(Root::Sequence)
+}
+
+/// What the document is: the root-level rules differ.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Root {
+    Scenario,
+    Sequence,
+}
+
+fn build<T: schemars::JsonSchema>(kind: Root) -> (Value, Vec<String>) {
     let root = schemars::generate::SchemaSettings::draft07()
         .into_generator()
-        .into_root_schema_for::<raw::RawScenario>();
+        .into_root_schema_for::<T>();
     let mut root = root.to_value();
     let mut missing = Vec::new();
     let mut at = |root: &mut Value, def: &str, prop: &str, f: &dyn Fn(&mut Value)| match property(
         root, def, prop,
     ) {
         Some(p) => f(p),
+        // A sequence has no name, seed or timeout of its own.
+        None if def.is_empty() && kind == Root::Sequence => {}
         None => missing.push(format!("{def}.{prop}")),
     };
     for (def, prop, bound) in numeric_bounds() {
@@ -89,7 +117,118 @@ pub(crate) fn schema() -> (Value, Vec<String>) {
         );
     });
     rules(&mut root, &mut missing);
+    parameters(&mut root, &mut missing, kind);
+    if kind == Root::Sequence {
+        // A sequence holds steps only: the scenario's other definitions are not in it.
+        missing.retain(|m| {
+            let def = m.split('.').next().unwrap_or_default();
+            def.is_empty() || definition(&mut root, def).is_some()
+        });
+    }
     (root, missing)
+}
+
+/// `parameters:` and its references: the names and alternatives as [`cases`] reads them,
+/// and a `$name` accepted wherever a number, a flag or a named value goes (each case is
+/// checked again after expansion, by the validator and by an editor on the expanded text).
+fn parameters(root: &mut Value, missing: &mut Vec<String>, kind: Root) {
+    let reference = json!({
+        "type": "string",
+        "pattern": "^\\$[a-z][a-z0-9_]{0,31}$",
+        "description": "A parameter's alternative: `$name` of one of the file's `parameters:`.",
+    });
+    let Some(defs) = root.get_mut("definitions").and_then(Value::as_object_mut) else {
+        missing.push("definitions".to_owned());
+        return;
+    };
+    for (name, def) in defs.iter_mut() {
+        if name == "RawParamValue" {
+            continue;
+        }
+        // A vocabulary (carcass presets, fault names, …): an `enum`, or a `oneOf` of consts.
+        let consts = def
+            .get("oneOf")
+            .and_then(Value::as_array)
+            .is_some_and(|v| v.iter().all(|c| c.get("const").is_some()));
+        if def.get("enum").is_some() || consts {
+            accept_reference(def);
+        }
+        for_each_property(def, &mut accept_scalar_reference);
+    }
+    defs.insert("ParameterRef".to_owned(), reference);
+    if let Some(props) = root.get_mut("properties").and_then(Value::as_object_mut) {
+        for (name, p) in props.iter_mut() {
+            if name != "parameters" {
+                accept_scalar_reference(p);
+            }
+        }
+    }
+    let value = json!({ "type": ["number", "boolean", "string"],
+                        "pattern": cases::PARAM_VALUE_PATTERN });
+    // A scenario's parameter lists its alternatives; a sequence's has one default.
+    let values = match kind {
+        Root::Scenario => json!({
+            "minItems": 1,
+            "maxItems": cases::MAX_VALUES,
+            "uniqueItems": true,
+            "items": value,
+        }),
+        Root::Sequence => value,
+    };
+    match property(root, "", "parameters") {
+        Some(p) => add(
+            p,
+            obj(json!({
+                "propertyNames": { "pattern": cases::PARAM_NAME_PATTERN },
+                "additionalProperties": values,
+            })),
+        ),
+        None => missing.push(".parameters".to_owned()),
+    }
+}
+
+/// Calls `f` on every property schema of `def`, and on the items of array properties.
+fn for_each_property(def: &mut Value, f: &mut dyn FnMut(&mut Value)) {
+    let Some(props) = def.get_mut("properties").and_then(Value::as_object_mut) else {
+        return;
+    };
+    for p in props.values_mut() {
+        if let Some(items) = p.get_mut("items") {
+            match items {
+                Value::Array(list) => list.iter_mut().for_each(&mut *f),
+                one => f(one),
+            }
+        }
+        f(p);
+    }
+}
+
+/// A number, integer or flag schema `s` also takes a `$name` reference.
+fn accept_scalar_reference(s: &mut Value) {
+    let scalar = |t: &Value| matches!(t.as_str(), Some("number" | "integer" | "boolean"));
+    let is_scalar = match s.get("type") {
+        Some(Value::Array(ts)) => ts.iter().any(scalar),
+        Some(t) => scalar(t),
+        None => false,
+    };
+    if is_scalar {
+        accept_reference(s);
+    }
+}
+
+/// Schema `s` as one branch of an `anyOf` whose other branch is a `$name` reference (its
+/// description kept outside).
+fn accept_reference(s: &mut Value) {
+    let Value::Object(m) = s else { return };
+    let description = m.remove("description");
+    let inner = Value::Object(std::mem::take(m));
+    m.insert(
+        "anyOf".to_owned(),
+        json!([inner, { "$ref": "#/definitions/ParameterRef" }]),
+    );
+    if let Some(d) = description {
+        m.insert("description".to_owned(), d);
+    }
 }
 
 /// The rules on whole mappings: exclusive and dependent keys, faults, signals.
@@ -132,11 +271,12 @@ fn rules(root: &mut Value, missing: &mut Vec<String>) {
     until.extend(signal_rules(false));
     all_of("RawUntil", until);
     all_of("RawInject", fault_rules());
+    all_of("RawClearFault", clear_rules());
     all_of("RawExpectedFailure", expected_failure_rules());
 }
 
 /// The definitions of the step kinds (and `repeat`), which each have a `name`.
-const STEP_DEFS: [&str; 13] = [
+const STEP_DEFS: [&str; 14] = [
     "RawEnable",
     "RawInsert",
     "RawRotate",
@@ -149,6 +289,7 @@ const STEP_DEFS: [&str; 13] = [
     "RawEstop",
     "RawInject",
     "RawExpectFault",
+    "RawClearFault",
     "RawRepeat",
 ];
 
@@ -301,6 +442,42 @@ fn fault_rules() -> Vec<Value> {
         .collect()
 }
 
+/// A clear names a fault other than `tendon_break`, with `board` for `board_silent`,
+/// `joint` (or nothing) for `sensor_offset` and no parameter otherwise. That an earlier
+/// step injects it is a rule between steps, which JSON Schema cannot state.
+fn clear_rules() -> Vec<Value> {
+    let joints: Vec<&str> = Signal::ALL
+        .iter()
+        .filter(|s| matches!(s, Signal::Theta { .. }))
+        .map(|s| s.name())
+        .collect();
+    let broken = FaultKind::Twin(InjectionKind::TendonBreak).name();
+    let mut rules = vec![json!({ "properties": { "fault": { "not": { "const": broken } } } })];
+    let kinds = FaultKind::names()
+        .iter()
+        .filter_map(|n| FaultKind::from_name(n));
+    rules.extend(kinds.map(|kind| {
+        let (then, joint) = match kind {
+            FaultKind::Twin(InjectionKind::BoardSilent) => {
+                (given("board"), json!({ "type": "null" }))
+            }
+            FaultKind::Twin(InjectionKind::SensorOffset) => (
+                json!({ "properties": { "board": { "type": "null" } } }),
+                json!({ "anyOf": [{ "type": "null" }, { "enum": joints }] }),
+            ),
+            _ => (
+                json!({ "properties": { "board": { "type": "null" } } }),
+                json!({ "type": "null" }),
+            ),
+        };
+        json!({
+            "if": { "required": ["fault"], "properties": { "fault": { "const": kind.name() } } },
+            "then": { "allOf": [then, { "properties": { "joint": joint } }] },
+        })
+    }));
+    rules
+}
+
 /// An expected failure names `check` or `checks` (not both); its signal needs `check`, and
 /// is one that check can report.
 fn expected_failure_rules() -> Vec<Value> {
@@ -382,5 +559,10 @@ mod tests {
     fn every_rule_finds_its_place() {
         let (_, missing) = super::schema();
         assert!(missing.is_empty(), "not in the schema: {missing:?}");
+        let (_, missing) = super::sequence_schema();
+        assert!(
+            missing.is_empty(),
+            "not in the sequence schema: {missing:?}"
+        );
     }
 }

@@ -35,6 +35,15 @@ pub enum Fault {
     HeartbeatStop,
 }
 
+/// A fault a `clear_fault` step ends: one the twin shows, or the harness's own.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FaultClear {
+    /// The end of a fault of the twin, as the twin defines it.
+    Twin(twin::injection::Clear),
+    /// The harness's heartbeat resumes.
+    HeartbeatStop,
+}
+
 /// What a step does.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StepKind {
@@ -129,6 +138,11 @@ pub enum StepKind {
         /// Deadline.
         within: DurationNs,
     },
+    /// End a fault an earlier step injected.
+    ClearFault {
+        /// What ends.
+        fault: FaultClear,
+    },
 }
 
 impl StepKind {
@@ -147,6 +161,7 @@ impl StepKind {
             StepKind::EStop => "estop",
             StepKind::Inject { .. } => "inject",
             StepKind::ExpectFault { .. } => "expect_fault",
+            StepKind::ClearFault { .. } => "clear_fault",
         }
     }
 
@@ -162,7 +177,7 @@ impl StepKind {
             | StepKind::Expect { within, .. }
             | StepKind::ExpectFault { within, .. } => Some(within),
             StepKind::Hold { duration, .. } | StepKind::Wait { duration } => Some(duration),
-            StepKind::EStop | StepKind::Inject { .. } => None,
+            StepKind::EStop | StepKind::Inject { .. } | StepKind::ClearFault { .. } => None,
         }
     }
 }
@@ -230,11 +245,14 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Whether a step injects a fault, so the scenario needs a twin target.
+    /// Whether a step injects or clears a fault, so the scenario needs a twin target.
     pub fn needs_twin(&self) -> bool {
-        self.steps
-            .iter()
-            .any(|s| matches!(s.kind, StepKind::Inject { .. }))
+        self.steps.iter().any(|s| {
+            matches!(
+                s.kind,
+                StepKind::Inject { .. } | StepKind::ClearFault { .. }
+            )
+        })
     }
 }
 
@@ -278,7 +296,7 @@ impl Carcass {
 }
 
 /// Step kinds, as written in scenario files.
-pub const STEP_KINDS: [&str; 13] = [
+pub const STEP_KINDS: [&str; 14] = [
     "enable",
     "insert",
     "rotate",
@@ -291,5 +309,6 @@ pub const STEP_KINDS: [&str; 13] = [
     "estop",
     "inject",
     "expect_fault",
+    "clear_fault",
     "repeat",
 ];

@@ -34,11 +34,13 @@ pub fn check_unique<'a>(
     scenarios: impl IntoIterator<Item = (&'a Path, &'a Scenario)>,
 ) -> Result<Vec<usize>, ScenarioError> {
     let mut keep = Vec::new();
-    let mut files: HashMap<(u64, u64), usize> = HashMap::new();
+    // A file is known by its identity and the case's name: the cases of a parameterised
+    // file share their file.
+    let mut files: HashMap<((u64, u64), &'a str), usize> = HashMap::new();
     let mut names: HashMap<String, &'a Path> = HashMap::new();
     for (i, (path, scenario)) in scenarios.into_iter().enumerate() {
         if let Some(id) = identity(path)
-            && files.insert(id, i).is_some()
+            && files.insert((id, scenario.name.as_str()), i).is_some()
         {
             continue;
         }

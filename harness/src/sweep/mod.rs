@@ -1,7 +1,9 @@
 //! Parameter sweeps: one scenario run many times against the in-process twin, each sample
 //! with twin-config parameters drawn from distributions, and what the samples add up to.
 //!
-//! This module is the pure core of `harness sweep`; running the samples is the driver's.
+//! The modules below are the pure core of `harness sweep`; [`run`] is its driver (the
+//! samples on all cores, the failures recorded, the outputs written) and [`margins`] what it
+//! measures in each run.
 //!
 //! # Layout
 //! - [`dist`]: `uniform(a,b)`, `normal(mu,sigma)`, `pct(±p)`, `list(…)`, `grid(a,b,n)`
@@ -12,12 +14,16 @@
 //! - [`result`]: each sample's [`SampleOutcome`], a shard's results file (JSON), the CSV.
 //! - [`merge`](mod@merge): shards' results into the whole sweep's, checked.
 //! - [`report`]: the [`SweepReport`] and its terminal summary; [`svg`]: its plot.
+//! - [`margins`]: each check's margin in one run, from the measured state (a runner `Sink`).
+//! - [`run`]: the driver: [`run::Sweep`] runs the samples and records the failing ones.
 
 pub mod dist;
+pub mod margins;
 pub mod merge;
 pub mod plan;
 pub mod report;
 pub mod result;
+pub mod run;
 pub mod stats;
 pub mod svg;
 

@@ -55,6 +55,8 @@ pub struct SampleOutcome {
     pub index: u64,
     /// The seed it ran with.
     pub seed: u64,
+    /// The scenario it ran, as [`SweepHeader::scenarios`] names it.
+    pub scenario: String,
     /// The parameter values, aligned with [`SweepHeader::vary`].
     #[serde(deserialize_with = "nan_vec")]
     pub values: Vec<f64>,
@@ -64,7 +66,7 @@ pub struct SampleOutcome {
     /// pseudo-check such as `run`, so that a failure always has a name).
     pub failed_checks: Vec<String>,
     /// Each check's margin by `CHECK.QUANTITY_UNIT`, e.g.
-    /// `interference.min_finger_clearance_mm`: positive is inside the limit. A margin
+    /// `interference.finger_clearance_mm` ([`super::margins`]): positive is inside the limit. A margin
     /// that could not be computed is left out (not NaN).
     #[serde(deserialize_with = "nan_map")]
     pub margins: BTreeMap<String, f64>,
@@ -73,7 +75,9 @@ pub struct SampleOutcome {
 /// What a sweep was: the same for every shard of it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SweepHeader {
-    /// The scenarios run, as named on the command line.
+    /// The scenarios run: their files, as found from the command line (a folder's in
+    /// sorted order), each with its case's name when a file holds several. Sample `i` runs
+    /// scenario `i / (total / scenarios.len())`.
     pub scenarios: Vec<String>,
     /// The `PATH=DIST` texts, in order.
     pub vary: Vec<String>,
@@ -171,7 +175,7 @@ pub fn by_index(outcomes: &[SampleOutcome]) -> Vec<&SampleOutcome> {
 }
 
 /// Writes the table of all samples to `out`, one row per sample in index order: `index`,
-/// `seed`, each parameter by its path, `passed` (`true`/`false`), `failed_checks` (joined
+/// `seed`, `scenario`, each parameter by its path, `passed` (`true`/`false`), `failed_checks` (joined
 /// by `;`), then each margin by name (empty where a sample has none). Numbers are written
 /// in Rust's shortest form that reads back exactly; fields are quoted as RFC 4180 says.
 pub fn write_csv(
@@ -182,13 +186,13 @@ pub fn write_csv(
     let params = header.parameters();
     let margins = margin_names(outcomes);
     let mut w = csv::Writer::from_writer(out);
-    let mut head = vec!["index".to_owned(), "seed".to_owned()];
+    let mut head = vec!["index".to_owned(), "seed".to_owned(), "scenario".to_owned()];
     head.extend(params.iter().cloned());
     head.extend(["passed".to_owned(), "failed_checks".to_owned()]);
     head.extend(margins.iter().cloned());
     w.write_record(&head)?;
     for o in by_index(outcomes) {
-        let mut row = vec![o.index.to_string(), o.seed.to_string()];
+        let mut row = vec![o.index.to_string(), o.seed.to_string(), o.scenario.clone()];
         row.extend(
             (0..params.len()).map(|i| o.values.get(i).map(f64::to_string).unwrap_or_default()),
         );

@@ -416,6 +416,40 @@ step("unknown-fault.yaml", "inject: { fault: §tendon_snap }", "WrongType", "ste
      ["unknown value `tendon_snap`"], ["allowed values"], F)
 step("unknown-board.yaml", "expect_fault: { board: §motor, code: Stall, within_s: 1 }", "WrongType",
      "steps[1].expect_fault.board", ["unknown value `motor`"], ["`servo`"], F)
+# `clear_fault`: a fault an earlier step injects, with that fault's keys.
+step("clear-never-injected.yaml", "clear_fault: { fault: §servo_stall }", "Contradiction",
+     "steps[1].clear_fault.fault", ["`servo_stall` is cleared here, but no earlier step injects it"],
+     ["inject it first", "drop this `clear_fault`"], F)
+steps("clear-before-inject-in-repeat.yaml", "steps:\n  - repeat:\n      times: 2\n      steps:\n"
+      "        - clear_fault: { fault: §heartbeat_stop }\n        - inject: { fault: heartbeat_stop }\n",
+      "Contradiction", "steps[0].repeat.steps[0].clear_fault.fault", ["no earlier step injects it"],
+      ["inject it first"], F)
+steps("clear-other-fault-injected.yaml", "steps:\n  - inject: { fault: gear_stall }\n"
+      "  - clear_fault: { fault: §servo_stall }\n", "Contradiction", "steps[1].clear_fault.fault",
+      ["`servo_stall` is cleared here"], ["`inject` of `servo_stall`"], F)
+step("clear-unknown-fault.yaml", "clear_fault: { fault: §servo_stal }", "WrongType", "steps[1].clear_fault.fault",
+     ["unknown value `servo_stal`"], ["did you mean `servo_stall`?"], F)
+steps("clear-silent-missing-board.yaml", "steps:\n  - inject: { fault: board_silent, board: gear }\n"
+      "  - clear_fault: { fault: §board_silent }\n", "InvalidValue", "steps[1].clear_fault.fault",
+      ["clearing `board_silent` needs `board`"], ["takes `board`"], F)
+step("clear-stall-with-board.yaml", "clear_fault: { fault: servo_stall, board: §servo }", "InvalidValue",
+     "steps[1].clear_fault.board", ["`board` does not apply to clearing `servo_stall`"], ["takes no parameters"], F)
+step("clear-noise-with-std.yaml", "clear_fault: { fault: sensor_noise, §std_deg: 0 }", "UnknownKey",
+     "steps[1].clear_fault.std_deg", ["unknown key `std_deg`"], ["`fault`, `joint`, `board`"], F)
+steps("clear-tendon-break.yaml", "steps:\n  - inject: { fault: tendon_break }\n"
+      "  - clear_fault: { fault: §tendon_break }\n", "InvalidValue", "steps[1].clear_fault.fault",
+      ["a broken tendon cannot be cleared"], ["a new run", "`tendon_slack`"], F)
+steps("clear-offset-not-a-joint.yaml", "steps:\n  - inject: { fault: sensor_offset, joint: left.theta2_deg, offset_deg: 3 }\n"
+      "  - clear_fault: { fault: sensor_offset, joint: §stroke_mm }\n", "InvalidValue",
+      "steps[1].clear_fault.joint", ["`stroke_mm` is not a joint angle"], ["left.theta2_deg"], F)
+steps("clear-each-kind.yaml", "steps:\n" + "".join(
+    f"  - inject: {{ fault: {i} }}\n  - clear_fault: {{ fault: {c} }}\n" for i, c in [
+        ("servo_stall", "servo_stall"), ("gear_stall", "gear_stall"), ("stage_stall", "stage_stall"),
+        ("tendon_slack, extra_mm: 1", "tendon_slack"), ("sensor_noise, std_deg: 0.5", "sensor_noise"),
+        ("sensor_offset, joint: left.theta2_deg, offset_deg: 3", "sensor_offset, joint: left.theta2_deg"),
+        ("sensor_offset, joint: right.theta1_deg, offset_deg: 3", "sensor_offset"),
+        ("board_silent, board: gear", "board_silent, board: gear"), ("heartbeat_stop", "heartbeat_stop")]),
+      cls=F)
 
 # Step kinds with values of the wrong type.
 W = "wrong-type"
@@ -423,7 +457,7 @@ for kind, value, col_word in [
     ("enable", "[]", "step"), ("insert", "5", "step"), ("rotate", "sixty", "step"), ("grasp", "[1, 2]", "step"),
     ("release", "true", "step"), ("retract", "fast", "step"), ("expect", "stroke_mm", "step"),
     ("hold", "3", "step"), ("wait", "[0.5]", "step"), ("estop", "now", "step"), ("inject", "tendon_break", "step"),
-    ("expect_fault", "servo", "step"),
+    ("expect_fault", "servo", "step"), ("clear_fault", "servo_stall", "step"),
 ]:
     step(f"wrong-type-{kind.replace('_', '-')}.yaml", f"{kind}: §{value}", "WrongType", f"steps[1].{kind}",
          ["expected"], [], W)
@@ -480,6 +514,7 @@ for kind, body in [
     ("hold", "hold: { for_s: 1, signal: stroke_mm, below: 3, §within_s: 1 }"), ("wait", "wait: { for_s: 1, §until: 2 }"),
     ("estop", "estop: { §now: true }"), ("inject", "inject: { fault: tendon_break, §at_s: 1 }"),
     ("expect_fault", "expect_fault: { board: servo, code: Stall, within_s: 1, §active: true }"),
+    ("clear_fault", "clear_fault: { fault: servo_stall, §at_s: 1 }"),
 ]:
     key = body.split("§")[1].split(":")[0]
     step(f"unknown-key-{kind.replace('_', '-')}.yaml", body, "UnknownKey", f"steps[1].{kind}.{key}",

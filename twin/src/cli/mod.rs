@@ -2,6 +2,7 @@
 //! in-process with their own input and output.
 
 pub mod model;
+mod mounting_map;
 pub mod serve;
 
 use clap::{Parser, Subcommand};

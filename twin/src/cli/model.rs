@@ -70,12 +70,52 @@ pub enum ModelCommand {
     Envelope,
     /// The Table 2 chamfer study, one line per group.
     Chamfers,
+    /// The Table 2 study over the fingers' mounting: for each radius and spacing, which
+    /// groups do not interfere and which of them closes the hand the tightest. One line
+    /// per mounting.
+    Mountings {
+        /// Smallest mounting radius, mm.
+        #[arg(long, default_value_t = 5.0, value_parser = millimetres)]
+        radius_from_mm: f64,
+        /// Largest mounting radius, mm.
+        #[arg(long, default_value_t = 50.0, value_parser = millimetres)]
+        radius_to_mm: f64,
+        /// Radius step, mm (at least 0.01; at most 10 000 radii).
+        #[arg(long, default_value_t = 0.5, value_parser = millimetres)]
+        radius_step_mm: f64,
+        /// Side-finger spacings to try, deg (repeat the flag; default 120).
+        #[arg(long, value_parser = degrees)]
+        spacing_deg: Vec<f64>,
+        /// Also draw the map (group against radius, one panel per spacing) to this SVG.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+    },
 }
 
 /// Largest angle and length a case may name: a turn either way, and a metre (the finger
 /// is 150 mm long); anything beyond is a typo, not a pose.
 const MAX_DEG: f64 = 360.0;
 const MAX_MM: f64 = 1000.0;
+
+/// `from`, `from + step`, … up to `to` (within a thousandth of a step), or why not.
+fn radius_grid(from: f64, to: f64, step: f64) -> Result<Vec<f64>, CliError> {
+    let bad = |why: String| CliError::Usage(why);
+    if from <= 0.0 || to < from {
+        return Err(bad(format!(
+            "need 0 < --radius-from-mm ≤ --radius-to-mm, got {from} and {to}"
+        )));
+    }
+    if step < 0.01 {
+        return Err(bad(format!("--radius-step-mm {step} is below 0.01 mm")));
+    }
+    let n = ((to - from) / step + 1e-3).floor() as usize + 1;
+    if n > 10_000 {
+        return Err(bad(format!(
+            "{n} radii; at most 10 000: raise --radius-step-mm"
+        )));
+    }
+    Ok((0..n).map(|i| from + step * i as f64).collect())
+}
 
 fn degrees(s: &str) -> Result<f64, String> {
     plausible(s, MAX_DEG, "deg")
@@ -318,6 +358,29 @@ pub fn run(args: ModelArgs, input: &mut dyn BufRead, out: &mut dyn Write) -> Res
         ModelCommand::Chamfers => {
             for r in analysis::chamfer_study(&cfg) {
                 emit_line(out, &r)?;
+            }
+            Ok(())
+        }
+        ModelCommand::Mountings {
+            radius_from_mm,
+            radius_to_mm,
+            radius_step_mm,
+            spacing_deg,
+            svg,
+        } => {
+            let radii = radius_grid(radius_from_mm, radius_to_mm, radius_step_mm)?;
+            let spacings = if spacing_deg.is_empty() {
+                vec![cfg.mount.side_spacing_deg]
+            } else {
+                spacing_deg.clone()
+            };
+            let results = analysis::mounting_study(&cfg, &radii, &spacings);
+            if let Some(path) = svg {
+                super::mounting_map::draw(&path, &results, &spacings)
+                    .map_err(|e| CliError::Usage(format!("cannot draw {}: {e}", path.display())))?;
+            }
+            for r in &results {
+                emit_line(out, r)?;
             }
             Ok(())
         }

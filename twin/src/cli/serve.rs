@@ -2,11 +2,12 @@
 //! real time. The twin itself stays clock-free: this loop owns the clock and the socket.
 //!
 //! # Control channel
-//! With `--control-stdin`, stdin carries fault injections, one JSON [`Injection`] per line
-//! (the format of [`crate::injection`]). A thread reads them and hands
+//! With `--control-stdin`, stdin carries fault injections and their ends, one JSON
+//! [`FaultChange`] per line (the format of [`crate::injection`]). A thread reads them and hands
 //! them to the loop through a channel, which applies each in the tick it arrived in. A
 //! malformed line is reported on stderr (with its line number) and ignored; EOF only means
-//! no more injections. This is how `harness run --bus … --spawn-twin` runs `inject` steps.
+//! no more injections. This is how `harness run --bus … --spawn-twin` runs `inject` and
+//! `clear_fault` steps.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -17,11 +18,11 @@ use can_socket::{CanBus, Payload, Received};
 use clap::Args;
 
 use super::CliError;
+use crate::Twin;
 use crate::boards::BoardId;
-use crate::injection::{control_line, read_control};
+use crate::injection::{FaultChange, control_line, read_control};
 use crate::model::CarcassPreset;
 use crate::model::config::CarcassConfig;
-use crate::{Injection, Twin};
 use hil_time::DurationNs;
 
 /// `eprintln!` that survives a closed stderr (the serve loop must not die for it).
@@ -60,7 +61,8 @@ pub struct ServeArgs {
     #[arg(long, value_name = "S", value_parser = run_seconds)]
     pub for_s: Option<f64>,
     /// Read fault injections from stdin, one JSON per line (`"tendon_break"`,
-    /// `{"tendon_slack":{"extra_mm":1.5}}`), each applied in the tick it arrives in.
+    /// `{"tendon_slack":{"extra_mm":1.5}}`, and their ends: `{"clear":"servo_stall"}`),
+    /// each applied in the tick it arrives in.
     #[arg(long)]
     pub control_stdin: bool,
     /// Carcass preset (`cherry-valley-duck`, `broiler`, `large-duck`), over the config's
@@ -101,7 +103,7 @@ fn viscera_scale(s: &str) -> Result<f64, String> {
 
 /// Starts the thread that reads the control channel from stdin (fd 0, duplicated: the
 /// command line's stdin lock stays where it is). Its receiver goes to [`serve`].
-fn spawn_stdin_control() -> Result<Receiver<Injection>, CliError> {
+fn spawn_stdin_control() -> Result<Receiver<FaultChange>, CliError> {
     use std::os::fd::AsFd;
     let fd = std::io::stdin()
         .as_fd()
@@ -125,7 +127,7 @@ pub struct ServeStats {
     pub late_ticks: u64,
     /// Worst lateness of a tick.
     pub max_late: Duration,
-    /// Fault injections applied (from the control channel).
+    /// Fault changes applied from the control channel (injections and clears).
     pub injections: u64,
     /// Socket counters at the end.
     pub counters: can_socket::Counters,
@@ -133,14 +135,14 @@ pub struct ServeStats {
 
 /// Serves `twin` on `bus` until `stop` is set (or `limit` has passed): every 1 ms, on
 /// absolute deadlines from the start (so no drift accumulates), frames received meanwhile
-/// go to [`Twin::handle`], injections that came on `control` meanwhile to [`Twin::inject`]
+/// go to [`Twin::handle`], fault changes that came on `control` meanwhile to [`Twin::apply`]
 /// (never waiting for one), and what [`Twin::step`] returns goes on the bus.
 pub fn serve(
     bus: &mut CanBus,
     twin: &mut Twin,
     stop: &AtomicBool,
     limit: Option<Duration>,
-    control: Option<&Receiver<Injection>>,
+    control: Option<&Receiver<FaultChange>>,
 ) -> Result<ServeStats, can_socket::Error> {
     let start = Instant::now();
     let mut stats = ServeStats::default();
@@ -168,12 +170,16 @@ pub fn serve(
             }
         }
         // A disconnected channel (EOF on stdin) just means no more injections.
-        for injection in control.into_iter().flat_map(Receiver::try_iter) {
-            twin.inject(&injection);
+        for change in control.into_iter().flat_map(Receiver::try_iter) {
+            twin.apply(&change);
             stats.injections += 1;
+            let done = match change {
+                FaultChange::Start(_) => "injected",
+                FaultChange::Clear(_) => "cleared",
+            };
             warn!(
-                "twin serve: injected {} at {:.3} s",
-                control_line(&injection),
+                "twin serve: {done} {} at {:.3} s",
+                control_line(&change),
                 twin.now().0 as f64 * 1e-9
             );
         }

@@ -217,3 +217,51 @@ pub fn chamfer_study(cfg: &TwinConfig) -> Vec<ChamferResult> {
         })
         .collect()
 }
+
+/// One mounting of [`mounting_study`]: which Table 2 groups interfere there, and which of
+/// the others closes the hand the tightest.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MountingResult {
+    /// Distance of each finger's joint-1 axis from the hand axis, mm.
+    pub radius_mm: f64,
+    /// Angle between the middle finger and each side finger about the hand axis, deg.
+    pub side_spacing_deg: f64,
+    /// The groups (1-based) whose path from rest to full bend does not interfere.
+    pub clear_groups: Vec<usize>,
+    /// Of those, the one whose tips end closest together at full bend (the smallest tip
+    /// gap): the tightest grasp without interference. `None` when every group interferes.
+    pub best_group: Option<usize>,
+    /// The best group's tip gap at full bend, mm.
+    pub best_tip_gap_mm: Option<f64>,
+}
+
+/// The Table 2 chamfer study ([`chamfer_study`]) at every mounting of `radii_mm` ×
+/// `spacings_deg` (the rest of `base` as it is): which groups interfere under which
+/// mounting, and which non-interfering group closes the hand the tightest.
+pub fn mounting_study(
+    base: &TwinConfig,
+    radii_mm: &[f64],
+    spacings_deg: &[f64],
+) -> Vec<MountingResult> {
+    let mut out = Vec::with_capacity(radii_mm.len() * spacings_deg.len());
+    for &side_spacing_deg in spacings_deg {
+        for &radius_mm in radii_mm {
+            let mut cfg = base.clone();
+            cfg.mount.radius_mm = radius_mm;
+            cfg.mount.side_spacing_deg = side_spacing_deg;
+            let groups = chamfer_study(&cfg);
+            let clear: Vec<&ChamferResult> = groups.iter().filter(|g| !g.interferes).collect();
+            let best = clear
+                .iter()
+                .min_by(|a, b| a.tip_gap_full_bend_mm.total_cmp(&b.tip_gap_full_bend_mm));
+            out.push(MountingResult {
+                radius_mm,
+                side_spacing_deg,
+                clear_groups: clear.iter().map(|g| g.group).collect(),
+                best_group: best.map(|g| g.group),
+                best_tip_gap_mm: best.map(|g| g.tip_gap_full_bend_mm),
+            });
+        }
+    }
+    out
+}

@@ -1,6 +1,7 @@
 //! The fault an `inject` step names: each fault takes its own parameters and no others.
 //! The faults and their parameters are the twin's ([`twin::injection::InjectionKind`]);
-//! here they are only read from the file, with their bounds.
+//! here they are only read from the file, with their bounds. A `clear_fault` step names a
+//! fault an earlier step injects, with what picks the one to end (a board, a joint).
 
 use serde_saphyr::Location;
 
@@ -8,10 +9,10 @@ use super::values::{signal, within};
 use super::{ErrorKind, Issue, V, invalid, issue, join};
 use crate::scenario::bounds::{self, Bound};
 use twin::Injection;
-use twin::injection::InjectionKind;
+use twin::injection::{Clear, InjectionKind, SensorJoint};
 
-use crate::scenario::raw::{FaultKind, RawInject, Sp};
-use crate::scenario::steps::Fault;
+use crate::scenario::raw::{FaultKind, RawClearFault, RawInject, SignalName, Sp};
+use crate::scenario::steps::{Fault, FaultClear, Step, StepKind};
 use crate::scenario::vocab::Signal;
 
 /// The fault of the `inject` step at key path `p`.
@@ -90,14 +91,7 @@ fn fault(s: &RawInject, p: &str, missing: impl Fn(&str) -> Issue) -> V<Fault> {
 fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<Injection> {
     let j = s.joint.as_ref().ok_or_else(|| missing("joint"))?;
     let o = s.offset_deg.as_ref().ok_or_else(|| missing("offset_deg"))?;
-    let Signal::Theta { finger, joint } = signal(j, &join(p, "joint"))? else {
-        return Err(invalid(
-            j.loc,
-            &join(p, "joint"),
-            format!("`{}` is not a joint angle", j.value.0),
-            "name a joint signal such as `left.theta2_deg`",
-        ));
-    };
+    let SensorJoint { finger, joint } = sensor_joint(j, p)?;
     let offset_deg = within(o, &join(p, "offset_deg"), &bounds::offset())?;
     if offset_deg == 0.0 {
         return Err(issue(
@@ -110,7 +104,124 @@ fn sensor_offset(s: &RawInject, p: &str, missing: &impl Fn(&str) -> Issue) -> V<
     }
     Ok(Injection::SensorOffset {
         finger,
-        joint: joint.number(),
+        joint,
         offset_deg,
     })
+}
+
+/// The `joint:` of a sensor fault at key path `p`: a joint-angle signal.
+fn sensor_joint(j: &Sp<SignalName>, p: &str) -> V<SensorJoint> {
+    match signal(j, &join(p, "joint"))? {
+        Signal::Theta { finger, joint } => Ok(SensorJoint {
+            finger,
+            joint: joint.number(),
+        }),
+        _ => Err(invalid(
+            j.loc,
+            &join(p, "joint"),
+            format!("`{}` is not a joint angle", j.value.0),
+            "name a joint signal such as `left.theta2_deg`",
+        )),
+    }
+}
+
+/// The fault the `clear_fault` step at key path `p` ends; `before` are the steps played
+/// before it, one of which must inject that fault.
+pub(super) fn clear(s: &RawClearFault, p: &str, before: &[Step]) -> V<FaultClear> {
+    let kind = s.fault.value.0;
+    let name = kind.name();
+    // The keys it takes, and what it says about them.
+    let (takes, needs): (&[&str], String) = match kind {
+        FaultKind::Twin(InjectionKind::SensorOffset) => (
+            &["joint"],
+            "clearing `sensor_offset` takes `joint` (that joint's offset ends) or nothing \
+             (every offset ends)"
+                .to_owned(),
+        ),
+        FaultKind::Twin(InjectionKind::BoardSilent) => (
+            &["board"],
+            "clearing `board_silent` takes `board`, the board that speaks again (e.g. \
+             `board: gear`)"
+                .to_owned(),
+        ),
+        _ => (&[], format!("clearing `{name}` takes no parameters")),
+    };
+    let present = [
+        ("joint", s.joint.as_ref().map(|v| v.loc)),
+        ("board", s.board.as_ref().map(|v| v.loc)),
+    ];
+    for (key, loc) in present {
+        if let Some(loc) = loc
+            && !takes.contains(&key)
+        {
+            let message = format!("`{key}` does not apply to clearing `{name}`");
+            return Err(invalid(loc, &join(p, key), message, &needs));
+        }
+    }
+    let fault_path = join(p, "fault");
+    let cleared = cleared(s, p, &fault_path, &needs)?;
+    let injected = |step: &Step| match &step.kind {
+        StepKind::Inject { fault } => fault_kind(fault) == kind,
+        _ => false,
+    };
+    if !before.iter().any(injected) {
+        return Err(issue(
+            ErrorKind::Contradiction,
+            s.fault.loc,
+            &fault_path,
+            format!("`{name}` is cleared here, but no earlier step injects it"),
+            Some(format!(
+                "inject it first (an `inject` of `{name}` before this step), or drop this \
+                 `clear_fault`"
+            )),
+        ));
+    }
+    Ok(cleared)
+}
+
+/// What a `clear_fault` ends, its keys checked; `needs` says which keys it takes.
+fn cleared(s: &RawClearFault, p: &str, fault_path: &str, needs: &str) -> V<FaultClear> {
+    let name = s.fault.value.0.name();
+    let kind = match s.fault.value.0 {
+        FaultKind::HeartbeatStop => return Ok(FaultClear::HeartbeatStop),
+        FaultKind::Twin(kind) => kind,
+    };
+    Ok(FaultClear::Twin(match kind {
+        InjectionKind::ServoStall => Clear::ServoStall,
+        InjectionKind::GearStall => Clear::GearStall,
+        InjectionKind::StageStall => Clear::StageStall,
+        InjectionKind::TendonSlack => Clear::TendonSlack,
+        InjectionKind::SensorNoise => Clear::SensorNoise,
+        InjectionKind::SensorOffset => Clear::SensorOffset {
+            joint: s.joint.as_ref().map(|j| sensor_joint(j, p)).transpose()?,
+        },
+        InjectionKind::BoardSilent => Clear::BoardSilent {
+            board: match &s.board {
+                Some(b) => b.value.0,
+                None => {
+                    let message = format!("clearing `{name}` needs `board`");
+                    return Err(invalid(s.fault.loc, fault_path, message, needs));
+                }
+            },
+        },
+        // A broken tendon is not repaired mid-run (twin::injection, "What can be cleared").
+        InjectionKind::TendonBreak => {
+            return Err(invalid(
+                s.fault.loc,
+                fault_path,
+                "a broken tendon cannot be cleared".to_owned(),
+                "repairing it is re-threading and re-tensioning the wire with the hand \
+                 stopped, a new run; inject `tendon_slack` for a tendon that can be made \
+                 good again",
+            ));
+        }
+    }))
+}
+
+/// The kind of fault an `inject` step starts.
+fn fault_kind(fault: &Fault) -> FaultKind {
+    match fault {
+        Fault::Twin(injection) => FaultKind::Twin(injection.kind()),
+        Fault::HeartbeatStop => FaultKind::HeartbeatStop,
+    }
 }

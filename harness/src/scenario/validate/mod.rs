@@ -13,6 +13,7 @@
 mod checks;
 mod condition;
 mod faults;
+mod sequence;
 mod steps;
 mod values;
 
@@ -31,13 +32,15 @@ use super::vocab::Signal;
 use values::signal;
 
 /// A validation failure before it is given its file and source text.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Issue {
     pub kind: ErrorKind,
     pub loc: Location,
     pub path: String,
     pub message: String,
     pub help: Option<String>,
+    /// An error in another file (a sequence the scenario `use`s), already complete.
+    pub foreign: Option<Box<super::ScenarioError>>,
 }
 
 /// A validated value, or the issue that stopped validation.
@@ -56,6 +59,7 @@ fn issue(
         path: path.to_owned(),
         message,
         help,
+        foreign: None,
     }
 }
 
@@ -81,6 +85,7 @@ fn join(path: &str, key: &str) -> String {
 
 /// The validated scenario of `raw`, read from `source`; its `text` is left empty.
 pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
+    let files = sequence::Files::new(source);
     let name = name(&raw.name)?;
     let description = description(&raw.description)?;
     let timeout = match &raw.timeout_s {
@@ -88,7 +93,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         None => DurationNs::from_secs_f64(DEFAULT_TIMEOUT_S),
     };
     let checks = checks::apply(&Checks::default(), &raw.checks, "checks")?;
-    let steps = all_steps(&raw.steps, &checks)?;
+    let steps = all_steps(&raw.steps, &checks, &files)?;
     let expected_failure = match &raw.expected_failure {
         None => None,
         Some(f) => Some(expected_failure(f, &checks, &steps)?),
@@ -161,7 +166,11 @@ fn description(v: &Sp<String>) -> V<String> {
 }
 
 /// Every step, each with the whole-run `checks` and its own overrides; at least one.
-fn all_steps(raw: &Sp<Vec<Sp<raw::RawStep>>>, checks: &Checks) -> V<Vec<Step>> {
+fn all_steps(
+    raw: &Sp<Vec<Sp<raw::RawStep>>>,
+    checks: &Checks,
+    files: &sequence::Files,
+) -> V<Vec<Step>> {
     if raw.value.is_empty() {
         return Err(issue(
             ErrorKind::EmptySteps,
@@ -176,7 +185,11 @@ fn all_steps(raw: &Sp<Vec<Sp<raw::RawStep>>>, checks: &Checks) -> V<Vec<Step>> {
         ));
     }
     let mut out = Vec::new();
-    let around = steps::Around { checks, loops: "" };
+    let around = steps::Around {
+        checks,
+        loops: "",
+        files,
+    };
     steps::expand(raw, "steps", around, &mut out)?;
     Ok(out)
 }

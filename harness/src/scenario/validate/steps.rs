@@ -34,6 +34,8 @@ impl At<'_> {
 pub(super) struct Around<'a> {
     pub checks: &'a Checks,
     pub loops: &'a str,
+    /// The file the steps are in, and the sequence files that led to it.
+    pub files: &'a super::sequence::Files,
 }
 
 /// The steps `raw` at key path `path` (`steps`, `steps[2].repeat.steps`), validated into
@@ -50,10 +52,14 @@ pub(super) fn expand(
             repeat(r, &join(&at, "repeat"), around, out)?;
             continue;
         }
+        if let RawStep::Use(u) = &s.value {
+            super::sequence::use_steps(u, s.loc, &join(&at, "use"), around, out)?;
+            continue;
+        }
         if out.len() >= bounds::MAX_STEPS {
             return Err(too_many_steps(s.loc, &at));
         }
-        let step = step(s, &at, out.len(), around)?;
+        let step = step(s, &at, out, around)?;
         out.push(step);
     }
     Ok(())
@@ -103,6 +109,7 @@ fn repeat(r: &raw::RawRepeat, path: &str, around: Around<'_>, out: &mut Vec<Step
         let inner = Around {
             checks: &checks,
             loops: &loops,
+            files: around.files,
         };
         expand(&r.steps, &steps_path, inner, out)?;
     }
@@ -127,9 +134,9 @@ pub(super) fn step_name(v: &Sp<String>, path: &str) -> V<String> {
     }
 }
 
-/// The step at key path `at` (`steps[3]`), number `index` in playing order, with the checks
-/// around it and its own overrides.
-fn step(raw: &Sp<RawStep>, at: &str, index: usize, around: Around<'_>) -> V<Step> {
+/// The step at key path `at` (`steps[3]`), played after `before`, with the checks around it
+/// and its own overrides.
+fn step(raw: &Sp<RawStep>, at: &str, before: &[Step], around: Around<'_>) -> V<Step> {
     let (kind_name, overrides, name) = name_and_checks(&raw.value);
     let path = join(at, kind_name);
     let at = At {
@@ -158,7 +165,10 @@ fn step(raw: &Sp<RawStep>, at: &str, index: usize, around: Around<'_>) -> V<Step
         RawStep::Estop(_) => Ok(StepKind::EStop),
         RawStep::Inject(s) => faults::inject(s, at.path).map(|fault| StepKind::Inject { fault }),
         RawStep::ExpectFault(s) => expect_fault(s, at),
-        RawStep::Repeat(_) => unreachable_repeat(at),
+        RawStep::ClearFault(s) => {
+            faults::clear(s, at.path, before).map(|fault| StepKind::ClearFault { fault })
+        }
+        RawStep::Repeat(_) | RawStep::Use(_) => unreachable_repeat(at),
     }?;
     let label = match (&name, around.loops.is_empty()) {
         (Some(n), true) => format!("\"{n}\""),
@@ -166,7 +176,7 @@ fn step(raw: &Sp<RawStep>, at: &str, index: usize, around: Around<'_>) -> V<Step
         (None, _) => around.loops.to_owned(),
     };
     Ok(Step {
-        index,
+        index: before.len(),
         line: raw.loc.line(),
         name,
         label,
@@ -175,7 +185,7 @@ fn step(raw: &Sp<RawStep>, at: &str, index: usize, around: Around<'_>) -> V<Step
     })
 }
 
-/// `expand` unrolls every `repeat` before a step is validated.
+/// `expand` unrolls every `repeat` and `use` before a step is validated.
 fn unreachable_repeat(at: At<'_>) -> V<StepKind> {
     Err(issue(
         ErrorKind::InvalidValue,
@@ -201,7 +211,9 @@ fn name_and_checks(raw: &RawStep) -> (&'static str, &Option<raw::RawChecks>, Opt
         RawStep::Estop(s) => ("estop", &s.checks, s.name.as_ref()),
         RawStep::Inject(s) => ("inject", &s.checks, s.name.as_ref()),
         RawStep::ExpectFault(s) => ("expect_fault", &s.checks, s.name.as_ref()),
+        RawStep::ClearFault(s) => ("clear_fault", &s.checks, s.name.as_ref()),
         RawStep::Repeat(s) => ("repeat", &s.checks, s.name.as_ref()),
+        RawStep::Use(s) => ("use", &None, s.parts().2),
     }
 }
 

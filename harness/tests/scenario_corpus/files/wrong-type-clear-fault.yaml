@@ -1,0 +1,6 @@
+name: corpus-case
+description: One mistake per file.
+carcass: cherry-valley-duck
+steps:
+  - enable: {}
+  - clear_fault: servo_stall
