@@ -62,7 +62,7 @@ impl FramePath {
                 ..Observed::default()
             },
             monitor: Monitor::new(WARMUP),
-            geometry: kin::geometry(&scenario.carcass),
+            geometry: kin::geometry(scenario),
             last_pose: ([[f64::NAN; 3]; 3], f64::NAN),
             last_drives: (f64::NAN, f64::NAN),
             expected: expected_fault_codes(scenario),

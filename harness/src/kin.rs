@@ -6,7 +6,7 @@ use twin::Twin;
 use twin::model::{ClearanceTracker, HandGeometry, TwinConfig};
 
 use crate::observe::{GraspObserved, Observed};
-use crate::scenario::model::Carcass;
+use crate::scenario::model::Scenario;
 
 /// Clearances from a pose: finger–finger and the nearer of vent rim and cavity wall.
 pub fn clearances_mm(
@@ -24,9 +24,13 @@ pub fn default_geometry() -> HandGeometry {
     HandGeometry::new(&TwinConfig::default())
 }
 
-/// The hand in `carcass`: the clearances a scenario's checks measure against its bird.
-pub fn geometry(carcass: &Carcass) -> HandGeometry {
-    HandGeometry::new(&carcass.twin_config())
+/// The hand of `scenario`: its carcass and its `twin:` values on the defaults, which the
+/// clearances a scenario's checks measure are taken against.
+pub fn geometry(scenario: &Scenario) -> HandGeometry {
+    let model = scenario
+        .twin_model(&TwinConfig::default())
+        .unwrap_or_else(|_| scenario.carcass.twin_config());
+    HandGeometry::new(&model)
 }
 
 /// Recomputes the clearances of `obs` from its measured angles and depth.

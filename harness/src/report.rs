@@ -95,7 +95,7 @@ pub fn print(
             Err(e) => {
                 match e {
                     RunError::Record(_) => s.output_errors += 1,
-                    RunError::Transport(_) => s.errors += 1,
+                    RunError::Transport(_) | RunError::TwinConfig(_) => s.errors += 1,
                 }
                 let _ = writeln!(out, "ERROR {:<28} {e}", job.scenario.name);
             }

@@ -81,7 +81,10 @@ pub fn run_in_process(
     base: &twin::Config,
 ) -> Result<ScenarioReport, RunError> {
     let cfg = twin::Config {
-        model: job.scenario.carcass.apply_to(&base.model),
+        model: job
+            .scenario
+            .twin_model(&base.model)
+            .map_err(|e| RunError::TwinConfig(e.to_string()))?,
         ..base.clone()
     };
     let twin = Twin::new(cfg, seed);

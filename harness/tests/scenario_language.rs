@@ -16,7 +16,9 @@ fn load(body: &str) -> Result<scenario::Scenario, scenario::ScenarioError> {
 
 fn run(s: &scenario::Scenario) -> ScenarioReport {
     let cfg = twin::Config {
-        model: s.carcass.twin_config(),
+        model: s
+            .twin_model(&twin::model::TwinConfig::default())
+            .expect("fits"),
         ..twin::Config::default()
     };
     let mut bus = InProcessBus::new(twin::Twin::new(cfg, 1), DurationNs::from_ms(1));
@@ -465,4 +467,80 @@ fn discover_passes_over_the_sequences_folder() {
     );
     let found = scenario::discover(std::slice::from_ref(&dir)).expect("found");
     assert_eq!(found, [dir.join("s.yaml")]);
+}
+
+/// `grasp.yaml`'s first steps with `twin:` values (and parameters) in front.
+fn with_twin(head: &str) -> String {
+    format!(
+        "name: twin-values\ndescription: the twin's parameters in a scenario\n\
+         carcass: cherry-valley-duck\nseed: 1\n{head}steps:\n  - enable: {{}}\n{ROTATE}  \
+         - grasp: {{ stroke_mm: 2.1, speed_mm_s: 35, within_s: 1 }}\n"
+    )
+}
+
+#[test]
+fn twin_values_in_a_scenario_reach_the_twin_and_can_be_parameters() {
+    // A 10 N·mm servo shared by three tendons cannot reel them (see cli_twin_config.rs):
+    // the grasp misses its deadline. 1500 N·mm is the default.
+    let text =
+        with_twin("parameters:\n  torque: [10, 1500]\ntwin:\n  servo.max_torque_n_mm: $torque\n");
+    let cases = scenario::load_cases_str("t.yaml", &text).expect("valid");
+    assert_eq!(
+        cases[0].twin,
+        [(
+            "servo.max_torque_n_mm".to_owned(),
+            twin::model::ConfigValue::Number(10.0)
+        )]
+    );
+    let weak = run(&cases[0]);
+    assert_eq!(weak.outcome, Outcome::Failed, "{}", weak.summary);
+    assert!(weak.summary.contains("deadline"), "{}", weak.summary);
+    let strong = run(&cases[1]);
+    assert_eq!(strong.outcome, Outcome::Passed, "{}", strong.summary);
+    // The twin the suite builds carries the value.
+    let model = cases[0]
+        .twin_model(&twin::model::TwinConfig::default())
+        .expect("fits");
+    assert_eq!(model.servo.max_torque_n_mm, 10.0);
+}
+
+#[test]
+fn bad_twin_values_are_errors_at_their_path() {
+    let e = scenario::load_str("t.yaml", &with_twin("twin:\n  servo.max_torqe_n_mm: 10\n"))
+        .expect_err("typo");
+    assert_eq!(e.key_path(), "twin.servo.max_torqe_n_mm", "{e}");
+    assert!(e.message().contains("max_torque_n_mm"), "{e}");
+    let e = scenario::load_str("t.yaml", &with_twin("twin:\n  carcass.vent_width_mm: 40\n"))
+        .expect_err("carcass");
+    assert!(e.help().is_some_and(|h| h.contains("carcass:")), "{e}");
+    let e =
+        scenario::load_str("t.yaml", &with_twin("twin:\n  sim.contact: fast\n")).expect_err("name");
+    assert_eq!(e.key_path(), "twin.sim.contact", "{e}");
+    let e = scenario::load_str("t.yaml", &with_twin("twin:\n  sim.max_substep_ns: 1.5\n"))
+        .expect_err("invalid");
+    assert_eq!(e.key_path(), "twin.sim.max_substep_ns", "{e}");
+}
+
+#[test]
+fn a_sweep_cannot_vary_what_the_scenario_sets_itself() {
+    let s = scenario::load_str(
+        "t.yaml",
+        &with_twin("twin:\n  servo.max_torque_n_mm: 900\n"),
+    )
+    .expect("valid");
+    let job = harness::suite::Job {
+        path: "t.yaml".into(),
+        scenario: s,
+    };
+    let vary = vec!["servo.max_torque_n_mm=pct(±10)".parse().expect("vary")];
+    let Err(e) =
+        harness::sweep::run::Sweep::new(vec![job], twin::Config::default(), vary, 4, 1, None)
+    else {
+        panic!("refused")
+    };
+    assert!(
+        e.to_string()
+            .contains("sets `servo.max_torque_n_mm` itself"),
+        "{e}"
+    );
 }

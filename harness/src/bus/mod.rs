@@ -127,6 +127,11 @@ pub fn skip_reason(job: &Job, twin_spawned: bool) -> Option<String> {
     if twin_spawned {
         return None;
     }
+    if let Some((path, _)) = job.scenario.twin.first() {
+        return Some(format!(
+            "skipped: sets the twin's `{path}` (`twin:`): run with --spawn-twin or in-process"
+        ));
+    }
     job.scenario.steps.iter().find_map(|s| match s.kind {
         // The harness stops its own heartbeat: that works on any bus.
         StepKind::Inject {
@@ -185,7 +190,7 @@ pub fn run_on_bus(
             &opts.bus,
             seed,
             opts.twin_config.as_deref(),
-            &job.scenario.carcass,
+            &job.scenario,
         )?),
         None => None,
     };

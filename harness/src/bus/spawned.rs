@@ -9,7 +9,7 @@ use transport::TransportError;
 use transport::control::ControlSink;
 
 use super::BusAddress;
-use crate::scenario::Carcass;
+use crate::scenario::Scenario;
 
 /// A `twin serve` child process, stopped (SIGTERM, then SIGKILL) when dropped.
 pub struct TwinProcess {
@@ -17,8 +17,9 @@ pub struct TwinProcess {
 }
 
 impl TwinProcess {
-    /// Starts `twin serve` on `bus` with `--seed SEED --control-stdin` and the scenario's
-    /// carcass (`--carcass`, `--viscera-scale`, `--empty-cavity`), in its own process
+    /// Starts `twin serve` on `bus` with `--seed SEED --control-stdin`, the scenario's
+    /// carcass (`--carcass`, `--viscera-scale`, `--empty-cavity`) and its `twin:` values
+    /// (`--set PATH=VALUE`), in its own process
     /// group so that a Ctrl-C on the terminal reaches only the harness (which then sends the
     /// E-stop the twin must still be there to see). Its output goes to the harness's
     /// stderr; its stdin is a pipe for fault injections ([`TwinProcess::take_control`]).
@@ -27,8 +28,9 @@ impl TwinProcess {
         bus: &BusAddress,
         seed: u64,
         config: Option<&Path>,
-        carcass: &Carcass,
+        scenario: &Scenario,
     ) -> Result<Self, TransportError> {
+        let carcass = &scenario.carcass;
         use std::os::fd::AsFd;
         use std::os::unix::process::CommandExt;
         let stdout = std::io::stderr()
@@ -49,6 +51,9 @@ impl TwinProcess {
         cmd.args(["--viscera-scale", &carcass.viscera_scale.to_string()]);
         if carcass.empty {
             cmd.arg("--empty-cavity");
+        }
+        for (path, value) in &scenario.twin {
+            cmd.arg("--set").arg(format!("{path}={value}"));
         }
         let child = cmd
             .stdin(Stdio::piped())

@@ -108,6 +108,10 @@ pub enum RunError {
     /// The recording could not be written.
     #[error(transparent)]
     Record(#[from] recorder::RecordError),
+    /// The scenario's `twin:` values do not fit the twin configuration given
+    /// (`--twin-config`).
+    #[error("the scenario's `twin:` values on this twin configuration: {0}")]
+    TwinConfig(String),
 }
 
 /// Runs `scenario` on the in-process twin, with its ground truth checked too.

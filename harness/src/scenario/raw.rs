@@ -224,6 +224,10 @@ pub struct RawScenario {
     /// The carcass the twin models: a preset's name (`cherry-valley-duck`), or a mapping
     /// `{ preset: …, viscera_scale: 1.0, empty: false }`.
     pub carcass: Sp<RawCarcass>,
+    /// The twin's parameters for this scenario, by dotted path
+    /// (`joints.spring2_n_mm_per_rad: 120`, `sim.contact: false`); over `--twin-config`'s.
+    /// The carcass is set by `carcass:`, not here.
+    pub twin: Option<Sp<std::collections::BTreeMap<String, Sp<RawParamValue>>>>,
     /// Twin RNG seed; when absent the seed given on the command line is used.
     pub seed: Option<u64>,
     /// Whole-run deadline in seconds (default 30, at most 86 400).

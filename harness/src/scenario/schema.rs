@@ -175,6 +175,24 @@ fn parameters(root: &mut Value, missing: &mut Vec<String>, kind: Root) {
         }),
         Root::Sequence => value,
     };
+    // `twin:`: dotted paths of the twin's parameters (not its carcass) to numbers or flags.
+    if kind == Root::Scenario {
+        match property(root, "", "twin") {
+            Some(p) => add(
+                p,
+                obj(json!({
+                    "propertyNames": {
+                        "pattern": "^(?!carcass(\\.|$))[a-z][a-z0-9_]*(\\.[a-z0-9_]+)*$"
+                    },
+                    "additionalProperties": { "anyOf": [
+                        { "type": ["number", "boolean"] },
+                        { "$ref": "#/definitions/ParameterRef" },
+                    ] },
+                })),
+            ),
+            None => missing.push(".twin".to_owned()),
+        }
+    }
     match property(root, "", "parameters") {
         Some(p) => add(
             p,

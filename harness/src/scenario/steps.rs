@@ -232,6 +232,8 @@ pub struct Scenario {
     pub text: String,
     /// The carcass the twin models.
     pub carcass: Carcass,
+    /// The twin's parameters this scenario sets (`twin:`), by dotted path, in file order.
+    pub twin: Vec<(String, twin::model::ConfigValue)>,
     /// Twin seed, if the file fixes one.
     pub seed: Option<u64>,
     /// Whole-run deadline.
@@ -245,6 +247,20 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The twin's physics for this scenario: `base` with the scenario's carcass in place of
+    /// its own and the scenario's `twin:` values set. Fails only where a value that is valid
+    /// on the defaults is not on `base` (the loader checked them on the defaults).
+    pub fn twin_model(
+        &self,
+        base: &twin::model::TwinConfig,
+    ) -> Result<twin::model::TwinConfig, twin::model::PathError> {
+        self.twin
+            .iter()
+            .try_fold(self.carcass.apply_to(base), |m, (path, v)| {
+                m.with_path(path, *v)
+            })
+    }
+
     /// Whether a step injects or clears a fault, so the scenario needs a twin target.
     pub fn needs_twin(&self) -> bool {
         self.steps.iter().any(|s| {

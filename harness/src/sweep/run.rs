@@ -88,6 +88,17 @@ pub enum SweepError {
         /// The path.
         path: String,
     },
+    /// A path a scenario sets itself (`twin:`).
+    #[error(
+        "--vary {path}: {scenario} sets `{path}` itself under `twin:`, so a varied value \
+         would never reach the twin; drop it from the scenario (or make it a parameter)"
+    )]
+    SetByScenario {
+        /// The path.
+        path: String,
+        /// The scenario's file.
+        scenario: String,
+    },
     /// Fractional values for a field that takes whole numbers.
     #[error(
         "--vary {vary}: `{path}` takes whole numbers, and {what}; vary it with list(…) of \
@@ -225,6 +236,18 @@ impl Sweep {
         if jobs.is_empty() {
             return Err(SweepError::NoScenario);
         }
+        // A scenario's own `twin:` value would replace the varied one in every run.
+        for v in &vary {
+            if let Some(job) = jobs
+                .iter()
+                .find(|j| j.scenario.twin.iter().any(|(p, _)| p == &v.path))
+            {
+                return Err(SweepError::SetByScenario {
+                    path: v.path.clone(),
+                    scenario: job.path.display().to_string(),
+                });
+            }
+        }
         let defaults = vary
             .iter()
             .map(|v| default_of(&base.model, v))
@@ -293,7 +316,8 @@ impl Sweep {
     }
 
     /// The twin `job` runs with `values`: the base with each path set (in `--vary` order,
-    /// each validated), the scenario's carcass in place of the base's.
+    /// each validated), the scenario's carcass in place of the base's and its `twin:` values
+    /// set (a path both vary is refused before the sweep starts).
     fn config(&self, job: &Job, values: &[f64]) -> Result<twin::Config, PathError> {
         let model = self
             .vary
@@ -303,7 +327,7 @@ impl Sweep {
                 m.with_path(&v.path, ConfigValue::Number(x))
             })?;
         Ok(twin::Config {
-            model: job.scenario.carcass.apply_to(&model),
+            model: job.scenario.twin_model(&model)?,
             ..self.base.clone()
         })
     }

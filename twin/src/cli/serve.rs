@@ -9,6 +9,7 @@
 //! no more injections. This is how `harness run --bus … --spawn-twin` runs `inject` and
 //! `clear_fault` steps.
 
+use crate::model::ConfigValue;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Receiver;
@@ -76,6 +77,27 @@ pub struct ServeArgs {
     /// An empty cavity: no viscera (with `--carcass`).
     #[arg(long, requires = "carcass")]
     pub empty_cavity: bool,
+    /// Set one of the model's parameters by its dotted path, after `--config` and
+    /// `--carcass` (`--set joints.spring2_n_mm_per_rad=120`, `--set sim.contact=false`);
+    /// repeat for more.
+    #[arg(long, value_name = "PATH=VALUE", value_parser = path_value)]
+    pub set: Vec<(String, ConfigValue)>,
+}
+
+/// `PATH=VALUE`: a dotted path and a number or `true`/`false`.
+fn path_value(s: &str) -> Result<(String, ConfigValue), String> {
+    let (path, value) = s.split_once('=').ok_or_else(|| {
+        format!("`{s}`: expected PATH=VALUE, e.g. joints.spring2_n_mm_per_rad=120")
+    })?;
+    let value = match value.trim() {
+        "true" => ConfigValue::Bool(true),
+        "false" => ConfigValue::Bool(false),
+        v => ConfigValue::Number(
+            v.parse::<f64>()
+                .map_err(|_| format!("`{v}` is not a number or true/false"))?,
+        ),
+    };
+    Ok((path.trim().to_owned(), value))
 }
 
 /// A carcass preset by its name.
@@ -211,6 +233,12 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
             viscera_present: !args.empty_cavity,
             ..preset.carcass(args.viscera_scale.unwrap_or(1.0))
         };
+    }
+    for (path, value) in &args.set {
+        cfg.model = cfg
+            .model
+            .with_path(path, *value)
+            .map_err(|e| CliError::Usage(format!("--set {path}={value}: {e}")))?;
     }
     cfg.model
         .validate()

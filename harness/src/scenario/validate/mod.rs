@@ -105,6 +105,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         source: source.to_owned(),
         text: String::new(),
         carcass: carcass(&raw.carcass.value)?,
+        twin: twin_values(raw.twin.as_ref())?,
         seed: raw.seed,
         timeout,
         checks,
@@ -126,6 +127,58 @@ fn carcass(raw: &raw::RawCarcass) -> V<Carcass> {
             empty: m.empty.unwrap_or(false),
         },
     })
+}
+
+/// The `twin:` values: each path one of the twin's (checked by setting it on the defaults),
+/// not in the carcass section, and a number or a flag.
+fn twin_values(
+    raw: Option<&Sp<std::collections::BTreeMap<String, Sp<raw::RawParamValue>>>>,
+) -> V<Vec<(String, twin::model::ConfigValue)>> {
+    use twin::model::{ConfigValue, TwinConfig};
+    let Some(raw) = raw else {
+        return Ok(Vec::new());
+    };
+    let defaults = TwinConfig::default();
+    let mut out = Vec::new();
+    for (path, v) in &raw.value {
+        let at = format!("twin.{path}");
+        // Inside a map the values keep no position of their own: point at the map.
+        let loc = if v.loc == Location::UNKNOWN {
+            raw.loc
+        } else {
+            v.loc
+        };
+        if path == "carcass" || path.starts_with("carcass.") {
+            return Err(invalid(
+                loc,
+                &at,
+                format!("`{path}` is the carcass, which `carcass:` sets"),
+                "give the preset, `viscera_scale` or `empty` under `carcass:`",
+            ));
+        }
+        let value = match v.value {
+            raw::RawParamValue::Number(x) => ConfigValue::Number(x),
+            raw::RawParamValue::Flag(b) => ConfigValue::Bool(b),
+            raw::RawParamValue::Name(ref n) => {
+                return Err(invalid(
+                    loc,
+                    &at,
+                    format!("`{}` is not a number or a flag", text::shown(n)),
+                    "the twin's parameters are numbers (`120`) or flags (`false`)",
+                ));
+            }
+        };
+        if let Err(e) = defaults.with_path(path, value) {
+            return Err(invalid(
+                loc,
+                &at,
+                e.to_string(),
+                "list the twin's parameters with `harness sweep --paths`",
+            ));
+        }
+        out.push((path.clone(), value));
+    }
+    Ok(out)
 }
 
 /// The scenario's name, which must match [`text::NAME_PATTERN`] as written.
