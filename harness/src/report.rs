@@ -183,11 +183,21 @@ pub enum Case<'a> {
     Skipped(String),
 }
 
-/// The command that replays a scenario's run: its file, its seed, and the twin's
+/// The command that replays a scenario's run: its file, its case (a file with
+/// `parameters:` holds several, named `name[key=value,…]`), its seed, and the twin's
 /// configuration file when the run had one.
 pub fn replay(job: &Job, seed: u64, twin_config: Option<&Path>) -> String {
     let config = twin_config.map_or(String::new(), |c| format!(" --twin-config {}", c.display()));
-    format!("harness run {} --seed {seed}{config}", job.path.display())
+    // Only a case's name holds `[` (scenario names cannot); quoted for the shell's globs.
+    let case = if job.scenario.name.contains('[') {
+        format!(" --only '{}'", job.scenario.name)
+    } else {
+        String::new()
+    };
+    format!(
+        "harness run {}{case} --seed {seed}{config}",
+        job.path.display()
+    )
 }
 
 /// Writes one JUnit test case per scenario: passed, failed (with the replay command), an

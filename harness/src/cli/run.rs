@@ -30,6 +30,10 @@ pub(super) struct RunArgs {
     /// Do not record.
     #[arg(long)]
     no_record: bool,
+    /// Run only the scenario of this name (repeat for more): one case of a file with
+    /// `parameters:`, as the replay line names it (`'grasp-speeds[speed_mm_s=15]'`).
+    #[arg(long, value_name = "NAME")]
+    only: Vec<String>,
     /// Run only shard M of N (1-based), e.g. `--partition 2/3`.
     #[arg(long)]
     partition: Option<Partition>,
@@ -82,6 +86,16 @@ fn seconds_up_to_600(s: &str) -> Result<f64, String> {
 pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
     let base = twin_config(&args)?;
     let mut jobs = load_all(&args.paths)?;
+    if !args.only.is_empty() {
+        let names: Vec<String> = jobs.iter().map(|j| j.scenario.name.clone()).collect();
+        if let Some(missing) = args.only.iter().find(|n| !names.contains(n)) {
+            return Err(CliError::Usage(format!(
+                "--only {missing}: no scenario of that name here; the names are: {}",
+                names.join(", ")
+            )));
+        }
+        jobs.retain(|j| args.only.contains(&j.scenario.name));
+    }
     let found = jobs.len();
     if let Some(p) = args.partition {
         jobs = jobs
