@@ -418,61 +418,56 @@ fn references(
         }
         Node::Scalar(s) => {
             // Only `$name` is a reference: other text that starts with `$` is text.
-            let Some(name) = s.strip_prefix('$').filter(|n| name_ok(n)) else {
-                return Ok(());
-            };
-            let Some(param) = params.iter().position(|p| p.name == name) else {
-                let declared: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
-                let help = match super::model::did_you_mean(name, declared.iter().copied()) {
-                    Some(m) => format!("did you mean `${m}`?"),
-                    None if declared.is_empty() => {
-                        format!("declare it: `parameters: {{ {name}: [ … ] }}`")
-                    }
-                    None => format!(
-                        "the parameters are {}",
-                        declared
-                            .iter()
-                            .map(|d| format!("`${d}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                };
-                return Err(err(
-                    v.loc,
-                    path,
-                    format!("unknown parameter `{}`", super::text::shown(s)),
-                    &help,
-                ));
-            };
-            let span = v.loc.span();
-            let (Some(start), Some(len)) = (span.byte_offset(), span.byte_len()) else {
-                return Err(err(
-                    v.loc,
-                    path,
-                    "a parameter reference without a position".to_owned(),
-                    "report this as a bug",
-                ));
-            };
-            let (start, len) = (start as usize, len as usize);
-            if text
-                .get(start..start + len)
-                .is_none_or(|t| !t.contains(s.as_str()))
-            {
-                return Err(err(
-                    v.loc,
-                    path,
-                    format!(
-                        "`{}` must be a whole value on its own",
-                        super::text::shown(s)
-                    ),
-                    "write the reference as a plain value, e.g. `speed_mm_s: $speed_mm_s`",
-                ));
+            if let Some(name) = s.strip_prefix('$').filter(|n| name_ok(n)) {
+                let r = reference(v, s, name, path, params, text, err)?;
+                params[r.param].used = true;
+                out.push(r);
             }
-            params[param].used = true;
-            out.push(Ref { start, len, param });
         }
     }
     Ok(())
+}
+
+/// The reference `$name` (the scalar `v`, text `s`, at key path `path`): the parameter it
+/// names and where its bytes are.
+fn reference(
+    v: &Sp<Node>,
+    s: &str,
+    name: &str,
+    path: &str,
+    params: &[Param],
+    text: &str,
+    err: Err<'_>,
+) -> Result<Ref, ScenarioError> {
+    let Some(param) = params.iter().position(|p| p.name == name) else {
+        let declared: Vec<String> = params.iter().map(|p| format!("`${}`", p.name)).collect();
+        let names = params.iter().map(|p| p.name.as_str());
+        let help = match super::model::did_you_mean(name, names) {
+            Some(m) => format!("did you mean `${m}`?"),
+            None if declared.is_empty() => format!("declare it: `parameters: {{ {name}: [ … ] }}`"),
+            None => format!("the parameters are {}", declared.join(", ")),
+        };
+        let message = format!("unknown parameter `{}`", super::text::shown(s));
+        return Err(err(v.loc, path, message, &help));
+    };
+    let span = v.loc.span();
+    let (Some(start), Some(len)) = (span.byte_offset(), span.byte_len()) else {
+        let message = "a parameter reference without a position".to_owned();
+        return Err(err(v.loc, path, message, "report this as a bug"));
+    };
+    let (start, len) = (start as usize, len as usize);
+    if text.get(start..start + len).is_none_or(|t| !t.contains(s)) {
+        return Err(err(
+            v.loc,
+            path,
+            format!(
+                "`{}` must be a whole value on its own",
+                super::text::shown(s)
+            ),
+            "write the reference as a plain value, e.g. `speed_mm_s: $speed_mm_s`",
+        ));
+    }
+    Ok(Ref { start, len, param })
 }
 
 fn name_ok(s: &str) -> bool {

@@ -80,25 +80,7 @@ fn build<T: schemars::JsonSchema>(kind: Root) -> (Value, Vec<String>) {
             }
         });
     }
-    at(&mut root, "", "name", &|p| {
-        add(p, obj(json!({ "pattern": text::NAME_PATTERN })));
-    });
-    at(&mut root, "", "description", &|p| {
-        let rule = json!({
-            "pattern": text::description_pattern(),
-            "maxLength": text::DESCRIPTION_MAX_CHARS,
-        });
-        add(p, obj(rule));
-    });
-    for def in STEP_DEFS {
-        at(&mut root, def, "name", &|p| {
-            let rule = json!({
-                "pattern": text::step_name_pattern(),
-                "maxLength": text::NAME_MAX_CHARS,
-            });
-            add(p, obj(rule));
-        });
-    }
+    text_rules(&mut root, &mut at);
     at(&mut root, "", "seed", &|p| {
         add(p, obj(json!({ "maximum": u64::MAX })));
     });
@@ -175,23 +157,8 @@ fn parameters(root: &mut Value, missing: &mut Vec<String>, kind: Root) {
         }),
         Root::Sequence => value,
     };
-    // `twin:`: dotted paths of the twin's parameters (not its carcass) to numbers or flags.
     if kind == Root::Scenario {
-        match property(root, "", "twin") {
-            Some(p) => add(
-                p,
-                obj(json!({
-                    "propertyNames": {
-                        "pattern": "^(?!carcass(\\.|$))[a-z][a-z0-9_]*(\\.[a-z0-9_]+)*$"
-                    },
-                    "additionalProperties": { "anyOf": [
-                        { "type": ["number", "boolean"] },
-                        { "$ref": "#/definitions/ParameterRef" },
-                    ] },
-                })),
-            ),
-            None => missing.push(".twin".to_owned()),
-        }
+        twin_rule(root, missing);
     }
     match property(root, "", "parameters") {
         Some(p) => add(
@@ -202,6 +169,51 @@ fn parameters(root: &mut Value, missing: &mut Vec<String>, kind: Root) {
             })),
         ),
         None => missing.push(".parameters".to_owned()),
+    }
+}
+
+/// Applies a rule to property `prop` of definition `def` (`""`: the root), or notes it missing.
+type RuleAt<'a> = dyn FnMut(&mut Value, &str, &str, &dyn Fn(&mut Value)) + 'a;
+
+/// The text rules: the scenario's name and description, each step's name.
+fn text_rules(root: &mut Value, at: &mut RuleAt<'_>) {
+    at(root, "", "name", &|p| {
+        add(p, obj(json!({ "pattern": text::NAME_PATTERN })));
+    });
+    at(root, "", "description", &|p| {
+        let rule = json!({
+            "pattern": text::description_pattern(),
+            "maxLength": text::DESCRIPTION_MAX_CHARS,
+        });
+        add(p, obj(rule));
+    });
+    for def in STEP_DEFS {
+        at(root, def, "name", &|p| {
+            let rule = json!({
+                "pattern": text::step_name_pattern(),
+                "maxLength": text::NAME_MAX_CHARS,
+            });
+            add(p, obj(rule));
+        });
+    }
+}
+
+/// `twin:`: dotted paths of the twin's parameters (not its carcass) to numbers or flags.
+fn twin_rule(root: &mut Value, missing: &mut Vec<String>) {
+    match property(root, "", "twin") {
+        Some(p) => add(
+            p,
+            obj(json!({
+                "propertyNames": {
+                    "pattern": "^(?!carcass(\\.|$))[a-z][a-z0-9_]*(\\.[a-z0-9_]+)*$"
+                },
+                "additionalProperties": { "anyOf": [
+                    { "type": ["number", "boolean"] },
+                    { "$ref": "#/definitions/ParameterRef" },
+                ] },
+            })),
+        ),
+        None => missing.push(".twin".to_owned()),
     }
 }
 

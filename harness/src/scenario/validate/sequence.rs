@@ -43,6 +43,13 @@ impl Files {
     }
 }
 
+/// A sequence file found from a `use` step: its path as errors show it, and on disk.
+struct Found {
+    shown: String,
+    full: PathBuf,
+    canon: PathBuf,
+}
+
 /// The steps of the sequence `u` (the `use` step at key path `path`), into `out`.
 pub(super) fn use_steps(
     u: &RawUse,
@@ -61,7 +68,60 @@ pub(super) fn use_steps(
     let name = name
         .map(|n| step_name(n, &join(path, "name")))
         .transpose()?;
-    let files = around.files;
+    let found = locate(file, path, around.files)?;
+    let site = format!("{}:{}", around.files.name, file.loc.line());
+    let foreign = |e: ScenarioError| Issue {
+        foreign: Some(Box::new(e.used_from(&site))),
+        ..issue(
+            ErrorKind::Io,
+            file.loc,
+            &join(path, "file"),
+            String::new(),
+            None,
+        )
+    };
+    let values = with_values(with, path, file.loc)?;
+    let bound = read_bound(&found, &values, file.loc, path, &foreign)?;
+    let seq: RawSequence = crate::scenario::parse_typed(&found.shown, &bound).map_err(foreign)?;
+    let mut chain = around.files.chain.clone();
+    chain.push(found.canon.clone());
+    let inner_files = Files {
+        name: found.shown.clone(),
+        dir: found
+            .canon
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
+        chain,
+    };
+    let here = name.unwrap_or_else(|| format!("from {}", file.value));
+    let loops = if around.loops.is_empty() {
+        here
+    } else {
+        format!("{}, {here}", around.loops)
+    };
+    let inner = Around {
+        checks: around.checks,
+        loops: &loops,
+        files: &inner_files,
+    };
+    expand(&seq.steps, "steps", inner, out).map_err(|i| match i.foreign {
+        Some(_) => i,
+        None => foreign(ScenarioError::new(
+            i.kind,
+            &found.shown,
+            &bound,
+            i.loc,
+            i.path,
+            i.message,
+            i.help,
+        )),
+    })
+}
+
+/// The sequence `file` names, relative to the file in `files`: it exists, is not already
+/// in the chain of `use`, and the chain is not too deep.
+fn locate(file: &Sp<String>, path: &str, files: &Files) -> V<Found> {
     let full = files.dir.join(&file.value);
     let shown = text::escaped(&full.display().to_string());
     let at = join(path, "file");
@@ -97,67 +157,48 @@ pub(super) fn use_steps(
             "flatten the chain of `use`",
         ));
     }
-    let bytes = files::read_regular(&full, SCENARIO_MAX_BYTES).map_err(|e| {
-        io(
+    Ok(Found { shown, full, canon })
+}
+
+/// The sequence's text with its parameters bound from `values` (else their defaults).
+fn read_bound(
+    found: &Found,
+    values: &[(String, String)],
+    loc: Location,
+    path: &str,
+    foreign: &dyn Fn(ScenarioError) -> Issue,
+) -> V<String> {
+    let bytes = files::read_regular(&found.full, SCENARIO_MAX_BYTES).map_err(|e| {
+        issue(
+            ErrorKind::Io,
+            loc,
+            &join(path, "file"),
             format!("cannot read sequence file: {e}"),
-            "give a regular file",
+            Some("give a regular file".to_owned()),
         )
     })?;
-    let site = format!("{}:{}", files.name, file.loc.line());
-    let foreign = |e: ScenarioError| Issue {
-        foreign: Some(Box::new(e.used_from(&site))),
-        ..issue(ErrorKind::Io, file.loc, &at, String::new(), None)
-    };
-    let text = crate::scenario::utf8(&shown, bytes).map_err(foreign)?;
-    let tree = crate::scenario::parse_tree(&shown, &text).map_err(foreign)?;
-    let values = with_values(with, path, file.loc)?;
-    let bound = match cases::bind(&shown, &text, &tree, &values) {
-        Ok(t) => t,
-        Err(BindError::InFile(e)) => return Err(foreign(e)),
+    let shown = &found.shown;
+    let text = crate::scenario::utf8(shown, bytes).map_err(foreign)?;
+    let tree = crate::scenario::parse_tree(shown, &text).map_err(foreign)?;
+    match cases::bind(shown, &text, &tree, values) {
+        Ok(t) => Ok(t),
+        Err(BindError::InFile(e)) => Err(foreign(e)),
         Err(BindError::UnknownWith { key, declared }) => {
-            let loc = file.loc;
-            let help = match crate::scenario::model::did_you_mean(
-                &key,
-                declared.iter().map(String::as_str),
-            ) {
+            let names = declared.iter().map(String::as_str);
+            let help = match crate::scenario::model::did_you_mean(&key, names) {
                 Some(m) => format!("did you mean `{m}`?"),
                 None if declared.is_empty() => "the sequence declares no parameters".to_owned(),
                 None => format!("its parameters are {}", declared.join(", ")),
             };
-            return Err(issue(
+            Err(issue(
                 ErrorKind::Parameter,
                 loc,
                 &format!("{path}.with.{key}"),
                 format!("sequence `{shown}` has no parameter `{key}`"),
                 Some(help),
-            ));
+            ))
         }
-    };
-    let seq: RawSequence = crate::scenario::parse_typed(&shown, &bound).map_err(foreign)?;
-    let mut chain = files.chain.clone();
-    chain.push(canon.clone());
-    let inner_files = Files {
-        name: shown.clone(),
-        dir: canon.parent().map(Path::to_path_buf).unwrap_or_default(),
-        chain,
-    };
-    let here = name.unwrap_or_else(|| format!("from {}", file.value));
-    let loops = if around.loops.is_empty() {
-        here
-    } else {
-        format!("{}, {here}", around.loops)
-    };
-    let inner = Around {
-        checks: around.checks,
-        loops: &loops,
-        files: &inner_files,
-    };
-    expand(&seq.steps, "steps", inner, out).map_err(|i| match i.foreign {
-        Some(_) => i,
-        None => foreign(ScenarioError::new(
-            i.kind, &shown, &bound, i.loc, i.path, i.message, i.help,
-        )),
-    })
+    }
 }
 
 /// The `with` values as text, each a plain number, flag or name.
