@@ -45,21 +45,7 @@ impl Config {
     /// keys keep their defaults), the format of `twin serve --config`, and validates its
     /// model. I/O for the command lines' edge, like [`model::TwinConfig::from_file`].
     pub fn from_file(path: &std::path::Path) -> Result<Self, model::ConfigError> {
-        let shown = path.display().to_string();
-        let text =
-            model::config::read_config_file(path).map_err(|source| model::ConfigError::Io {
-                path: shown.clone(),
-                source,
-            })?;
-        let parsed = if path.extension().is_some_and(|e| e == "json") {
-            serde_json::from_str::<Self>(&text).map_err(|e| e.to_string())
-        } else {
-            serde_saphyr::from_str::<Self>(&text).map_err(|e| e.to_string())
-        };
-        let cfg = parsed.map_err(|message| model::ConfigError::Parse {
-            path: shown,
-            message,
-        })?;
+        let cfg: Self = model::config::parse_config_file(path)?;
         cfg.model.validate()?;
         Ok(cfg)
     }

@@ -110,7 +110,10 @@ pub enum RunError {
     Record(#[from] recorder::RecordError),
     /// The scenario's `twin:` values do not fit the twin configuration given
     /// (`--twin-config`).
-    #[error("the scenario's `twin:` values on this twin configuration: {0}")]
+    #[error(
+        "the scenario's `twin:` values do not fit the twin configuration given: {0}; change \
+         the value in the scenario or in the --twin-config file"
+    )]
     TwinConfig(String),
 }
 

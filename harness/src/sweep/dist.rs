@@ -53,6 +53,22 @@ pub enum Dist {
     },
 }
 
+impl Dist {
+    /// A drawn distribution's value at cumulative probability `u` (clamped into the open
+    /// interval (0, 1)); `None` for `pct`, which needs its default first (resolved to a
+    /// `Uniform`), and for the enumerated `list` and `grid`.
+    pub fn quantile(&self, u: f64) -> Option<f64> {
+        let u = u.clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0);
+        match *self {
+            Self::Uniform { lo, hi } => Some((lo + (hi - lo) * u).clamp(lo, hi)),
+            Self::Normal { mean, sigma } => {
+                Some(mean + sigma * super::stats::normal_quantile(u).unwrap_or(0.0))
+            }
+            Self::Pct { .. } | Self::List(_) | Self::Grid { .. } => None,
+        }
+    }
+}
+
 /// One `--vary PATH=DIST`: a dotted twin-config path and its distribution.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vary {

@@ -33,7 +33,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::dist::{Dist, Vary};
-use super::stats::normal_quantile;
 
 /// Most samples one plan may have (combinations × N).
 pub const MAX_TOTAL_SAMPLES: u64 = 1_000_000;
@@ -176,36 +175,6 @@ fn fnv1a(text: &str) -> u64 {
     })
 }
 
-/// A drawn dimension's distribution, with `pct` resolved against its default.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Marginal {
-    /// Uniform on `[lo, hi]`.
-    Uniform {
-        /// Lower end.
-        lo: f64,
-        /// Upper end.
-        hi: f64,
-    },
-    /// Normal.
-    Normal {
-        /// Mean.
-        mean: f64,
-        /// Standard deviation, > 0.
-        sigma: f64,
-    },
-}
-
-impl Marginal {
-    /// The value at cumulative probability `u` (clamped into the open interval (0, 1)).
-    pub fn quantile(self, u: f64) -> f64 {
-        let u = u.clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0);
-        match self {
-            Self::Uniform { lo, hi } => (lo + (hi - lo) * u).clamp(lo, hi),
-            Self::Normal { mean, sigma } => mean + sigma * normal_quantile(u).unwrap_or(0.0),
-        }
-    }
-}
-
 /// One dimension of the plan.
 #[derive(Debug, Clone, PartialEq)]
 enum Axis {
@@ -341,8 +310,7 @@ impl Plan {
 /// One dimension: its enumerated values, or its `n` Latin hypercube values.
 fn axis(v: &Vary, default: f64, n: u64, seed: u64) -> Result<Axis, PlanError> {
     let marginal = match v.dist {
-        Dist::Uniform { lo, hi } => Marginal::Uniform { lo, hi },
-        Dist::Normal { mean, sigma } => Marginal::Normal { mean, sigma },
+        Dist::Uniform { .. } | Dist::Normal { .. } => v.dist.clone(),
         Dist::Pct { pct } => {
             if default == 0.0 || !default.is_finite() {
                 return Err(PlanError::PctDefault {
@@ -351,7 +319,7 @@ fn axis(v: &Vary, default: f64, n: u64, seed: u64) -> Result<Axis, PlanError> {
                 });
             }
             let (a, b) = (default * (1.0 - pct / 100.0), default * (1.0 + pct / 100.0));
-            Marginal::Uniform {
+            Dist::Uniform {
                 lo: a.min(b),
                 hi: a.max(b),
             }
@@ -363,7 +331,7 @@ fn axis(v: &Vary, default: f64, n: u64, seed: u64) -> Result<Axis, PlanError> {
     let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(seed ^ splitmix64(fnv1a(&v.path))));
     let column = latin_hypercube(&mut rng, n as usize)
         .into_iter()
-        .map(|u| marginal.quantile(u))
+        .map(|u| marginal.quantile(u).unwrap_or(f64::NAN))
         .collect();
     Ok(Axis::Drawn(column))
 }

@@ -91,7 +91,7 @@ pub enum SweepError {
     /// A path a scenario sets itself (`twin:`).
     #[error(
         "--vary {path}: {scenario} sets `{path}` itself under `twin:`, so a varied value \
-         would never reach the twin; drop it from the scenario (or make it a parameter)"
+         would never reach the twin; drop it from the scenario's `twin:` to sweep it"
     )]
     SetByScenario {
         /// The path.

@@ -218,13 +218,9 @@ static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Runs `twin serve`: one startup line, the loop, one summary line.
 pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError> {
+    // The whole twin's file (the model is validated below, after --carcass and --set).
     let cfg = match &args.config {
-        Some(path) => {
-            let text = crate::model::config::read_config_file(path)
-                .map_err(|e| CliError::Usage(format!("cannot read {}: {e}", path.display())))?;
-            serde_saphyr::from_str::<crate::Config>(&text)
-                .map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?
-        }
+        Some(path) => crate::model::config::parse_config_file::<crate::Config>(path)?,
         None => crate::Config::default(),
     };
     let mut cfg = cfg;

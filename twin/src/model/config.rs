@@ -616,6 +616,25 @@ pub fn read_config_file(path: &Path) -> std::io::Result<String> {
     Ok(text)
 }
 
+/// The configuration file at `path` ([`read_config_file`]) as a `T`: JSON by its `.json`
+/// extension, else YAML; not validated. Errors name the file.
+pub fn parse_config_file<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let shown = path.display().to_string();
+    let text = read_config_file(path).map_err(|source| ConfigError::Io {
+        path: shown.clone(),
+        source,
+    })?;
+    let parsed = if path.extension().is_some_and(|e| e == "json") {
+        serde_json::from_str::<T>(&text).map_err(|e| e.to_string())
+    } else {
+        serde_saphyr::from_str::<T>(&text).map_err(|e| e.to_string())
+    };
+    parsed.map_err(|message| ConfigError::Parse {
+        path: shown,
+        message,
+    })
+}
+
 impl TwinConfig {
     /// Parses YAML (a superset of JSON) and validates.
     pub fn from_yaml_str(text: &str, path_for_errors: &str) -> Result<Self, ConfigError> {
@@ -629,21 +648,9 @@ impl TwinConfig {
 
     /// Reads a YAML or JSON file. This is the only I/O in the model, kept for the CLI edge.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let shown = path.display().to_string();
-        let text = read_config_file(path).map_err(|source| ConfigError::Io {
-            path: shown.clone(),
-            source,
-        })?;
-        if path.extension().is_some_and(|e| e == "json") {
-            let cfg: Self = serde_json::from_str(&text).map_err(|e| ConfigError::Parse {
-                path: shown,
-                message: e.to_string(),
-            })?;
-            cfg.validate()?;
-            Ok(cfg)
-        } else {
-            Self::from_yaml_str(&text, &shown)
-        }
+        let cfg: Self = parse_config_file(path)?;
+        cfg.validate()?;
+        Ok(cfg)
     }
 
     /// Checks what the equations need (positive lengths, ordered ranges, rest posture
