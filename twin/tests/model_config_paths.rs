@@ -74,7 +74,7 @@ fn values_read_as_their_fields() {
     );
     assert_eq!(
         cfg.get_path("sim.max_substep_ns").unwrap(),
-        ConfigValue::Number(200_000.0)
+        ConfigValue::Number(cfg.sim.max_substep_ns as f64)
     );
     assert_eq!(ConfigValue::from(1.5).to_string(), "1.5");
     assert_eq!(ConfigValue::from(1500.0).to_string(), "1500");

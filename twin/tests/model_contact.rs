@@ -271,3 +271,39 @@ fn an_empty_cavity_gives_no_grip() {
     let plant = grasped(&cfg, 1.2);
     assert_eq!(plant.state().grasp.grip_n, 0.0);
 }
+
+/// The 1 ms implicit sub-steps follow the motion that fine sub-steps converge to: the grasp
+/// and the extraction at 1 ms, 0.5 ms and 50 µs agree, and halving the step brings the
+/// grasp closer to the fine one (a first-order method's error shrinks with the step).
+#[test]
+fn one_ms_steps_follow_the_converged_motion() {
+    let at = |substep_ns: u64| {
+        let mut cfg = TwinConfig::default();
+        cfg.sim.max_substep_ns = substep_ns;
+        let mut plant = grasped(&cfg, 1.4);
+        let g = *plant.state();
+        run(&mut plant, inputs(0.0, 1.4, 60.0, 5.0), 2500);
+        (g, *plant.state())
+    };
+    let (fine_g, fine_x) = at(50_000);
+    let mut errs = vec![];
+    for ns in [1_000_000, 500_000] {
+        let (g, x) = at(ns);
+        let theta_err = (0..3)
+            .flat_map(|f| (1..3).map(move |j| (f, j)))
+            .map(|(f, j)| (g.fingers[f].theta_deg[j] - fine_g.fingers[f].theta_deg[j]).abs())
+            .fold(0.0, f64::max);
+        let grip_err = (g.grasp.grip_n - fine_g.grasp.grip_n).abs();
+        let pulled = (x.grasp.viscera_depth_mm - fine_x.grasp.viscera_depth_mm).abs();
+        eprintln!("{ns} ns: θ {theta_err:.4}°, grip {grip_err:.4} N, viscera {pulled:.3} mm");
+        // Bounds: a tenth of what the checks resolve (0.5°, 1 N of grip, 2 mm).
+        assert!(theta_err < 0.05, "{ns} ns: θ off by {theta_err}°");
+        assert!(grip_err < 0.1, "{ns} ns: grip off by {grip_err} N");
+        assert!(pulled < 0.2, "{ns} ns: viscera off by {pulled} mm");
+        errs.push(theta_err / 0.05 + grip_err / 0.1 + pulled / 0.2);
+    }
+    assert!(
+        errs[1] < 0.75 * errs[0],
+        "halving the step did not bring it closer: {errs:?}"
+    );
+}

@@ -449,15 +449,14 @@ pub struct TissueConfig {
     /// 36.5 mm body with E* ≈ 70 kPa (soft organ moduli are a few kPa, muscle tens of kPa;
     /// MODEL.md).
     pub viscera_stiffness_n_per_mm1_5: f64,
-    /// Hunt–Crossley damping α, s/mm. Chosen: 0.001, for explicit 200 µs sub-steps: the
-    /// damper α·F_n on a knuckle L from its joint needs α·F_n·L²·h/I < 1 (MODEL.md).
+    /// Hunt–Crossley damping α, s/mm. Chosen: 0.001 (MODEL.md: first chosen for the explicit
+    /// sub-steps the plant had; kept, as the grasp is tuned with it).
     pub viscera_damping_s_per_mm: f64,
     /// Knuckle–viscera friction coefficient. Chosen: 0.5 (MODEL.md: what published grasper
     /// studies measure, and what a grip on the viscera's flank needs).
     pub friction_coefficient: f64,
     /// Tangential stiffness of a sticking contact (the friction bristle), N/mm. Chosen: 20:
-    /// 0.1 mm of give per 2 N, and below the ~90 N/mm where explicit 200 µs sub-steps of the
-    /// middle knuckle would go unstable.
+    /// 0.1 mm of give per 2 N (MODEL.md).
     pub friction_stiffness_n_per_mm: f64,
     /// Viscera density, kg/m³. Chosen: 1050, soft tissue (the mass is this times V0).
     pub viscera_density_kg_m3: f64,
@@ -509,10 +508,10 @@ impl Default for TissueConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Longest internal sub-step, ns. Chosen: 200 µs (5 per 1 ms step): the stiffest
-    /// mode (distal joint on the tendon, ~3 krad/s at full bend) then has ω·dt ≈ 0.6,
-    /// inside semi-implicit Euler's limit (≈ 1.2 with that mode's damping), and the
-    /// servo's speed loop (3000 rad/s) 0.6.
+    /// Longest internal sub-step, ns. Chosen: 1 ms, one per firmware tick: the plant's
+    /// linearly implicit Euler (`model::dynamics` § Integration) damps the stiff modes (the
+    /// distal joint on its tendon ~3 krad/s, the servo's speed loop 3000 rad/s) instead of
+    /// going unstable; shorter sub-steps converge to the same motion (a test runs both).
     pub max_substep_ns: u64,
     /// Whether contact is simulated (knuckles against viscera and carcass walls). Off, the
     /// bodies pass through each other as before contact was modelled (clearances still
@@ -523,7 +522,7 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         Self {
-            max_substep_ns: 200_000,
+            max_substep_ns: 1_000_000,
             contact: true,
         }
     }

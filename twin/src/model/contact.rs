@@ -3,7 +3,8 @@
 //!
 //! Pure functions of the pose, the rates and the viscera's state; [`Plant`](super::Plant)
 //! calls [`ContactModel::evaluate`] once per sub-step and feeds the result back as joint
-//! torques, a load on the stage and the viscera's own motion.
+//! torques, a load on the stage and the viscera's own motion, with the forces' derivatives
+//! ([`FingerLinear`]) for its implicit step.
 //!
 //! # Frames
 //! The carcass frame of [`geometry`](super::geometry): z along the insertion axis, the vent
@@ -20,16 +21,18 @@
 //! measured to first order: d = (|S·x| − 1)·|S·x| / |S²·x| (exact for a sphere; the normal is
 //! S²·x / |S²·x|). This query is written by hand because it is a few dozen flops (~37 ns):
 //! parry's GJK/EPA on a convex mesh of the ellipsoid gives the same depth (a test compares
-//! them) at ~59 µs per knuckle (the `plant_rtf` bench prints both), 9 knuckles × 5 sub-steps
-//! per 1 ms step.
+//! them) at ~59 µs per knuckle (the `plant_rtf` bench prints both), 9 knuckles per 1 ms step.
 //!
 //! Normal force `F_n = max(0, k·δ^1.5·(1 + α·δ̇))`. Friction is an elasto-plastic spring
 //! (a "bristle") per knuckle: its stretch z grows with the sliding velocity v_t of the
 //! knuckle point over the viscera (z ← z + v_t·h, kept in the tangent plane), the force is
 //! `F_t = −k_s·z`, and where |F_t| would exceed μ·F_n the bristle slips (|z| is cut back
-//! to μ·F_n / k_s). It sticks without creep and, unlike a regularised Coulomb law
-//! (a damper μ·F_n / v_s, unstable for explicit sub-steps once v_s is small enough to
-//! hold), stays stable at 200 µs for k_s below I/(h²·L²) ≈ 90 N/mm. Both act at the axis point; joint j feels
+//! to μ·F_n / k_s). It sticks without creep, unlike a regularised Coulomb law (a damper
+//! μ·F_n / v_s). The plant steps it implicitly: the force the step applies is
+//! `−k_s·(z + h·v_t′)` with the joints' new rates (a sticking bristle is a stiff spring in
+//! the solve; one that would slip within the step, at today's sliding speed, adds no
+//! stiffness), then [`ContactModel::advance_bristles`] moves z on by `h·v_t′` and cuts it
+//! back. Both act at the axis point; joint j feels
 //! `τ_j = a_j · ((p − o_j) × F)` (Jᵀ·F, a_j the joint axis, o_j the joint), the stage the
 //! axial component, the viscera the opposite.
 //!
@@ -116,8 +119,57 @@ pub struct ContactForces {
     pub bristles_mm: Bristles,
 }
 
-/// Friction bristle stretch per finger and knuckle (carcass frame), mm.
+/// Friction bristle stretch per finger and knuckle (each finger's own frame), mm.
 pub type Bristles = [[[f64; 3]; 3]; 3];
+
+/// What the plant's implicit step needs of one finger's contacts: how their torques on θ2,
+/// θ3 change with the joints' motion (the forces linearised at the evaluation), and each
+/// knuckle's contact point to advance its friction bristle with the joints' new rates.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FingerLinear {
+    /// −∂τ/∂θ of the contacts, `[θ2, θ3]²`, N·mm/rad.
+    pub stiffness_n_mm_per_rad: [[f64; 2]; 2],
+    /// −∂τ/∂θ̇ of the contacts, N·mm·s/rad.
+    pub damping_n_mm_s_per_rad: [[f64; 2]; 2],
+    /// −∂τ/∂z: the torque change per mm the hand moves deeper against the viscera, N·mm/mm
+    /// (also the viscera's axial force change per radian of each joint, N/rad).
+    pub axial_n_mm_per_mm: [f64; 2],
+    /// −∂F_z/∂u of this finger's knuckles on the viscera, N/mm.
+    pub viscera_stiffness_n_per_mm: f64,
+    /// −∂F_z/∂u̇ of them, N·s/mm.
+    pub viscera_damping_n_s_per_mm: f64,
+    knuckles: [KnuckleLinear; 3],
+}
+
+/// One knuckle's contact with the viscera, for its bristle.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct KnuckleLinear {
+    /// The knuckle touches the viscera (its bristle advances; else it is 0).
+    touching: bool,
+    /// ∂p/∂θ2, ∂p/∂θ3 of the contact point (own frame, mm/rad; 0 for a joint distal to it).
+    jac_mm_per_rad: [[f64; 3]; 2],
+    /// The viscera's outward normal there.
+    normal: [f64; 3],
+    /// Longest stretch the normal force lets the bristle hold (μ·F_n / k_s), mm.
+    cap_mm: f64,
+}
+
+/// [`FingerLinear`] of each finger.
+pub type ContactLinear = [FingerLinear; 3];
+
+/// What the knuckles do to the viscera over one step, for [`ContactModel::step_viscera`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VisceraLoad {
+    /// Their axial force now (+ = deeper), N.
+    pub axial_n: f64,
+    /// Its stiffness against the viscera's own motion, N/mm.
+    pub stiffness_n_per_mm: f64,
+    /// Its damping, N·s/mm.
+    pub damping_n_s_per_mm: f64,
+    /// What the hand's motion over the step adds (the joints' new rates and the stage's
+    /// new speed through that stiffness, times h), N.
+    pub push_n: f64,
+}
 
 impl ContactForces {
     /// Total grip force, N.
@@ -292,23 +344,29 @@ impl ContactModel {
         held(finger_viscera_n, self.hold_min_n)
     }
 
-    /// The contact forces at one instant, into `out` (overwritten); the friction bristles
-    /// advance by `h` seconds of sliding from `bristles` (h = 0: read the forces without
-    /// advancing). With `detail`, also each knuckle's contact point and forces in the hand
-    /// frame (`[finger][knuckle]`: base, middle, distal), for the state.
+    /// The contact forces at one instant, into `out` (overwritten), with their linearisation
+    /// for the plant's implicit step into `linear`. The friction bristles are read as they
+    /// stand (projected on the current tangent planes, cut back to what friction holds);
+    /// [`ContactModel::advance_bristles`] moves them on. With `detail`, also each knuckle's
+    /// contact point and forces in the hand frame (`[finger][knuckle]`: base, middle,
+    /// distal), for the state. `horizon_s` is the step the linearisation is for (a bristle
+    /// that would slip within it is linearised as slipping).
+    #[expect(clippy::too_many_arguments, reason = "inputs and the three outputs")]
     pub fn evaluate(
         &self,
         hand: &HandPose<'_>,
         viscera: &VisceraState,
         bristles: &Bristles,
-        h: f64,
+        horizon_s: f64,
         out: &mut ContactForces,
+        linear: &mut ContactLinear,
         mut detail: Option<&mut [[KnuckleContact; 3]; 3]>,
     ) {
         out.hand_axial_n = 0.0;
         out.viscera_axial_n = 0.0;
         out.energy_n_mm = 0.0;
-        let mut done = [FingerContact::default(); 3];
+        // Each finger's sums (hand axial, viscera axial, energy), for one shared by another.
+        let mut sums = [[0.0; 3]; 3];
         // The knuckles' detail in each finger's own frame, kept only when asked for.
         let mut local = detail
             .is_some()
@@ -316,17 +374,33 @@ impl ContactModel {
         for f in 0..3 {
             match (0..f).find(|&g| self.same_inputs(hand, bristles, f, g)) {
                 Some(g) => {
-                    done[f] = done[g];
+                    out.joint_torque_n_mm[f] = out.joint_torque_n_mm[g];
+                    out.finger_viscera_n[f] = out.finger_viscera_n[g];
+                    out.bristles_mm[f] = out.bristles_mm[g];
+                    linear[f] = linear[g];
+                    sums[f] = sums[g];
                     if let Some(l) = local.as_mut() {
                         l[f] = l[g];
                     }
                 }
                 None => {
                     let knuckles = local.as_mut().map(|l| &mut l[f]);
-                    done[f] = self.finger(hand, viscera, &bristles[f], h, f, knuckles);
+                    linear[f] = FingerLinear::default();
+                    let fc = self.finger(
+                        hand,
+                        horizon_s,
+                        viscera,
+                        &bristles[f],
+                        f,
+                        &mut linear[f],
+                        knuckles,
+                    );
+                    out.joint_torque_n_mm[f] = fc.torque_n_mm;
+                    out.finger_viscera_n[f] = fc.viscera_n;
+                    out.bristles_mm[f] = fc.bristles_mm;
+                    sums[f] = [fc.hand_axial_n, fc.viscera_axial_n, fc.energy_n_mm];
                 }
             }
-            let fc = &done[f];
             if let (Some(d), Some(l)) = (detail.as_deref_mut(), local.as_ref()) {
                 let yaw = hand.yaw_sin_cos[f];
                 d[f] = l[f].map(|k| KnuckleContact {
@@ -336,13 +410,48 @@ impl ContactModel {
                     wall_force_n: rotate(&k.wall_force_n, yaw),
                 });
             }
-            out.joint_torque_n_mm[f] = fc.torque_n_mm;
-            out.finger_viscera_n[f] = fc.viscera_n;
-            out.hand_axial_n += fc.hand_axial_n;
-            out.viscera_axial_n += fc.viscera_axial_n;
-            out.energy_n_mm += fc.energy_n_mm;
-            out.bristles_mm[f] = fc.bristles_mm;
+            out.hand_axial_n += sums[f][0];
+            out.viscera_axial_n += sums[f][1];
+            out.energy_n_mm += sums[f][2];
         }
+    }
+
+    /// The friction bristles after `h` seconds of sliding from `bristles` (as
+    /// [`ContactModel::evaluate`] left them): each advances by the tangential velocity of
+    /// its contact point over the viscera, from the joints' new rates `omega_rad_s` and the
+    /// hand's axial speed against the viscera `axial_mm_s`, and is cut back to what the
+    /// evaluated normal force holds.
+    pub fn advance_bristles(
+        &self,
+        linear: &ContactLinear,
+        bristles: &Bristles,
+        omega_rad_s: &[[f64; 2]; 3],
+        axial_mm_s: f64,
+        h: f64,
+    ) -> Bristles {
+        let mut next = [[[0.0; 3]; 3]; 3];
+        for f in 0..3 {
+            for (k, kl) in linear[f].knuckles.iter().enumerate() {
+                if !kl.touching {
+                    continue;
+                }
+                let [j2, j3] = kl.jac_mm_per_rad;
+                let [w2, w3] = omega_rad_s[f];
+                let v = add(
+                    &add(&scale(&j2, w2), &scale(&j3, w3)),
+                    &[0.0, 0.0, axial_mm_s],
+                );
+                let n = &kl.normal;
+                let v_t = sub(&v, &scale(n, dot(&v, n)));
+                let mut z = add(&bristles[f][k], &scale(&v_t, h));
+                let stretch = dot(&z, &z).sqrt();
+                if stretch > kl.cap_mm {
+                    z = scale(&z, kl.cap_mm / stretch);
+                }
+                next[f][k] = z;
+            }
+        }
+        next
     }
 
     /// Whether fingers `f` and `g` meet contact in exactly the same state (own frames): the
@@ -353,14 +462,20 @@ impl ContactModel {
             && bristles[f].map(|z| z.map(f64::to_bits)) == bristles[g].map(|z| z.map(f64::to_bits))
     }
 
-    /// One finger's contacts, in its own frame (each knuckle's into `knuckles` when given).
+    /// One finger's contacts, in its own frame (each knuckle's into `knuckles` when given),
+    /// linearised into `linear`.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the pose, the viscera and the outputs"
+    )]
     fn finger(
         &self,
         hand: &HandPose<'_>,
+        horizon_s: f64,
         viscera: &VisceraState,
         bristles: &[[f64; 3]; 3],
-        h: f64,
         f: usize,
+        linear: &mut FingerLinear,
         mut knuckles: Option<&mut [KnuckleContact; 3]>,
     ) -> FingerContact {
         let mut out = FingerContact::default();
@@ -368,7 +483,6 @@ impl ContactModel {
         let top = self.viscera_top_mm(viscera.u_mm);
         let centre_z = top + self.semi[2];
         let pts = &hand.points_mm[f];
-        let axis = &hand.axes[f];
         for k in 0..3 {
             let a = pts[k];
             let b = pts[k + 1];
@@ -381,36 +495,30 @@ impl ContactModel {
                 .flatten();
             if let Some((s, delta, n)) = touching {
                 let p = lerp(&a, &b, s);
-                let v = self.point_velocity(hand, f, k, &p);
-                let v_rel = [v[0], v[1], v[2] - viscera.v_mm_s];
-                let v_n = dot(&v_rel, &n);
-                let fn_ = (self.k_hc * delta * delta.sqrt() * (1.0 - self.alpha * v_n)).max(0.0);
-                let v_t = sub(&v_rel, &scale(&n, v_n));
-                let mut z = add(&bristles[k], &scale(&v_t, h));
-                z = sub(&z, &scale(&n, dot(&z, &n)));
-                let cap = self.mu * fn_;
-                let stretch = dot(&z, &z).sqrt();
-                if self.k_bristle * stretch > cap {
-                    z = scale(&z, cap / (self.k_bristle * stretch));
-                }
-                let force = add(&scale(&n, fn_), &scale(&z, -self.k_bristle));
-                out.energy_n_mm += 0.5 * self.k_bristle * dot(&z, &z)
-                    + self.k_hc * delta * delta * delta.sqrt() / 2.5;
-                out.bristles_mm[k] = z;
+                let (force, fn_) = self.viscera_knuckle(
+                    hand,
+                    horizon_s,
+                    viscera,
+                    &bristles[k],
+                    (f, k),
+                    &p,
+                    delta,
+                    &n,
+                    &mut out,
+                    linear,
+                );
                 kc.point_mm = p;
                 kc.viscera_force_n = force;
                 kc.viscera_normal_n = fn_;
-                out.viscera_n += fn_;
-                out.viscera_axial_n -= force[2];
-                add_torques(&mut out.torque_n_mm, pts, axis, k, &p, &force);
             }
-            if let Some((p, force, e)) = self.wall(&a, &b, &ca, &cb, r, hand, f, k) {
+            let wall = self.wall(&a, &b, &ca, &cb, r, hand, f, k, linear);
+            if let Some((p, force, e)) = wall {
                 if kc.viscera_normal_n == 0.0 {
                     kc.point_mm = p;
                 }
                 kc.wall_force_n = force;
                 out.energy_n_mm += e;
-                add_torques(&mut out.torque_n_mm, pts, axis, k, &p, &force);
+                add_torques(&mut out.torque_n_mm, pts, &hand.axes[f], k, &p, &force);
             }
             out.hand_axial_n += kc.viscera_force_n[2] + kc.wall_force_n[2];
             if let Some(d) = knuckles.as_deref_mut() {
@@ -418,6 +526,84 @@ impl ContactModel {
             }
         }
         out
+    }
+
+    /// One knuckle pressing into the viscera at `p` (own frame), `delta` deep along the
+    /// outward normal `n`: its force on the knuckle and the normal part, with its torques,
+    /// energy, bristle and linearisation added to `out`.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "one contact's geometry and its finger"
+    )]
+    fn viscera_knuckle(
+        &self,
+        hand: &HandPose<'_>,
+        horizon_s: f64,
+        viscera: &VisceraState,
+        bristle: &[f64; 3],
+        (f, k): (usize, usize),
+        p: &[f64; 3],
+        delta: f64,
+        n: &[f64; 3],
+        out: &mut FingerContact,
+        lin: &mut FingerLinear,
+    ) -> ([f64; 3], f64) {
+        let v = self.point_velocity(hand, f, k, p);
+        let v_rel = [v[0], v[1], v[2] - viscera.v_mm_s];
+        let v_n = dot(&v_rel, n);
+        let elastic = self.k_hc * delta * delta.sqrt();
+        let fn_ = (elastic * (1.0 - self.alpha * v_n)).max(0.0);
+        let mut z = sub(bristle, &scale(n, dot(bristle, n)));
+        let cap = self.mu * fn_;
+        let stretch = dot(&z, &z).sqrt();
+        // Sticking through the next step if the bristle, moved on at today's sliding speed,
+        // would still hold (else it slips: its force stays at μ·F_n, no stiffness).
+        let ahead = add(&z, &scale(&sub(&v_rel, &scale(n, v_n)), horizon_s));
+        let sticking = self.k_bristle * dot(&ahead, &ahead).sqrt() < cap;
+        if self.k_bristle * stretch > cap {
+            z = scale(&z, cap / (self.k_bristle * stretch));
+        }
+        let force = add(&scale(n, fn_), &scale(&z, -self.k_bristle));
+        out.energy_n_mm += 0.5 * self.k_bristle * dot(&z, &z) + elastic * delta / 2.5;
+        out.bristles_mm[k] = z;
+        out.viscera_n += fn_;
+        out.viscera_axial_n -= force[2];
+        let pts = &hand.points_mm[f];
+        let axis = &hand.axes[f];
+        add_torques(&mut out.torque_n_mm, pts, axis, k, p, &force);
+        // Linearised: the normal force stiffens as 1.5·k·√δ·(1 − α·δ̇) and damps as k·δ^1.5·α
+        // along n; a sticking bristle adds k_s across it (a slipping one holds μ·F_n).
+        let jac = jacobian(pts, axis, k, p);
+        let pressing = fn_ > 0.0;
+        let k_n = if pressing {
+            1.5 * self.k_hc * delta.sqrt() * (1.0 - self.alpha * v_n)
+        } else {
+            0.0
+        };
+        let c_n = if pressing { elastic * self.alpha } else { 0.0 };
+        let k_t = if sticking && pressing {
+            self.k_bristle
+        } else {
+            0.0
+        };
+        let jn = jac.map(|j| dot(&j, n));
+        for i in 0..2 {
+            for j in 0..2 {
+                lin.stiffness_n_mm_per_rad[i][j] +=
+                    k_n * jn[i] * jn[j] + k_t * (dot(&jac[i], &jac[j]) - jn[i] * jn[j]);
+                lin.damping_n_mm_s_per_rad[i][j] += c_n * jn[i] * jn[j];
+            }
+            lin.axial_n_mm_per_mm[i] += k_n * jn[i] * n[2] + k_t * (jac[i][2] - jn[i] * n[2]);
+        }
+        lin.viscera_stiffness_n_per_mm += k_n * n[2] * n[2] + k_t * (1.0 - n[2] * n[2]);
+        lin.viscera_damping_n_s_per_mm += c_n * n[2] * n[2];
+        lin.knuckles[k] = KnuckleLinear {
+            touching: true,
+            jac_mm_per_rad: jac,
+            normal: *n,
+            cap_mm: cap / self.k_bristle,
+        };
+        (force, fn_)
     }
 
     /// Penetration of the capsule `a`–`b` (carcass frame, radius `r`, mm) into the viscera
@@ -498,6 +684,7 @@ impl ContactModel {
         hand: &HandPose<'_>,
         f: usize,
         k: usize,
+        linear: &mut FingerLinear,
     ) -> Option<([f64; 3], [f64; 3], f64)> {
         if ca[2].max(cb[2]) <= 0.0 {
             return None;
@@ -548,16 +735,27 @@ impl ContactModel {
         let v = self.point_velocity(hand, f, k, &p);
         let rate = dot(&v, &out_dir);
         let fn_ = (self.k_wall * pen + self.c_wall * rate).max(0.0);
+        if fn_ > 0.0 {
+            // Linearised: k_w and c_w along the radial direction (no z part: no axial term).
+            let jo = jacobian(&hand.points_mm[f], &hand.axes[f], k, &p).map(|j| dot(&j, &out_dir));
+            for i in 0..2 {
+                for j in 0..2 {
+                    linear.stiffness_n_mm_per_rad[i][j] += self.k_wall * jo[i] * jo[j];
+                    linear.damping_n_mm_s_per_rad[i][j] += self.c_wall * jo[i] * jo[j];
+                }
+            }
+        }
         Some((p, scale(&out_dir, -fn_), 0.5 * self.k_wall * pen * pen))
     }
 
-    /// Advances the viscera by `h` seconds under the knuckles' axial force; the hand's depth
-    /// gives the slip while `held`.
+    /// Advances the viscera by `h` seconds under the knuckles' `load`, linearly implicit in
+    /// the connective tissue's spring, the drags and the knuckles' stiffness; the hand's
+    /// depth gives the slip while `held`.
     pub fn step_viscera(
         &self,
         v: &mut VisceraState,
         h: f64,
-        knuckles_axial_n: f64,
+        load: &VisceraLoad,
         depth_mm: f64,
         held: bool,
     ) {
@@ -565,8 +763,16 @@ impl ContactModel {
             return;
         }
         let (f_body, _) = self.body_forces(v);
-        let f = knuckles_axial_n + f_body - self.drag * v.v_mm_s;
-        v.v_mm_s += h * f / self.mass_n_s2_per_mm;
+        let k_attach = if v.attached || v.u_mm > 0.0 {
+            self.k_attach
+        } else {
+            0.0
+        };
+        let c_vent = self.vent_drag(v);
+        let damping = c_vent + load.damping_n_s_per_mm;
+        let m = self.mass_n_s2_per_mm;
+        v.v_mm_s = (m * v.v_mm_s + h * (load.axial_n + f_body + damping * v.v_mm_s + load.push_n))
+            / (m + h * (self.drag + damping) + h * h * (k_attach + load.stiffness_n_per_mm));
         v.u_mm += h * v.v_mm_s;
         if v.attached && -self.k_attach * v.u_mm > self.detach_n {
             v.attached = false;
@@ -580,6 +786,17 @@ impl ContactModel {
             (true, Some(r)) => v.slip_mm = (offset - r).abs(),
             (false, _) => v.hold_ref_mm = None,
         }
+    }
+
+    /// −∂F/∂u̇ of the vent rim's friction on the viscera (its regularised part), N·s/mm.
+    fn vent_drag(&self, v: &VisceraState) -> f64 {
+        let [a, _, c] = self.semi;
+        let zc = self.top0_mm + v.u_mm + c;
+        if zc.abs() >= c || v.v_mm_s.abs() >= VENT_SLIP_SPEED_MM_S {
+            return 0.0;
+        }
+        let stretch = a * (1.0 - (zc / c).powi(2)).sqrt() - self.vent_r_mm;
+        (self.mu_vent * self.k_vent * stretch / VENT_SLIP_SPEED_MM_S).max(0.0)
     }
 
     /// The connective tissue's and the vent's force on the viscera, and their stored energy.
@@ -618,6 +835,18 @@ pub fn held(finger_viscera_n: &[f64; 3], hold_min_n: f64) -> bool {
         >= 2
 }
 
+/// ∂p/∂θ2, ∂p/∂θ3 of point `p` on knuckle `k` (`axis × (p − joint)` for the joints
+/// proximal to it, 0 for the others), mm/rad.
+fn jacobian(pts: &[[f64; 3]; 4], axis: &[f64; 3], k: usize, p: &[f64; 3]) -> [[f64; 3]; 2] {
+    core::array::from_fn(|j| {
+        if k > j {
+            cross(axis, &sub(p, &pts[j + 1]))
+        } else {
+            [0.0; 3]
+        }
+    })
+}
+
 /// Adds the torques of `force` at `p` on knuckle `k` to the joints proximal to it
 /// (joint 2 at point 1 turns the middle and distal knuckles, joint 3 at point 2 the distal).
 fn add_torques(
@@ -636,6 +865,6 @@ fn add_torques(
 }
 
 /// Sliding speed below which the vent rim's friction on the viscera is proportional to it
-/// (regularised Coulomb), mm/s: the rim's damper μ_v·k_v·e / v_s then stays within
-/// explicit sub-steps' reach for the viscera's mass.
+/// (regularised Coulomb), mm/s: the rim's damper μ_v·k_v·e / v_s (implicit in the viscera's
+/// step).
 const VENT_SLIP_SPEED_MM_S: f64 = 2.0;

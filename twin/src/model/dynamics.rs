@@ -1,7 +1,27 @@
 //! The plant: servo + roller + three tendons + sprung fingers, the gear drive, the stage.
 //!
-//! Integrated by semi-implicit (symplectic) Euler at sub-steps of at most
-//! `sim.max_substep_ns`; [`Plant::step`] may be called with any `dt`.
+//! Integrated by linearly implicit (backward) Euler at sub-steps of at most
+//! `sim.max_substep_ns` (1 ms: one per firmware tick); [`Plant::step`] may be called with
+//! any `dt`.
+//!
+//! # Integration
+//! Each sub-step evaluates the tendons and the contacts once, at the state it starts from
+//! (the same evaluation gives the state shown after the previous step), with their
+//! derivatives: the tendon's stiffness `k_t·g·gᵀ` and damping, the drives' speed and
+//! position loops, and the contacts' stiffness and damping in each finger's joint space
+//! ([`FingerLinear`](super::contact::FingerLinear)). The new rates solve
+//! `(M + h·D + h²·K)·v′ = M·v + h·(F + D·v)`: the three fingers' 2×2 blocks coupled to the
+//! roller through the tendons, solved by eliminating each finger (a Schur complement on
+//! the roller); the gear, the stage and the viscera each alone. Positions follow as
+//! `x′ = x + h·v′`. Stiff modes (the distal joint on its tendon, ~3 krad/s at full bend; the
+//! servo's speed loop, 3000 rad/s; the stage's, 2500 rad/s; a sticking friction bristle)
+//! are then damped rather than unstable at 1 ms, where explicit sub-steps needed 200 µs.
+//! The switches the linearisation cannot see are decided per step: a joint is held on its
+//! chamfer stop while the solution pushes into it (an active set, re-solved until it
+//! settles); a drive whose output would end the step beyond its current limit is solved
+//! at the limit; a bristle that would slip within the step is linearised as slipping.
+//! The loops' integrals take the error at the step's end (backward Euler), so a drive
+//! reaching its speed limit within one step does not wind up over it.
 //!
 //! # Finger joints (θ2, θ3 of each finger, D-H, rad)
 //! `I_j·θ̈_j = τ_tendon,j + τ_spring,j − c_j·θ̇_j`, with a diagonal inertia (the knuckles
@@ -34,7 +54,8 @@
 
 use super::config::TwinConfig;
 use super::contact::{
-    Bristles, ContactForces, ContactModel, HandPose, KnuckleContact, VisceraState,
+    Bristles, ContactForces, ContactLinear, ContactModel, HandPose, KnuckleContact, VisceraLoad,
+    VisceraState,
 };
 use super::geometry::{Clearances, HandGeometry};
 use super::kinematics::HandKinematics;
@@ -273,14 +294,17 @@ pub struct Plant {
     geometry: HandGeometry,
     contact: ContactModel,
     viscera: VisceraState,
-    contact_forces: ContactForces,
     bristles: Bristles,
     /// (sin, cos) of each finger's θ1 at the gear angle with these bits.
     theta1_trig: core::cell::Cell<Option<(u64, Theta1Trig)>>,
     joints: [[Joint; 2]; 3],
-    /// The joints as a sub-step found them (to tell identical fingers apart).
-    before: [[Joint; 2]; 3],
-    tension_n: [f64; 3],
+    /// Tendons and contact at the current state: evaluated once, for the state shown after
+    /// a step and for the next sub-step.
+    now: Now,
+    /// Whether `now` is of the current state and faults.
+    now_fresh: bool,
+    /// The joints the last sub-step held on their chamfer stops.
+    held_on_stop: [[bool; 2]; 3],
     servo: Axis,
     gear: Axis,
     stage: Axis,
@@ -310,31 +334,134 @@ const SPEED_LOOP_KI_PER_S: f64 = 20.0;
 /// Position loop (P, speed-capped) → speed loop (PI), as drive firmware has it. Without the
 /// integral a low speed limit would also cap the effort (kv·v_cap) and the drive would
 /// stall under load far below its current limit. Anti-windup: the integral only grows
-/// while the output is not saturated.
-#[expect(clippy::too_many_arguments, reason = "one loop's gains and state")]
+/// while the output is not saturated. `gains` = `[kp, v_cap, vel, kv, e_max]`.
 fn loop_effort(
     integ: &mut f64,
     h: f64,
     enabled: bool,
     err: f64,
-    kp: f64,
-    v_cap: f64,
-    vel: f64,
-    kv: f64,
-    e_max: f64,
-) -> f64 {
+    [kp, v_cap, vel, kv, e_max]: [f64; 5],
+) -> Loop {
     if !enabled {
         *integ = 0.0;
-        return 0.0;
+        return Loop::default();
     }
-    let v_cmd = (kp * err).clamp(-v_cap, v_cap);
+    let v_demand = kp * err;
+    let v_cmd = v_demand.clamp(-v_cap, v_cap);
     let e = v_cmd - vel;
-    let next = *integ + h * e;
-    let out = kv * (e + SPEED_LOOP_KI_PER_S * next);
-    if out.abs() < e_max {
-        *integ = next;
+    // The integral over the step, backward Euler: out = kv·(e′ + Ki·(I + h·e′)), linearised
+    // about now (∂out/∂e = kv·(1 + Ki·h)); the position loop adds kp while not speed-capped.
+    let out = kv * (e + SPEED_LOOP_KI_PER_S * (*integ + h * e));
+    let de = kv * (1.0 + SPEED_LOOP_KI_PER_S * h);
+    let kp_live = if v_demand.abs() < v_cap { kp } else { 0.0 };
+    Loop {
+        out,
+        de: [-de * kp_live, -de],
+        e_max,
+        v_cmd,
+        kp_live,
     }
-    out.clamp(-e_max, e_max)
+}
+
+/// A drive loop's output now and how it changes over a step, for the implicit step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Loop {
+    /// Unclamped output now.
+    out: f64,
+    /// Its derivatives by position and by speed.
+    de: [f64; 2],
+    /// The current limit's bound on it.
+    e_max: f64,
+    /// The speed the position loop asks for now.
+    v_cmd: f64,
+    /// The position gain while the speed is not capped (else 0).
+    kp_live: f64,
+}
+
+impl Loop {
+    /// The effort now (clamped).
+    fn effort(&self) -> f64 {
+        self.out.clamp(-self.e_max, self.e_max)
+    }
+
+    /// Where the output, moved on by `dx` and `dv`, hits the current limit: that limit.
+    fn saturates(&self, dx: f64, dv: f64) -> Option<f64> {
+        let e = self.out + self.de[0] * dx + self.de[1] * dv;
+        (e.abs() > self.e_max).then(|| self.e_max.copysign(e))
+    }
+
+    /// The loop held at effort `e` (saturated: no derivatives).
+    fn held_at(e: f64) -> Self {
+        Self {
+            out: e,
+            de: [0.0; 2],
+            e_max: f64::INFINITY,
+            ..Self::default()
+        }
+    }
+
+    /// The speed loop's integral after a step that ended at speed `v_new`, or left where
+    /// it was while the output saturates (anti-windup).
+    fn integrate(&self, integ: &mut f64, h: f64, v_new: f64, v_old: f64) {
+        if self.e_max == 0.0 || self.saturates(h * v_new, v_new - v_old).is_some() {
+            return;
+        }
+        *integ += h * (self.v_cmd - self.kp_live * h * v_new - v_new);
+    }
+}
+
+/// New speed of an axis of mass (or inertia) `m` at speed `v` after `h` seconds under its
+/// drive `lp` and `load`, linearly implicit in the drive's derivatives:
+/// `m·(v′ − v) = h·(E + E_v·(v′ − v) + E_x·h·v′ + load)`, or at the current limit where
+/// the drive ends the step saturated.
+fn implicit_axis(m: f64, v: f64, h: f64, lp: &Loop, load: f64) -> f64 {
+    let de = lp.de;
+    let lin = (m * v + h * (lp.out + load) - h * de[1] * v) / (m - h * de[1] - h * h * de[0]);
+    match lp.saturates(h * lin, lin - v) {
+        None => lin,
+        Some(e) => v + h * (e + load) / m,
+    }
+}
+
+fn dot2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// A tendon at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct TendonNow {
+    /// Stroke of the pose (eq. 3), mm.
+    stroke_mm: f64,
+    /// ∂stroke/∂θ2, ∂stroke/∂θ3, mm/rad.
+    grad: [f64; 2],
+    /// Reel − stroke − slack, mm (≤ 0: slack).
+    stretch_mm: f64,
+    /// Its rate, mm/s.
+    rate_mm_s: f64,
+    /// Tension, N (0 slack or broken).
+    tension_n: f64,
+}
+
+/// Tendons and contact at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Now {
+    tendon: [TendonNow; 3],
+    forces: ContactForces,
+    linear: ContactLinear,
+}
+
+/// One finger's rows of the implicit step, solved for the roller's unknown speed w′:
+/// ω′ = y − z·w′; its terms in the roller's row: `servo_row·ω′`, `servo_diag·w′`, and
+/// `servo_rhs` on the right.
+#[derive(Debug, Clone, Copy, Default)]
+struct FingerBlock {
+    y: [f64; 2],
+    z: [f64; 2],
+    /// The rows as built, before any joint was held on its stop: `(A, b, c)`.
+    rows: ([[f64; 2]; 2], [f64; 2], [f64; 2]),
+    servo_row: [f64; 2],
+    servo_diag: f64,
+    servo_rhs: f64,
 }
 
 impl Plant {
@@ -419,12 +546,12 @@ impl Plant {
             geometry,
             contact: ContactModel::new(cfg),
             viscera: VisceraState::default(),
-            contact_forces: ContactForces::default(),
             bristles: Bristles::default(),
             theta1_trig: core::cell::Cell::new(None),
             joints: [[joint(0), joint(1)]; 3],
-            before: [[joint(0), joint(1)]; 3],
-            tension_n: [0.0; 3],
+            now: Now::default(),
+            now_fresh: false,
+            held_on_stop: [[false; 2]; 3],
             servo: axis,
             gear: axis,
             stage: axis,
@@ -466,6 +593,7 @@ impl Plant {
     /// Replaces the injected faults (from the next step on).
     pub fn set_faults(&mut self, faults: PlantFaults) {
         self.faults = faults;
+        self.now_fresh = false;
     }
 
     /// The faults in force.
@@ -513,18 +641,28 @@ impl Plant {
         self.refresh_state();
     }
 
-    /// Whether fingers `a` and `b` enter this sub-step in exactly the same state.
-    fn same_finger_inputs(&self, a: usize, b: usize) -> bool {
+    /// Whether fingers `a` and `b` are in exactly the same state, tendon, contact and faults
+    /// (then one finger's step is the other's).
+    fn same_finger(&self, a: usize, b: usize) -> bool {
         let bits = |j: &[Joint; 2]| j.map(|j| (j.theta_rad.to_bits(), j.omega_rad_s.to_bits()));
-        let torque = |f: usize| self.contact_forces.joint_torque_n_mm[f].map(f64::to_bits);
-        bits(&self.before[a]) == bits(&self.before[b])
+        let n = &self.now;
+        let torque = |f: usize| n.forces.joint_torque_n_mm[f].map(f64::to_bits);
+        let lin = |f: usize| {
+            let l = &n.linear[f];
+            let m = |m: &[[f64; 2]; 2]| m.map(|r| r.map(f64::to_bits));
+            (
+                m(&l.stiffness_n_mm_per_rad),
+                m(&l.damping_n_mm_s_per_rad),
+                l.axial_n_mm_per_mm.map(f64::to_bits),
+            )
+        };
+        bits(&self.joints[a]) == bits(&self.joints[b])
             && torque(a) == torque(b)
+            && lin(a) == lin(b)
             && self.faults.tendon_slack_mm[a].to_bits() == self.faults.tendon_slack_mm[b].to_bits()
             && self.faults.tendon_broken[a] == self.faults.tendon_broken[b]
     }
 
-    /// The contact forces at the current joints, gear and stage (none while the hand is
-    /// wholly outside the carcass).
     /// (sin, cos) of u = π/2 − θ2 and of v = −θ3 for each finger (eq. 3's angles; the
     /// forward kinematics takes the same numbers), computed once for identical fingers.
     fn joint_trig(&self) -> [JointTrig; 3] {
@@ -544,15 +682,74 @@ impl Plant {
         trig
     }
 
+    /// Each tendon at the current state: stroke, its gradient, tension.
+    fn tendons_now(&self, trig: &[JointTrig; 3]) -> [TendonNow; 3] {
+        let p = &self.p;
+        let reel = p.roller_r * self.servo.pos;
+        let reel_rate = p.roller_r * self.servo.vel;
+        let mut out = [TendonNow::default(); 3];
+        for f in 0..3 {
+            let same = |g: usize| {
+                let bits =
+                    |j: &[Joint; 2]| j.map(|j| (j.theta_rad.to_bits(), j.omega_rad_s.to_bits()));
+                bits(&self.joints[g]) == bits(&self.joints[f])
+                    && self.faults.tendon_slack_mm[g].to_bits()
+                        == self.faults.tendon_slack_mm[f].to_bits()
+                    && self.faults.tendon_broken[g] == self.faults.tendon_broken[f]
+            };
+            if f > 0 && same(f - 1) {
+                out[f] = out[f - 1];
+                continue;
+            }
+            let [j2, j3] = self.joints[f];
+            let u = core::f64::consts::FRAC_PI_2 - j2.theta_rad;
+            let v = -j3.theta_rad;
+            let (su_cu, sv_cv) = trig[f];
+            let (stroke_mm, grad) = self.tendon.stroke_and_gradient_trig(u, v, su_cu, sv_cv);
+            let stretch_mm = reel - stroke_mm - self.faults.tendon_slack_mm[f];
+            let rate_mm_s = reel_rate - grad[0] * j2.omega_rad_s - grad[1] * j3.omega_rad_s;
+            let tension_n = if self.faults.tendon_broken[f] || stretch_mm <= 0.0 {
+                0.0
+            } else {
+                (p.k_t * stretch_mm + p.c_t * rate_mm_s).max(0.0)
+            };
+            out[f] = TendonNow {
+                stroke_mm,
+                grad,
+                stretch_mm,
+                rate_mm_s,
+                tension_n,
+            };
+        }
+        out
+    }
+
+    /// Evaluates tendons and contact at the current state into `now`.
+    fn evaluate_now(&mut self, detail: Option<&mut [[KnuckleContact; 3]; 3]>) {
+        let trig = self.joint_trig();
+        self.now.tendon = self.tendons_now(&trig);
+        // Filled in place (they are large): moved out of `self` for the evaluation.
+        let mut forces = core::mem::take(&mut self.now.forces);
+        let mut linear = core::mem::take(&mut self.now.linear);
+        self.contacts_now(&mut forces, &mut linear, &trig, detail);
+        self.bristles = forces.bristles_mm;
+        self.now.forces = forces;
+        self.now.linear = linear;
+        self.now_fresh = true;
+    }
+
+    /// The contact forces at the current joints, gear and stage (none while the hand is
+    /// wholly outside the carcass), and their linearisation.
     fn contacts_now(
         &self,
-        h: f64,
         out: &mut ContactForces,
+        linear: &mut ContactLinear,
         trig: &[JointTrig; 3],
         detail: Option<&mut [[KnuckleContact; 3]; 3]>,
     ) {
         if !self.p.contact || self.stage.pos + self.p.reach_mm <= self.p.vent_z0_mm {
             *out = ContactForces::default();
+            *linear = ContactLinear::default();
             if let Some(d) = detail {
                 *d = [[KnuckleContact::default(); 3]; 3];
             }
@@ -611,49 +808,172 @@ impl Plant {
             depth_mm: self.stage.pos,
             depth_rate_mm_s: self.stage.vel,
         };
-        self.contact
-            .evaluate(&pose, &self.viscera, &self.bristles, h, out, detail);
+        let horizon_s = self.p.max_substep_ns as f64 * 1e-9;
+        self.contact.evaluate(
+            &pose,
+            &self.viscera,
+            &self.bristles,
+            horizon_s,
+            out,
+            linear,
+            detail,
+        );
     }
 
+    /// One sub-step of `h` seconds: linearly implicit Euler (see the module's § Integration).
     fn substep(&mut self, h: f64, inp: &PlantInputs) {
-        self.before = self.joints;
-        let trig = self.joint_trig();
-        let mut forces = self.contact_forces;
-        self.contacts_now(h, &mut forces, &trig, None);
-        self.contact_forces = forces;
-        self.bristles = self.contact_forces.bristles_mm;
+        if !self.now_fresh {
+            self.evaluate_now(None);
+        }
+        self.now_fresh = false;
+        self.step_gear(h, &inp.gear);
+        self.step_stage(h, &inp.stage);
+        let axial_mm_s = self.stage.vel - self.viscera.v_mm_s;
+        let omega = self.step_fingers_and_servo(h, &inp.servo, axial_mm_s);
+        let now = &self.now;
+        self.bristles = self.contact.advance_bristles(
+            &now.linear,
+            &now.forces.bristles_mm,
+            &omega,
+            axial_mm_s,
+            h,
+        );
+        let held = self.contact.held(&now.forces.finger_viscera_n);
+        let mut load = VisceraLoad {
+            axial_n: now.forces.viscera_axial_n,
+            ..VisceraLoad::default()
+        };
+        for (lin, om) in now.linear.iter().zip(&omega) {
+            load.stiffness_n_per_mm += lin.viscera_stiffness_n_per_mm;
+            load.damping_n_s_per_mm += lin.viscera_damping_n_s_per_mm;
+            load.push_n += h * dot2(&lin.axial_n_mm_per_mm, om);
+        }
+        load.push_n += h * load.stiffness_n_per_mm * self.stage.vel;
+        self.contact
+            .step_viscera(&mut self.viscera, h, &load, self.stage.pos, held);
+    }
+
+    /// The gear drive: its speed loop implicit, the side fingers' load negligible.
+    fn step_gear(&mut self, h: f64, gi: &DriveInput) {
+        let p = &self.p;
+        let tmax = p.gear_kt_out * gi.current_limit_a.max(0.0);
+        let target = gi.target.clamp(p.gear_lo_deg, p.gear_hi_deg);
+        let w_cap = gi.speed_limit.max(0.0).min(p.gear_wmax_deg_s).to_radians();
+        let w = self.gear.vel.to_radians();
+        let lp = loop_effort(
+            &mut self.gear.integ,
+            h,
+            gi.enabled,
+            (target - self.gear.pos).to_radians(),
+            [p.gear_kp, w_cap, w, p.gear_kv, tmax],
+        );
+        self.gear.effort = lp.effort();
+        if self.faults.gear_stall || !gi.enabled {
+            self.gear.vel = 0.0;
+            return;
+        }
+        let w_new = implicit_axis(p.gear_j, w, h, &lp, 0.0);
+        lp.integrate(&mut self.gear.integ, h, w_new, w);
+        self.gear.vel = w_new.to_degrees();
+        self.gear.pos += h * self.gear.vel;
+        if self.gear.pos > p.gear_hi_deg {
+            self.gear.pos = p.gear_hi_deg;
+            self.gear.vel = self.gear.vel.min(0.0);
+        } else if self.gear.pos < p.gear_lo_deg {
+            self.gear.pos = p.gear_lo_deg;
+            self.gear.vel = self.gear.vel.max(0.0);
+        }
+    }
+
+    /// The stage: its speed loop implicit, the contacts' axial load explicit.
+    fn step_stage(&mut self, h: f64, sti: &DriveInput) {
+        let p = &self.p;
+        let fmax = p.stage_kf * sti.current_limit_a.max(0.0);
+        let target = sti.target.clamp(0.0, p.stage_max);
+        let v_cap = sti.speed_limit.max(0.0).min(p.stage_vmax);
+        let lp = loop_effort(
+            &mut self.stage.integ,
+            h,
+            sti.enabled,
+            target - self.stage.pos,
+            [p.stage_kp, v_cap, self.stage.vel, p.stage_kv, fmax],
+        );
+        self.stage.effort = lp.effort();
+        if self.faults.stage_stall || !sti.enabled {
+            self.stage.vel = 0.0;
+            return;
+        }
+        let load = self.now.forces.hand_axial_n;
+        let v_new = implicit_axis(p.stage_m, self.stage.vel, h, &lp, load);
+        lp.integrate(&mut self.stage.integ, h, v_new, self.stage.vel);
+        self.stage.vel = v_new;
+        self.stage.pos += h * self.stage.vel;
+        if self.stage.pos > p.stage_max {
+            self.stage.pos = p.stage_max;
+            self.stage.vel = self.stage.vel.min(0.0);
+        } else if self.stage.pos < 0.0 {
+            self.stage.pos = 0.0;
+            self.stage.vel = self.stage.vel.max(0.0);
+        }
+    }
+
+    /// The fingers and the servo, coupled by the tendons: one linear solve for the new
+    /// joint rates and roller speed (each finger's 2×2 block, the roller by its Schur
+    /// complement), then positions, stops and reel limits. Returns the joints' new rates.
+    fn step_fingers_and_servo(
+        &mut self,
+        h: f64,
+        si: &DriveInput,
+        axial_mm_s: f64,
+    ) -> [[f64; 2]; 3] {
         let p = &self.p;
         let reel = p.roller_r * self.servo.pos;
-        let reel_rate = p.roller_r * self.servo.vel;
-        let mut load_n_mm = 0.0;
-        for (f, &(su_cu, sv_cv)) in trig.iter().enumerate() {
-            // The fingers are alike: a finger whose state and faults are bit-for-bit those of
-            // the previous one gets the same result without recomputing it (usually all three).
-            if f > 0 && self.same_finger_inputs(f - 1, f) {
-                self.joints[f] = self.joints[f - 1];
-                self.tension_n[f] = self.tension_n[f - 1];
-                load_n_mm += self.tension_n[f] * p.roller_r;
-                continue;
+        let tmax = p.servo_tmax.min(p.servo_kt * si.current_limit_a.max(0.0));
+        let target = si.target.clamp(p.reel_lo, p.reel_hi);
+        let w_cap = (si.speed_limit.max(0.0) / p.roller_r).min(p.servo_wmax);
+        let lp = loop_effort(
+            &mut self.servo.integ,
+            h,
+            si.enabled,
+            (target - reel) / p.roller_r,
+            [p.servo_kp, w_cap, self.servo.vel, p.servo_kv, tmax],
+        );
+        self.servo.effort = lp.effort();
+        // The joints held on their stops: those the last step left there, then (rarely more
+        // than one round) any the solution pushes into a stop or pulls off one.
+        let mut held = self.held_on_stop;
+        let mut blocks = [FingerBlock::default(); 3];
+        let mut w_new = 0.0;
+        for _ in 0..4 {
+            for f in 0..3 {
+                blocks[f] = if f > 0 && held[f] == held[f - 1] && self.same_finger(f - 1, f) {
+                    blocks[f - 1]
+                } else {
+                    self.finger_block(f, h, axial_mm_s, held[f])
+                };
             }
-            let [j2, j3] = self.joints[f];
-            let u = core::f64::consts::FRAC_PI_2 - j2.theta_rad;
-            let v = -j3.theta_rad;
-            let (stroke, g) = self.tendon.stroke_and_gradient_trig(u, v, su_cu, sv_cv);
-            let stretch = reel - stroke - self.faults.tendon_slack_mm[f];
-            let t = if self.faults.tendon_broken[f] || stretch <= 0.0 {
+            w_new = if self.faults.servo_stall {
+                // Locked: the loop winds up against the lock (its current rises to the limit).
                 0.0
             } else {
-                let rate = reel_rate - g[0] * j2.omega_rad_s - g[1] * j3.omega_rad_s;
-                (p.k_t * stretch + p.c_t * rate).max(0.0)
+                let w = self.roller_speed(h, &lp, &blocks);
+                match lp.saturates(h * w, w - self.servo.vel) {
+                    None => w,
+                    Some(e) => self.roller_speed(h, &Loop::held_at(e), &blocks),
+                }
             };
-            self.tension_n[f] = t;
-            load_n_mm += t * p.roller_r;
+            let next = core::array::from_fn(|f| self.on_stop(&blocks[f], f, w_new, held[f]));
+            if next == held {
+                break;
+            }
+            held = next;
+        }
+        self.held_on_stop = held;
+        lp.integrate(&mut self.servo.integ, h, w_new, self.servo.vel);
+        let omega = blocks.map(|blk| [0, 1].map(|k| blk.y[k] - blk.z[k] * w_new));
+        for (f, om) in omega.iter().enumerate() {
             for (k, joint) in self.joints[f].iter_mut().enumerate() {
-                let arm = (-g[k]).max(p.min_arm);
-                let spring = p.k_spring[k] * (p.preload_rad + p.rest_rad[k] - joint.theta_rad);
-                let tau = -t * arm + spring - p.damping[k] * joint.omega_rad_s
-                    + self.contact_forces.joint_torque_n_mm[f][k];
-                joint.omega_rad_s += h * tau / p.inertia[k];
+                joint.omega_rad_s = om[k];
                 joint.theta_rad += h * joint.omega_rad_s;
                 if joint.theta_rad > p.lim_hi[k] {
                     joint.theta_rad = p.lim_hi[k];
@@ -668,150 +988,153 @@ impl Plant {
                 }
             }
         }
-
-        let si = &inp.servo;
-        let tmax = p.servo_tmax.min(p.servo_kt * si.current_limit_a.max(0.0));
-        let target = si.target.clamp(p.reel_lo, p.reel_hi);
-        let w_cap = (si.speed_limit.max(0.0) / p.roller_r).min(p.servo_wmax);
-        self.servo.effort = loop_effort(
-            &mut self.servo.integ,
-            h,
-            si.enabled,
-            (target - reel) / p.roller_r,
-            p.servo_kp,
-            w_cap,
-            self.servo.vel,
-            p.servo_kv,
-            tmax,
-        );
-        if self.faults.servo_stall {
-            self.servo.vel = 0.0;
-        } else {
-            let acc = (self.servo.effort - load_n_mm - p.servo_b * self.servo.vel) / p.servo_j;
-            self.servo.vel += h * acc;
-            self.servo.pos += h * self.servo.vel;
-            let (lo, hi) = (p.reel_lo / p.roller_r, p.reel_hi / p.roller_r);
-            if self.servo.pos > hi {
-                self.servo.pos = hi;
-                self.servo.vel = self.servo.vel.min(0.0);
-            } else if self.servo.pos < lo {
-                self.servo.pos = lo;
-                self.servo.vel = self.servo.vel.max(0.0);
-            }
+        self.servo.vel = w_new;
+        self.servo.pos += h * w_new;
+        let (lo, hi) = (p.reel_lo / p.roller_r, p.reel_hi / p.roller_r);
+        if self.servo.pos > hi {
+            self.servo.pos = hi;
+            self.servo.vel = self.servo.vel.min(0.0);
+        } else if self.servo.pos < lo {
+            self.servo.pos = lo;
+            self.servo.vel = self.servo.vel.max(0.0);
         }
-
-        let gi = &inp.gear;
-        let tmax = p.gear_kt_out * gi.current_limit_a.max(0.0);
-        let target = gi.target.clamp(p.gear_lo_deg, p.gear_hi_deg);
-        let w_cap = gi.speed_limit.max(0.0).min(p.gear_wmax_deg_s).to_radians();
-        self.gear.effort = loop_effort(
-            &mut self.gear.integ,
-            h,
-            gi.enabled,
-            (target - self.gear.pos).to_radians(),
-            p.gear_kp,
-            w_cap,
-            self.gear.vel.to_radians(),
-            p.gear_kv,
-            tmax,
-        );
-        if self.faults.gear_stall || !gi.enabled {
-            self.gear.vel = 0.0;
-        } else {
-            let acc_deg = (self.gear.effort / p.gear_j).to_degrees();
-            self.gear.vel += h * acc_deg;
-            self.gear.pos += h * self.gear.vel;
-            if self.gear.pos > p.gear_hi_deg {
-                self.gear.pos = p.gear_hi_deg;
-                self.gear.vel = self.gear.vel.min(0.0);
-            } else if self.gear.pos < p.gear_lo_deg {
-                self.gear.pos = p.gear_lo_deg;
-                self.gear.vel = self.gear.vel.max(0.0);
-            }
-        }
-
-        let sti = &inp.stage;
-        let fmax = p.stage_kf * sti.current_limit_a.max(0.0);
-        let target = sti.target.clamp(0.0, p.stage_max);
-        let v_cap = sti.speed_limit.max(0.0).min(p.stage_vmax);
-        self.stage.effort = loop_effort(
-            &mut self.stage.integ,
-            h,
-            sti.enabled,
-            target - self.stage.pos,
-            p.stage_kp,
-            v_cap,
-            self.stage.vel,
-            p.stage_kv,
-            fmax,
-        );
-        if self.faults.stage_stall || !sti.enabled {
-            self.stage.vel = 0.0;
-        } else {
-            let load = self.contact_forces.hand_axial_n;
-            self.stage.vel += h * (self.stage.effort + load) / p.stage_m;
-            self.stage.pos += h * self.stage.vel;
-            if self.stage.pos > p.stage_max {
-                self.stage.pos = p.stage_max;
-                self.stage.vel = self.stage.vel.min(0.0);
-            } else if self.stage.pos < 0.0 {
-                self.stage.pos = 0.0;
-                self.stage.vel = self.stage.vel.max(0.0);
-            }
-        }
-
-        let held = self.contact.held(&self.contact_forces.finger_viscera_n);
-        self.contact.step_viscera(
-            &mut self.viscera,
-            h,
-            self.contact_forces.viscera_axial_n,
-            self.stage.pos,
-            held,
-        );
+        self.joints.map(|j| j.map(|j| j.omega_rad_s))
     }
 
+    /// The roller's new speed: `J·(w′ − w) = h·(E − R·ΣT − b·w′)`, the drive `lp` and the
+    /// tensions linearised, each finger eliminated (ω′ = y − z·w′).
+    fn roller_speed(&self, h: f64, lp: &Loop, blocks: &[FingerBlock; 3]) -> f64 {
+        let p = &self.p;
+        let w = self.servo.vel;
+        let de = lp.de;
+        let mut a = p.servo_j + h * (p.servo_b - de[1]) - h * h * de[0];
+        let mut b = p.servo_j * w - h * de[1] * w + h * lp.out;
+        for blk in blocks {
+            a += blk.servo_diag - dot2(&blk.servo_row, &blk.z);
+            b += blk.servo_rhs - dot2(&blk.servo_row, &blk.y);
+        }
+        b / a
+    }
+
+    /// Finger `f`'s rows of the implicit step: `A·ω′ + c·w′ = b`, solved as `ω′ = y − z·w′`,
+    /// and its terms in the roller's row; `axial_mm_s` is the hand's speed into the viscera.
+    /// A joint `held` on its chamfer stop has rate 0 (so the other joint does not move as
+    /// if it could give).
+    fn finger_block(&self, f: usize, h: f64, axial_mm_s: f64, held: [bool; 2]) -> FingerBlock {
+        let p = &self.p;
+        let t = &self.now.tendon[f];
+        let lin = &self.now.linear[f];
+        let tau_c = &self.now.forces.joint_torque_n_mm[f];
+        let joints = &self.joints[f];
+        let taut = if t.tension_n > 0.0 { 1.0 } else { 0.0 };
+        // ΔT = (h·k_t + c_t)·q′ − c_t·q, q = R·w − g·ω the tendon's rate.
+        let kc = taut * (h * p.k_t + p.c_t);
+        let arm = t.grad.map(|g| (-g).max(p.min_arm));
+        let mut a = [[0.0; 2]; 2];
+        let mut b = [0.0; 2];
+        let mut c = [0.0; 2];
+        for k in 0..2 {
+            let om = joints[k].omega_rad_s;
+            let spring = p.k_spring[k] * (p.preload_rad + p.rest_rad[k] - joints[k].theta_rad);
+            let tau = -t.tension_n * arm[k] + spring - p.damping[k] * om + tau_c[k];
+            let d_om: f64 = (0..2)
+                .map(|j| lin.damping_n_mm_s_per_rad[k][j] * joints[j].omega_rad_s)
+                .sum();
+            b[k] = p.inertia[k] * om
+                + h * (tau + p.damping[k] * om + d_om + taut * arm[k] * p.c_t * t.rate_mm_s)
+                - h * h * lin.axial_n_mm_per_mm[k] * axial_mm_s;
+            c[k] = h * arm[k] * p.roller_r * kc;
+            for (j, a_kj) in a[k].iter_mut().enumerate() {
+                let diag = if j == k {
+                    p.inertia[k] + h * (p.damping[k] + h * p.k_spring[k])
+                } else {
+                    0.0
+                };
+                *a_kj = diag
+                    + h * (h * lin.stiffness_n_mm_per_rad[k][j] + lin.damping_n_mm_s_per_rad[k][j])
+                    - h * arm[k] * kc * t.grad[j];
+            }
+        }
+        let solve = |a: &[[f64; 2]; 2], r: [f64; 2]| {
+            let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+            [
+                (a[1][1] * r[0] - a[0][1] * r[1]) / det,
+                (a[0][0] * r[1] - a[1][0] * r[0]) / det,
+            ]
+        };
+        let rows = (a, b, c);
+        let mut servo_row = t.grad.map(|g| -h * p.roller_r * kc * g);
+        for k in 0..2 {
+            if held[k] {
+                a[k] = [0.0; 2];
+                a[k][k] = 1.0;
+                b[k] = 0.0;
+                c[k] = 0.0;
+                servo_row[k] = 0.0;
+            }
+        }
+        FingerBlock {
+            y: solve(&a, b),
+            z: solve(&a, c),
+            rows,
+            servo_row,
+            servo_diag: h * p.roller_r * p.roller_r * kc,
+            servo_rhs: h * p.roller_r * (taut * p.c_t * t.rate_mm_s - t.tension_n),
+        }
+    }
+
+    /// Which joints of finger `f` the solution `blk` (roller at `w_new`) leaves on their stops:
+    /// a free joint on a stop that it would move further into, and a held one whose own row
+    /// would not move it off.
+    fn on_stop(&self, blk: &FingerBlock, f: usize, w_new: f64, held: [bool; 2]) -> [bool; 2] {
+        let p = &self.p;
+        let omega = [0, 1].map(|k| blk.y[k] - blk.z[k] * w_new);
+        let (a, b, c) = &blk.rows;
+        core::array::from_fn(|k| {
+            let theta = self.joints[f][k].theta_rad;
+            let (hi, lo) = (theta >= p.lim_hi[k], theta <= p.lim_lo[k]);
+            let free = if held[k] {
+                // Its own row with the other joint as solved.
+                let j = 1 - k;
+                (b[k] - c[k] * w_new - a[k][j] * omega[j]) / a[k][k]
+            } else {
+                omega[k]
+            };
+            (hi && free > 0.0) || (lo && free < 0.0)
+        })
+    }
+
+    /// The state shown after a step: tendons and contact evaluated at the end (kept in
+    /// `now` for the next sub-step), energies, readings.
     fn refresh_state(&mut self) {
+        let mut knuckles = [[KnuckleContact::default(); 3]; 3];
+        self.evaluate_now(Some(&mut knuckles));
         let p = &self.p;
         let theta1 = HandKinematics::theta1_deg_for_gear(self.gear.pos);
         let mut spring = 0.0;
         let mut tendon_e = 0.0;
         let mut kinetic = 0.0;
         let reel = p.roller_r * self.servo.pos;
-        let mut thetas = [[0.0; 3]; 3];
-        let mut strokes = [0.0; 3];
-        for f in 0..3 {
+        for (f, theta1) in theta1.iter().enumerate() {
             let [j2, j3] = self.joints[f];
-            // A finger in the previous one's pose (usually all three) has its stroke.
-            let same_pose = |g: usize| {
-                self.joints[g].map(|j| j.theta_rad.to_bits())
-                    == [j2, j3].map(|j| j.theta_rad.to_bits())
-            };
-            let stroke = if f > 0 && same_pose(f - 1) {
-                strokes[f - 1]
-            } else {
-                self.tendon
-                    .stroke_rad(core::f64::consts::FRAC_PI_2 - j2.theta_rad, -j3.theta_rad)
-            };
-            strokes[f] = stroke;
-            let stretch = reel - stroke - self.faults.tendon_slack_mm[f];
-            if stretch > 0.0 && !self.faults.tendon_broken[f] {
-                tendon_e += 0.5 * p.k_t * stretch * stretch;
+            let t = &self.now.tendon[f];
+            if t.stretch_mm > 0.0 && !self.faults.tendon_broken[f] {
+                tendon_e += 0.5 * p.k_t * t.stretch_mm * t.stretch_mm;
             }
             for (k, j) in self.joints[f].iter().enumerate() {
                 let wind = p.preload_rad + p.rest_rad[k] - j.theta_rad;
                 spring += 0.5 * p.k_spring[k] * wind * wind;
                 kinetic += 0.5 * p.inertia[k] * j.omega_rad_s * j.omega_rad_s;
             }
-            thetas[f] = [
-                theta1[f],
-                j2.theta_rad.to_degrees(),
-                j3.theta_rad.to_degrees(),
-            ];
             self.state.fingers[f] = FingerState {
-                theta_deg: thetas[f],
+                theta_deg: [
+                    *theta1,
+                    j2.theta_rad.to_degrees(),
+                    j3.theta_rad.to_degrees(),
+                ],
                 omega_deg_s: [j2.omega_rad_s.to_degrees(), j3.omega_rad_s.to_degrees()],
-                stroke_mm: stroke,
-                tension_n: self.tension_n[f],
+                stroke_mm: t.stroke_mm,
+                tension_n: t.tension_n,
                 at_stop: [0, 1].map(|k| {
                     let t = self.joints[f][k].theta_rad;
                     t <= p.lim_lo[k] || t >= p.lim_hi[k]
@@ -824,10 +1147,7 @@ impl Plant {
             + 0.5 * p.gear_j * gear_w * gear_w
             + 0.5 * p.stage_m * self.stage.vel * self.stage.vel
             + 0.5 * m_v * self.viscera.v_mm_s * self.viscera.v_mm_s;
-        let mut forces = ContactForces::default();
-        let mut knuckles = [[KnuckleContact::default(); 3]; 3];
-        let trig = self.joint_trig();
-        self.contacts_now(0.0, &mut forces, &trig, Some(&mut knuckles));
+        let forces = self.now.forces;
         let (_, body_e) = if self.contact.viscera_present() {
             self.contact.body_forces(&self.viscera)
         } else {
