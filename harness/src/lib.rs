@@ -18,6 +18,7 @@ pub mod compare;
 pub mod exit;
 pub mod frame_path;
 pub mod kin;
+pub mod live;
 pub mod observe;
 pub mod offline;
 pub mod out;

@@ -1,6 +1,6 @@
 //! The runner's recorder: every frame, the measured pose and the verdicts into the
 //! scenario's MCAP, candump log and plot (the `recorder` crate), written on a thread of
-//! its own beside the run.
+//! its own beside the run, and to the live view while one is served (`crate::live`).
 
 use std::path::Path;
 
@@ -44,7 +44,7 @@ impl Recorder {
             iface: iface.to_string(),
         };
         Ok(Self {
-            rec: BackgroundRecording::create(dir, &meta)?,
+            rec: BackgroundRecording::create_tapped(dir, &meta, crate::live::tap())?,
             geometry: crate::kin::default_geometry(),
             last_verdict_ns: 0,
         })

@@ -74,6 +74,19 @@ impl BackgroundRecording {
     /// thread can be started. A failure to write the start comes from
     /// [`BackgroundRecording::finish`].
     pub fn create(dir: &std::path::Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
+        Self::create_tapped(dir, meta, None)
+    }
+
+    /// [`BackgroundRecording::create`] with a live copy of every message written ([`Tap`],
+    /// called on the writer's thread).
+    ///
+    /// # Errors
+    /// As [`BackgroundRecording::create`].
+    pub fn create_tapped(
+        dir: &std::path::Path,
+        meta: &RecordingMeta,
+        tap: Option<Box<dyn crate::Tap>>,
+    ) -> Result<Self, RecordError> {
         let opened = Recording::open(dir, meta)?;
         let files = opened.files.clone();
         let plot = Some(plot_for(&files, meta));
@@ -81,7 +94,7 @@ impl BackgroundRecording {
         let start_meta = meta.clone();
         let writer = std::thread::Builder::new()
             .name(format!("record {}", meta.scenario_name))
-            .spawn(move || write_all(opened.start(&start_meta)?, &rx))
+            .spawn(move || write_all(opened.start(&start_meta, tap)?, &rx))
             .map_err(|e| RecordError::Thread {
                 path: files.mcap.clone(),
                 reason: e.to_string(),

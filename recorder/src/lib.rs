@@ -292,6 +292,8 @@ struct Inner {
     mcap: McapWriter<BufWriter<File>>,
     candump: BufWriter<File>,
     channels: Channels,
+    /// The live copy, when there is one.
+    tap: Option<Tapped>,
     sequence: u32,
     last_can_ns: u64,
     next_flush_ns: u64,
@@ -306,6 +308,13 @@ struct Inner {
     passed: u64,
     failed: u64,
     line: String,
+}
+
+/// A [`Tap`] with the topics of the recording's channel IDs.
+struct Tapped {
+    tap: Box<dyn Tap>,
+    topics: HashMap<u16, String>,
+    scratch: Vec<u8>,
 }
 
 /// One scenario run being recorded. See the [crate docs](crate) for the files and
@@ -371,16 +380,119 @@ type Encoding = (&'static str, &'static str);
 const JSON: Encoding = ("jsonschema", "json");
 const PROTOBUF: Encoding = ("protobuf", "protobuf");
 
-/// Adds a schema and its channel on `topic`: the channel's ID.
+/// A channel as a recording writes it: what the MCAP file and the live view advertise.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelSpec {
+    /// Topic (`/joints`, `/can/ServoStatus`, …).
+    pub topic: String,
+    /// Schema name (`effector.Joints`, `foxglove.FrameTransforms`, …).
+    pub schema_name: String,
+    /// `protobuf` (a `FileDescriptorSet`) or `jsonschema`.
+    pub schema_encoding: &'static str,
+    /// `protobuf` or `json`.
+    pub message_encoding: &'static str,
+    /// The schema itself.
+    pub schema: Vec<u8>,
+}
+
+impl ChannelSpec {
+    fn new(
+        topic: &str,
+        schema_name: &str,
+        (schema_encoding, message_encoding): Encoding,
+        schema: Vec<u8>,
+    ) -> Self {
+        Self {
+            topic: topic.to_owned(),
+            schema_name: schema_name.to_owned(),
+            schema_encoding,
+            message_encoding,
+            schema,
+        }
+    }
+
+    /// `/can/<Message>` for a DBC message: its signals decoded.
+    fn decoded(spec: &can_protocol::catalog::MessageSpec) -> Self {
+        Self::new(
+            &format!("/can/{}", spec.name),
+            &format!("effector.{}", spec.name),
+            PROTOBUF,
+            proto::decoded_schema(spec),
+        )
+    }
+}
+
+/// The fixed channels of every recording, in the order of [`Channels`]' fields.
+fn fixed_channels() -> [ChannelSpec; 7] {
+    [
+        ChannelSpec::new(
+            RAW_TOPIC,
+            "effector.CanFrame",
+            PROTOBUF,
+            proto::can_frame_schema(),
+        ),
+        ChannelSpec::new(
+            "/joints",
+            "effector.Joints",
+            PROTOBUF,
+            proto::joints_schema(),
+        ),
+        ChannelSpec::new("/grasp", "effector.Grasp", PROTOBUF, proto::grasp_schema()),
+        ChannelSpec::new(
+            "/tf",
+            "foxglove.FrameTransforms",
+            PROTOBUF,
+            proto::frame_transforms_schema(),
+        ),
+        ChannelSpec::new(
+            "/scene",
+            "foxglove.SceneUpdate",
+            JSON,
+            json_bytes(&foxglove::scene_update_schema()),
+        ),
+        ChannelSpec::new(
+            "/verdicts",
+            "effector.Verdict",
+            JSON,
+            json_bytes(&foxglove::verdict_schema()),
+        ),
+        ChannelSpec::new(
+            "/log",
+            "foxglove.Log",
+            JSON,
+            json_bytes(&foxglove::log_schema()),
+        ),
+    ]
+}
+
+/// Every channel a recording can write: the fixed ones and a `/can/<Message>` for each DBC
+/// message (a recording adds those as it first meets each message). One source for the
+/// MCAP file and the live view.
+pub fn channel_specs() -> Vec<ChannelSpec> {
+    let mut all = fixed_channels().to_vec();
+    all.extend(
+        can_protocol::catalog::MESSAGES
+            .iter()
+            .map(ChannelSpec::decoded),
+    );
+    all
+}
+
+/// A live copy of a recording: each message as it is written to the MCAP file, by topic
+/// (the topics of [`channel_specs`]), with its log time in ns. Best effort: it must not
+/// block the recording.
+pub trait Tap: Send {
+    /// One message.
+    fn message(&mut self, topic: &str, t_ns: u64, data: &[u8]);
+}
+
+/// Adds a schema and its channel: the channel's ID.
 fn add_channel<W: std::io::Write>(
     mcap: &mut McapWriter<W>,
-    topic: &str,
-    schema_name: &str,
-    (schema_encoding, message_encoding): Encoding,
-    schema: &[u8],
+    spec: &ChannelSpec,
 ) -> std::io::Result<u16> {
-    let schema_id = mcap.add_schema(schema_name, schema_encoding, schema)?;
-    mcap.add_channel(schema_id, topic, message_encoding)
+    let schema_id = mcap.add_schema(&spec.schema_name, spec.schema_encoding, &spec.schema)?;
+    mcap.add_channel(schema_id, &spec.topic, spec.message_encoding)
 }
 
 /// The output files of a [`Recording`], known to be writable.
@@ -391,7 +503,11 @@ struct Opened {
 impl Opened {
     /// Writes what a recording starts with: the MCAP header, the scenario attachment, the
     /// `effector-hil` metadata and the fixed channels, flushed.
-    fn start(self, meta: &RecordingMeta) -> Result<Recording, RecordError> {
+    fn start(
+        self,
+        meta: &RecordingMeta,
+        tap: Option<Box<dyn Tap>>,
+    ) -> Result<Recording, RecordError> {
         let Opened { files } = self;
         let create = |path: &Path| {
             // A new file, not the old one truncated: ext4 writes a file that was truncated
@@ -432,62 +548,23 @@ impl Opened {
         ]);
         mcap.metadata(RUN_METADATA, &metadata).map_err(mcap_err)?;
 
-        let channels = (|| {
-            let m = &mut mcap;
-            Ok(Channels {
-                raw: add_channel(
-                    m,
-                    RAW_TOPIC,
-                    "effector.CanFrame",
-                    PROTOBUF,
-                    &proto::can_frame_schema(),
-                )?,
-                joints: add_channel(
-                    m,
-                    "/joints",
-                    "effector.Joints",
-                    PROTOBUF,
-                    &proto::joints_schema(),
-                )?,
-                grasp: add_channel(
-                    m,
-                    "/grasp",
-                    "effector.Grasp",
-                    PROTOBUF,
-                    &proto::grasp_schema(),
-                )?,
-                tf: add_channel(
-                    m,
-                    "/tf",
-                    "foxglove.FrameTransforms",
-                    PROTOBUF,
-                    &proto::frame_transforms_schema(),
-                )?,
-                scene: add_channel(
-                    m,
-                    "/scene",
-                    "foxglove.SceneUpdate",
-                    JSON,
-                    &json_bytes(&foxglove::scene_update_schema()),
-                )?,
-                verdicts: add_channel(
-                    m,
-                    "/verdicts",
-                    "effector.Verdict",
-                    JSON,
-                    &json_bytes(&foxglove::verdict_schema()),
-                )?,
-                log: add_channel(
-                    m,
-                    "/log",
-                    "foxglove.Log",
-                    JSON,
-                    &json_bytes(&foxglove::log_schema()),
-                )?,
-                decoded: HashMap::new(),
-            })
-        })()
-        .map_err(mcap_err)?;
+        let mut topics = HashMap::new();
+        let mut ids = [0u16; 7];
+        for (id, spec) in ids.iter_mut().zip(fixed_channels()) {
+            *id = add_channel(&mut mcap, &spec).map_err(mcap_err)?;
+            topics.insert(*id, spec.topic);
+        }
+        let [raw, joints, grasp, tf, scene, verdicts, log] = ids;
+        let channels = Channels {
+            raw,
+            joints,
+            grasp,
+            tf,
+            scene,
+            verdicts,
+            log,
+            decoded: HashMap::new(),
+        };
         mcap.flush().map_err(mcap_err)?;
 
         Ok(Recording {
@@ -497,6 +574,11 @@ impl Opened {
                 mcap,
                 candump,
                 channels,
+                tap: tap.map(|tap| Tapped {
+                    tap,
+                    topics,
+                    scratch: Vec::new(),
+                }),
                 sequence: 0,
                 last_can_ns: 0,
                 next_flush_ns: FLUSH_PERIOD_NS,
@@ -524,7 +606,7 @@ impl Recording {
     /// [`RecordError::Create`] if the folder or a file cannot be created,
     /// [`RecordError::McapWrite`] if the MCAP header cannot be written.
     pub fn create(dir: &Path, meta: &RecordingMeta) -> Result<Self, RecordError> {
-        let mut rec = Self::open(dir, meta)?.start(meta)?;
+        let mut rec = Self::open(dir, meta)?.start(meta, None)?;
         rec.inner().plot = Some(plot_for(rec.files(), meta));
         Ok(rec)
     }
@@ -778,7 +860,19 @@ impl Inner {
     ) -> Result<(), RecordError> {
         let sequence = self.sequence;
         self.sequence = self.sequence.wrapping_add(1);
-        let result = self.mcap.message(channel_id, sequence, t_ns, encode);
+        let result = match &mut self.tap {
+            None => self.mcap.message(channel_id, sequence, t_ns, encode),
+            Some(t) => {
+                t.scratch.clear();
+                encode(&mut t.scratch);
+                if let Some(topic) = t.topics.get(&channel_id) {
+                    t.tap.message(topic, t_ns, &t.scratch);
+                }
+                let data = &t.scratch;
+                self.mcap
+                    .message(channel_id, sequence, t_ns, |b| b.extend_from_slice(data))
+            }
+        };
         result.map_err(self.mcap_err())
     }
 
@@ -789,15 +883,13 @@ impl Inner {
         if let Some(&id) = self.channels.decoded.get(&spec.id) {
             return Ok(id);
         }
-        let added = add_channel(
-            &mut self.mcap,
-            &format!("/can/{}", spec.name),
-            &format!("effector.{}", spec.name),
-            PROTOBUF,
-            &proto::decoded_schema(spec),
-        );
+        let channel = ChannelSpec::decoded(spec);
+        let added = add_channel(&mut self.mcap, &channel);
         let id = added.map_err(self.mcap_err())?;
         self.channels.decoded.insert(spec.id, id);
+        if let Some(t) = &mut self.tap {
+            t.topics.insert(id, channel.topic);
+        }
         Ok(id)
     }
 

@@ -117,6 +117,9 @@ pub enum CliError {
     /// A sweep's outputs could not be written.
     #[error(transparent)]
     Output(Box<crate::sweep::run::OutputError>),
+    /// The live view could not start (`--live`).
+    #[error(transparent)]
+    Live(#[from] crate::live::LiveError),
     /// The command line asks for something that cannot be done.
     #[error("{0}")]
     Usage(String),
@@ -169,6 +172,7 @@ impl CliError {
             | Self::TwinConfig { .. }
             | Self::Sweep(_)
             | Self::Merge(_)
+            | Self::Live(_)
             | Self::Usage(_) => exit::INVALID,
         }
     }

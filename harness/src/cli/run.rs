@@ -30,6 +30,12 @@ pub(super) struct RunArgs {
     /// Do not record.
     #[arg(long)]
     no_record: bool,
+    /// Also serve the recording's channels live over the Foxglove WebSocket protocol on
+    /// ADDR (default 127.0.0.1:8765; 0.0.0.0:PORT to be seen from other machines): in
+    /// Foxglove, "Open connection" → "Foxglove WebSocket" → ws://ADDR.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = crate::live::DEFAULT_ADDR, conflicts_with = "no_record")]
+    live: Option<String>,
     /// Run only the scenario of this name (repeat for more): one case of a file with
     /// `parameters:`, as the replay line names it (`'grasp-speeds[speed_mm_s=15]'`).
     #[arg(long, value_name = "NAME")]
@@ -121,6 +127,20 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
         crate::runner::INTERRUPTED.store(true, Ordering::Relaxed);
     }) {
         crate::warn!("warning: no Ctrl-C handler ({e}): an interrupt will not send the E-stop");
+    }
+    if let Some(addr) = &args.live {
+        let server = crate::live::serve(addr)?;
+        let host = addr.rsplit_once(':').map_or(addr.as_str(), |(h, _)| h);
+        crate::say!(
+            "live view on ws://{host}:{} (Foxglove: Open connection → Foxglove WebSocket)",
+            server.port()
+        );
+        if args.bus.is_none() {
+            crate::say!(
+                "note: in-process runs go far faster than real time; to watch at the bench's pace \
+                 run with --bus (and --spawn-twin)"
+            );
+        }
     }
     match args.bus.clone() {
         Some(address) => run_bus(&args, address, jobs),
