@@ -271,3 +271,46 @@ fn a_value_outside_the_configs_bounds_gets_the_validations_message() {
     let e = cfg.with_path("sim.max_substep_ns", 0.0.into()).unwrap_err();
     assert!(e.to_string().contains("must be at least 1 ns"), "{e}");
 }
+
+/// Every number of the configuration is bounded: set to −1, each is refused by the
+/// validation (naming its own path), except the few that are signed by nature, listed here
+/// with why. A field added without a bound fails this test.
+#[test]
+fn every_number_has_a_bound() {
+    // Angles and positions, signed by nature.
+    let signed = [
+        "finger.theta1_deg.min_deg",
+        "finger.theta1_deg.max_deg",
+        "finger.theta2_deg.min_deg",
+        "finger.theta3_deg.min_deg",
+        "finger.theta3_deg.max_deg",
+        "mount.middle_azimuth_deg",
+        "joints.spring_preload_deg",
+        "servo.reel_min_mm",
+        "carcass.vent_z_at_zero_depth_mm",
+    ];
+    let cfg = TwinConfig::default();
+    let mut checked = 0;
+    for path in TwinConfig::paths() {
+        let Ok(twin::model::ConfigValue::Number(_)) = cfg.get_path(&path) else {
+            continue;
+        };
+        let r = cfg.with_path(&path, (-1.0).into());
+        if signed.contains(&path.as_str()) {
+            assert!(r.is_ok(), "{path} = −1 should be a valid value: {r:?}");
+            continue;
+        }
+        let e = r.expect_err(&path);
+        let named = match &e {
+            PathError::Invalid {
+                source: ConfigError::Invalid { field, .. },
+                ..
+            } => path.starts_with(field),
+            // An integer field (`sim.max_substep_ns`) refuses −1 as not a count.
+            other => other.to_string().contains(&path),
+        };
+        assert!(named, "{path} = −1: {e}");
+        checked += 1;
+    }
+    assert!(checked > 60, "only {checked} numbers checked");
+}

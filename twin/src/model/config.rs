@@ -556,6 +556,86 @@ pub struct TwinConfig {
     pub sim: SimConfig,
 }
 
+impl TwinConfig {
+    /// The springs, dampers and drives: each gain, limit and rate the dynamics divide by or
+    /// multiply with has its sign (a negative damper or gain would feed energy in, a zero
+    /// speed or torque limit would freeze a drive).
+    fn validate_drives(&self) -> Result<(), ConfigError> {
+        let (j, s, g, st) = (&self.joints, &self.servo, &self.gear, &self.stage);
+        for (field, v) in [
+            ("joints.spring2_n_mm_per_rad", j.spring2_n_mm_per_rad),
+            ("joints.spring3_n_mm_per_rad", j.spring3_n_mm_per_rad),
+            ("joints.damping2_n_mm_s_per_rad", j.damping2_n_mm_s_per_rad),
+            ("joints.damping3_n_mm_s_per_rad", j.damping3_n_mm_s_per_rad),
+            ("tendon.damping_n_s_per_mm", self.tendon.damping_n_s_per_mm),
+            ("servo.friction_n_mm_s_per_rad", s.friction_n_mm_s_per_rad),
+            ("knuckles.tip_zone_mm", self.knuckles.tip_zone_mm),
+            (
+                "knuckles.tip_penetration_max_mm",
+                self.knuckles.tip_penetration_max_mm,
+            ),
+        ] {
+            non_negative(field, v)?;
+        }
+        for (field, v) in [
+            ("servo.max_torque_n_mm", s.max_torque_n_mm),
+            ("servo.max_speed_rad_s", s.max_speed_rad_s),
+            ("servo.position_gain_per_s", s.position_gain_per_s),
+            (
+                "servo.speed_gain_n_mm_s_per_rad",
+                s.speed_gain_n_mm_s_per_rad,
+            ),
+            (
+                "gear.motor_torque_per_amp_n_mm",
+                g.motor_torque_per_amp_n_mm,
+            ),
+            ("gear.motor_no_load_rad_s", g.motor_no_load_rad_s),
+            ("gear.position_gain_per_s", g.position_gain_per_s),
+            (
+                "gear.speed_gain_n_mm_s_per_rad",
+                g.speed_gain_n_mm_s_per_rad,
+            ),
+            ("stage.force_per_amp_n", st.force_per_amp_n),
+            ("stage.max_speed_mm_s", st.max_speed_mm_s),
+            ("stage.position_gain_per_s", st.position_gain_per_s),
+            ("stage.speed_gain_n_s_per_mm", st.speed_gain_n_s_per_mm),
+        ] {
+            positive(field, v)?;
+        }
+        let spacing = self.mount.side_spacing_deg;
+        if !(spacing > 0.0 && spacing < 180.0) {
+            return Err(ConfigError::Invalid {
+                field: "mount.side_spacing_deg",
+                reason: format!("must be within (0, 180)°, got {spacing}"),
+            });
+        }
+        if !(g.efficiency > 0.0 && g.efficiency <= 1.0) {
+            return Err(ConfigError::Invalid {
+                field: "gear.efficiency",
+                reason: format!("must be within (0, 1], got {}", g.efficiency),
+            });
+        }
+        for (field, v) in [
+            ("joints.spring_preload_deg", j.spring_preload_deg),
+            ("mount.middle_azimuth_deg", self.mount.middle_azimuth_deg),
+            ("servo.reel_min_mm", s.reel_min_mm),
+            ("servo.reel_max_mm", s.reel_max_mm),
+            (
+                "carcass.vent_z_at_zero_depth_mm",
+                self.carcass.vent_z_at_zero_depth_mm,
+            ),
+        ] {
+            if !v.is_finite() {
+                return Err(ConfigError::Invalid {
+                    field,
+                    reason: format!("must be a finite number, got {v}"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -740,6 +820,7 @@ impl TwinConfig {
         ] {
             non_negative(field, v)?;
         }
+        self.validate_drives()?;
         if self.sim.max_substep_ns == 0 {
             return Err(ConfigError::Invalid {
                 field: "sim.max_substep_ns",
@@ -752,11 +833,16 @@ impl TwinConfig {
                 reason: format!("must be within 0…1, got {}", self.joints.stop_restitution),
             });
         }
-        if self.servo.reel_min_mm > 0.0 || self.servo.reel_max_mm <= 0.0 {
-            return Err(ConfigError::Invalid {
-                field: "servo.reel_min_mm",
-                reason: "the reel travel must contain 0 (the rest posture)".into(),
-            });
+        for (field, bad) in [
+            ("servo.reel_min_mm", self.servo.reel_min_mm > 0.0),
+            ("servo.reel_max_mm", self.servo.reel_max_mm <= 0.0),
+        ] {
+            if bad {
+                return Err(ConfigError::Invalid {
+                    field,
+                    reason: "the reel travel must contain 0 (the rest posture)".into(),
+                });
+            }
         }
         Ok(())
     }
