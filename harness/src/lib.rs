@@ -15,6 +15,7 @@ pub mod bus;
 pub mod checks;
 pub mod cli;
 pub mod compare;
+pub mod conform;
 pub mod exit;
 pub mod frame_path;
 pub mod kin;

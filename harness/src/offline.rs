@@ -289,28 +289,128 @@ pub fn check_log(
     scenario: &Scenario,
     options: &CheckOptions,
 ) -> Result<OfflineReport, OfflineError> {
-    let is_mcap = path.extension().is_some_and(|e| e == "mcap");
-    let report = if is_mcap {
-        check_mcap(path, scenario, options)?
-    } else {
-        check_candump(path, scenario, options)?
-    };
-    if !report.shortfalls.is_empty() && !options.allow_incomplete {
-        return Err(OfflineError::Incomplete {
-            path: path.to_owned(),
-            frames: report.frames,
-            until: report.read_until.as_secs_f64(),
-            shortfalls: report.shortfalls,
-        });
-    }
+    let (mut report, shortfalls) = read_log(path, scenario, |frames, timeline| {
+        check_frames(path, frames, scenario, timeline, options.run)
+    })?;
+    report.shortfalls = shortfalls;
+    refuse_incomplete(
+        path,
+        options,
+        report.frames,
+        report.read_until,
+        &report.shortfalls,
+    )?;
     Ok(report)
 }
 
-fn check_mcap(
+/// A log that ends early is an error unless [`CheckOptions::allow_incomplete`].
+fn refuse_incomplete(
+    path: &Path,
+    options: &CheckOptions,
+    frames: u64,
+    read_until: DurationNs,
+    shortfalls: &[Shortfall],
+) -> Result<(), OfflineError> {
+    if shortfalls.is_empty() || options.allow_incomplete {
+        return Ok(());
+    }
+    Err(OfflineError::Incomplete {
+        path: path.to_owned(),
+        frames,
+        until: read_until.as_secs_f64(),
+        shortfalls: shortfalls.to_vec(),
+    })
+}
+
+/// The frames of one run of a log, in memory, for a replay (`harness conform`, `fit`):
+/// read through the same strict readers and run split as [`check_log`], with the same
+/// refusals.
+#[derive(Debug, Clone)]
+pub struct LoggedRun {
+    /// The run's frames, in log order; times as in the log.
+    pub items: Vec<LogItem>,
+    /// The run's first frame's time, ns (the log's clock).
+    pub t0_ns: u64,
+    /// Where each run of the log starts.
+    pub runs: Vec<RunStart>,
+    /// The run read (1-based).
+    pub run: usize,
+    /// What the log is known to lack (read anyway: [`CheckOptions::allow_incomplete`]).
+    pub shortfalls: Vec<Shortfall>,
+}
+
+impl LoggedRun {
+    /// The run's CAN frames with their direction (from the DBC sender, as [`check_log`]
+    /// infers it) and their time since the run's first frame.
+    pub fn frames(&self) -> impl Iterator<Item = TimedFrame> + '_ {
+        self.items.iter().filter_map(|item| match item.frame {
+            LogFrame::Can(frame) => Some(TimedFrame {
+                at: TimeNs(item.t_ns.saturating_sub(self.t0_ns)),
+                dir: direction(&frame),
+                frame,
+            }),
+            _ => None,
+        })
+    }
+
+    /// The last frame's time since the first.
+    pub fn span(&self) -> DurationNs {
+        let last = self.items.last().map_or(self.t0_ns, |i| i.t_ns);
+        DurationNs(last.saturating_sub(self.t0_ns))
+    }
+
+    /// For a log that ends early: how much was read and what is missing.
+    pub fn incomplete(&self) -> Option<String> {
+        (!self.shortfalls.is_empty()).then(|| {
+            let frames = self.items.len() as u64;
+            recorder::incomplete_summary(frames, self.span().0, &self.shortfalls)
+        })
+    }
+}
+
+/// Reads one run of `path` (`.mcap`, else candump) into memory, refusing what
+/// [`check_log`] refuses: damage, another scenario's recording, several runs without
+/// [`CheckOptions::run`], no frames, and an early end without
+/// [`CheckOptions::allow_incomplete`].
+///
+/// # Errors
+/// See [`OfflineError`].
+pub fn read_run(
     path: &Path,
     scenario: &Scenario,
     options: &CheckOptions,
-) -> Result<OfflineReport, OfflineError> {
+) -> Result<LoggedRun, OfflineError> {
+    let (mut run, shortfalls) = read_log(path, scenario, |frames, _| {
+        collect_run(path, frames, options.run)
+    })?;
+    run.shortfalls = shortfalls;
+    let frames = run.items.len() as u64;
+    refuse_incomplete(path, options, frames, run.span(), &run.shortfalls)?;
+    Ok(run)
+}
+
+/// A log's frames as its reader yields them.
+type Frames<'a> = &'a mut dyn Iterator<Item = Result<LogItem, OfflineError>>;
+
+/// The frames of `path` through `consume`, with the step timeline of an MCAP; what the log
+/// lacks is returned beside `consume`'s result (an empty log's error says it too).
+fn read_log<R>(
+    path: &Path,
+    scenario: &Scenario,
+    consume: impl FnOnce(Frames<'_>, Option<&[(u64, usize)]>) -> Result<R, OfflineError>,
+) -> Result<(R, Vec<Shortfall>), OfflineError> {
+    if path.extension().is_some_and(|e| e == "mcap") {
+        read_mcap(path, scenario, consume)
+    } else {
+        read_candump(path, consume)
+    }
+}
+
+fn read_mcap<R>(
+    path: &Path,
+    scenario: &Scenario,
+    consume: impl FnOnce(Frames<'_>, Option<&[(u64, usize)]>) -> Result<R, OfflineError>,
+) -> Result<(R, Vec<Shortfall>), OfflineError> {
     let scan = recorder::scan_mcap(path)?;
     if scan.frame_count == 0 {
         return Err(OfflineError::Empty {
@@ -334,7 +434,7 @@ fn check_mcap(
         Some(_) => {}
     }
     let timeline = step_timeline(&scan.verdicts);
-    let frames = recorder::McapReader::open(path)?.filter_map(|item| match item {
+    let mut frames = recorder::McapReader::open(path)?.filter_map(|item| match item {
         Ok(McapItem::Frame(f)) => Some(Ok(LogItem {
             t_ns: f.t_ns,
             at: LogPos::Byte(f.offset),
@@ -343,19 +443,17 @@ fn check_mcap(
         Ok(_) => None,
         Err(e) => Some(Err(e.into())),
     });
-    let mut report = check_frames(path, frames, scenario, Some(&timeline), options.run)?;
-    report.shortfalls = scan.shortfalls;
-    Ok(report)
+    let consumed = consume(&mut frames, Some(&timeline))?;
+    Ok((consumed, scan.shortfalls))
 }
 
-fn check_candump(
+fn read_candump<R>(
     path: &Path,
-    scenario: &Scenario,
-    options: &CheckOptions,
-) -> Result<OfflineReport, OfflineError> {
+    consume: impl FnOnce(Frames<'_>, Option<&[(u64, usize)]>) -> Result<R, OfflineError>,
+) -> Result<(R, Vec<Shortfall>), OfflineError> {
     let mut reader = recorder::CandumpReader::open(path)?;
     let mut bus: Option<(Arc<str>, u64)> = None;
-    let frames = (&mut reader).map(|line| {
+    let mut frames = (&mut reader).map(|line| {
         let line = line?;
         match &bus {
             None => bus = Some((Arc::clone(&line.iface), line.line)),
@@ -376,18 +474,15 @@ fn check_candump(
             frame: line.frame,
         })
     });
-    let checked = check_frames(path, frames, scenario, None, options.run);
+    let consumed = consume(&mut frames, None);
     let shortfalls = reader.shortfalls().to_vec();
-    match checked {
+    match consumed {
         Err(OfflineError::Empty { path, .. }) => Err(OfflineError::Empty {
             path,
             why: Shortfall::list(&shortfalls),
         }),
         Err(e) => Err(e),
-        Ok(mut report) => {
-            report.shortfalls = shortfalls;
-            Ok(report)
-        }
+        Ok(consumed) => Ok((consumed, shortfalls)),
     }
 }
 
@@ -627,7 +722,19 @@ pub fn check_frames(
             checker.feed(&item);
         }
     }
-    let starts = runs.starts;
+    let starts = chosen_run(path, runs.starts, run, checker.frames)?;
+    Ok(checker.finish(starts, want))
+}
+
+/// The run starts of a log whose run `run` (default: the only one) holds `frames` frames,
+/// or why that run cannot be used.
+fn chosen_run(
+    path: &Path,
+    starts: Vec<RunStart>,
+    run: Option<usize>,
+    frames: u64,
+) -> Result<Vec<RunStart>, OfflineError> {
+    let want = run.unwrap_or(1);
     let path = path.to_owned();
     if run.is_none() && starts.len() > 1 {
         return Err(OfflineError::SeveralRuns { path, runs: starts });
@@ -639,11 +746,37 @@ pub fn check_frames(
             runs: starts,
         });
     }
-    if checker.frames == 0 {
+    if frames == 0 {
         return Err(OfflineError::Empty {
             path,
             why: String::new(),
         });
     }
-    Ok(checker.finish(starts, want))
+    Ok(starts)
+}
+
+/// Run `run` (default: the only one) of `frames`, in memory; every frame is read and
+/// validated.
+fn collect_run(
+    path: &Path,
+    frames: impl IntoIterator<Item = Result<LogItem, OfflineError>>,
+    run: Option<usize>,
+) -> Result<LoggedRun, OfflineError> {
+    let want = run.unwrap_or(1);
+    let mut runs = Runs::default();
+    let mut items = Vec::new();
+    for item in frames {
+        let item = item?;
+        if runs.observe(&item) == want {
+            items.push(item);
+        }
+    }
+    let runs = chosen_run(path, runs.starts, run, items.len() as u64)?;
+    Ok(LoggedRun {
+        t0_ns: items.first().map_or(0, |i| i.t_ns),
+        items,
+        runs,
+        run: want,
+        shortfalls: Vec::new(),
+    })
 }

@@ -32,6 +32,10 @@ enum Item {
         tx: bool,
         frame: CanFrame,
     },
+    Predicted {
+        t_ns: u64,
+        frame: CanFrame,
+    },
     Pose(Box<Pose>),
     Verdict(Verdict),
     End(RunEnd),
@@ -102,6 +106,14 @@ impl BackgroundRecording {
         self.push(Item::Frame {
             t_ns,
             tx,
+            frame: *frame,
+        });
+    }
+
+    /// Queues [`Recording::predicted`].
+    pub fn predicted(&mut self, t_ns: u64, frame: &CanFrame) {
+        self.push(Item::Predicted {
+            t_ns,
             frame: *frame,
         });
     }
@@ -213,6 +225,7 @@ fn write_all(mut rec: Recording, rx: &Receiver<Vec<Item>>) -> Result<RecordingFi
         for item in batch {
             let r = match item {
                 Item::Frame { t_ns, tx, frame } => rec.frame(t_ns, tx, &frame),
+                Item::Predicted { t_ns, frame } => rec.predicted(t_ns, &frame),
                 Item::Pose(p) => rec.pose(&p),
                 Item::Verdict(v) => rec.verdict(&v),
                 Item::End(end) => rec.end_run(&end),

@@ -72,6 +72,7 @@ pub mod files;
 mod foxglove;
 mod mcap_writer;
 mod plot;
+pub use plot::{ResidualPlot, draw_residual};
 pub mod proto;
 pub mod read;
 mod shortfall;
@@ -284,6 +285,8 @@ struct Channels {
     log: u16,
     /// `/can/<Message>` by CAN ID, added on first sight.
     decoded: HashMap<u16, u16>,
+    /// `/twin/<Message>` by CAN ID (predictions), added on first sight.
+    predicted: HashMap<u16, u16>,
 }
 
 struct Inner {
@@ -485,6 +488,7 @@ impl Opened {
                     &json_bytes(&foxglove::log_schema()),
                 )?,
                 decoded: HashMap::new(),
+                predicted: HashMap::new(),
             })
         })()
         .map_err(mcap_err)?;
@@ -614,6 +618,25 @@ impl Recording {
             let channel = inner.decoded_channel(d.message.spec())?;
             inner.write(channel, t_ns, |b| {
                 proto::encode_decoded(b, t_ns, dir, &d.message);
+            })?;
+        }
+        inner.maybe_flush(t_ns)
+    }
+
+    /// Records what the twin predicted for a frame the boards sent (`harness conform`, a
+    /// shadow run): its physical signal values on `/twin/<Message>`, beside the measured
+    /// ones on `/can/<Message>`; neither on `/can/raw` nor in the candump log, which hold
+    /// the bus as it was.
+    ///
+    /// # Errors
+    /// [`RecordError::McapWrite`] naming the file.
+    pub fn predicted(&mut self, t_ns: u64, frame: &CanFrame) -> Result<(), RecordError> {
+        let inner = self.inner();
+        inner.flush_verdicts()?;
+        if let Ok(d) = can_protocol::decode(frame) {
+            let channel = inner.predicted_channel(d.message.spec())?;
+            inner.write(channel, t_ns, |b| {
+                proto::encode_decoded(b, t_ns, "rx", &d.message);
             })?;
         }
         inner.maybe_flush(t_ns)
@@ -786,18 +809,46 @@ impl Inner {
         &mut self,
         spec: &'static can_protocol::catalog::MessageSpec,
     ) -> Result<u16, RecordError> {
-        if let Some(&id) = self.channels.decoded.get(&spec.id) {
+        self.signal_channel(spec, false)
+    }
+
+    fn predicted_channel(
+        &mut self,
+        spec: &'static can_protocol::catalog::MessageSpec,
+    ) -> Result<u16, RecordError> {
+        self.signal_channel(spec, true)
+    }
+
+    /// `/can/<Message>`, or `/twin/<Message>` for predictions: one schema per message
+    /// for both, added on first sight.
+    fn signal_channel(
+        &mut self,
+        spec: &'static can_protocol::catalog::MessageSpec,
+        predicted: bool,
+    ) -> Result<u16, RecordError> {
+        let known = if predicted {
+            &self.channels.predicted
+        } else {
+            &self.channels.decoded
+        };
+        if let Some(&id) = known.get(&spec.id) {
             return Ok(id);
         }
+        let prefix = if predicted { "/twin" } else { "/can" };
         let added = add_channel(
             &mut self.mcap,
-            &format!("/can/{}", spec.name),
+            &format!("{prefix}/{}", spec.name),
             &format!("effector.{}", spec.name),
             PROTOBUF,
             &proto::decoded_schema(spec),
         );
         let id = added.map_err(self.mcap_err())?;
-        self.channels.decoded.insert(spec.id, id);
+        let known = if predicted {
+            &mut self.channels.predicted
+        } else {
+            &mut self.channels.decoded
+        };
+        known.insert(spec.id, id);
         Ok(id)
     }
 

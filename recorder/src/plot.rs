@@ -270,6 +270,87 @@ fn draw(path: &Path, title: &str, samples: &Samples, failures: &[f64]) -> Result
     })
 }
 
+/// One signal as measured against its prediction: the SVG `harness conform` writes per
+/// signal, with the band (prediction ± `band`) the residual must stay in.
+#[derive(Debug, Clone, Copy)]
+pub struct ResidualPlot<'a> {
+    /// Title over the plot (`ServoStatus.Stroke_mm — bench.log`).
+    pub title: &'a str,
+    /// Unit of the values, for the axis.
+    pub unit: &'a str,
+    /// Measured (time s, value), in time order.
+    pub measured: &'a [(f64, f64)],
+    /// Predicted (time s, value), in time order.
+    pub predicted: &'a [(f64, f64)],
+    /// Half-width of the band around the prediction.
+    pub band: f64,
+}
+
+const MEASURED_COLOR: RGBColor = RGBColor(31, 119, 180);
+const PREDICTED_COLOR: RGBColor = RGBColor(255, 127, 14);
+const BAND_COLOR: RGBColor = RGBColor(255, 220, 180);
+
+/// Draws `plot` to `path`: the measured and predicted lines over the band.
+///
+/// # Errors
+/// [`RecordError::Plot`] naming the file.
+pub fn draw_residual(path: &Path, plot: &ResidualPlot<'_>) -> Result<(), RecordError> {
+    draw_residual_inner(path, plot).map_err(|e| RecordError::Plot {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
+fn draw_residual_inner(path: &Path, p: &ResidualPlot<'_>) -> Result<(), Failure> {
+    let root = SVGBackend::new(path, (WIDTH_PX, ROW_PX + 60)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(p.title, (FONT, 22))?;
+    let all = || p.measured.iter().chain(p.predicted);
+    let t0 = all().map(|s| s.0).fold(f64::INFINITY, f64::min);
+    let t1 = all().map(|s| s.0).fold(f64::NEG_INFINITY, f64::max);
+    if !(t0 < t1) {
+        root.draw(&Text::new("no samples", (40, 40), (FONT, 20).into_font()))?;
+        root.present()?;
+        return Ok(());
+    }
+    let y = range(
+        all().map(|s| s.1).chain(
+            p.predicted
+                .iter()
+                .flat_map(|s| [s.1 - p.band, s.1 + p.band]),
+        ),
+    );
+    let (plot_area, legend_area) = root.split_horizontally(WIDTH_PX - LEGEND_PX);
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1, y)?;
+    draw_mesh(&mut chart, p.unit)?;
+    let tol = THIN_FRACTION * (chart.y_range().end - chart.y_range().start);
+    let upper = thin(p.predicted.iter().map(|&(t, v)| (t, v + p.band)), tol);
+    let lower = thin(p.predicted.iter().map(|&(t, v)| (t, v - p.band)), tol);
+    let band: Vec<(f64, f64)> = upper.into_iter().chain(lower.into_iter().rev()).collect();
+    chart.draw_series(std::iter::once(Polygon::new(band, BAND_COLOR.filled())))?;
+    for (line, color) in [(p.predicted, PREDICTED_COLOR), (p.measured, MEASURED_COLOR)] {
+        chart.draw_series(LineSeries::new(
+            thin(line.iter().copied(), tol),
+            color.stroke_width(2),
+        ))?;
+    }
+    let band_label = format!("prediction ± {}", p.band);
+    let legend = Legend {
+        entries: vec![
+            ("measured", MEASURED_COLOR),
+            ("predicted (twin)", PREDICTED_COLOR),
+            (band_label.as_str(), BAND_COLOR),
+        ],
+    };
+    draw_legend(&legend_area, &legend)?;
+    root.present()?;
+    Ok(())
+}
+
 fn draw_inner(
     path: &Path,
     title: &str,

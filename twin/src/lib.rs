@@ -24,5 +24,5 @@ mod emulator;
 pub mod injection;
 pub mod model;
 
-pub use emulator::{Config, Finger, Twin};
+pub use emulator::{Config, FIRMWARE_TICK, Finger, Twin};
 pub use injection::{Injection, ScheduledFault};

@@ -597,6 +597,31 @@ pub fn grip_max_slip() -> Bound {
     )
 }
 
+/// `conformance.signals.*.rms|p95|max`: > 0 (0 would fail on the DBC's rounding alone), at
+/// most the widest compared signal's span.
+pub fn conform_band() -> Bound {
+    Bound::closed(
+        0.0,
+        2000.0,
+        "",
+        "a residual is > 0 (the DBC rounds every value) and within the widest compared \
+         signal's span (StageStatus.Speed_mm_s, ±1000 mm/s), in the signal's unit"
+            .to_owned(),
+    )
+    .above()
+}
+
+/// `conformance.max_lag_ms`, `conformance.max_event_offset_ms`: ≥ 0 and at most 1 s.
+pub fn conform_time() -> Bound {
+    Bound::closed(
+        0.0,
+        1000.0,
+        "ms",
+        "a lag or an offset over a second is no agreement; the lag is searched within ±200 ms"
+            .to_owned(),
+    )
+}
+
 /// The largest `tolerance` of a `value` on `signal`: the signal's whole span.
 pub fn tolerance(signal: Signal) -> Bound {
     let r = signal_range(signal);

@@ -304,3 +304,114 @@ mod tests {
         assert!(!servo.matches(BoardId::Gear, FaultCode::Stall));
     }
 }
+
+/// The messages whose signals `harness conform` compares: every cyclic report of the
+/// boards but the heartbeats (their uptime and state are bookkeeping, not the machine).
+pub const CONFORM_MESSAGES: [&str; 7] = [
+    "ServoStatus",
+    "GearStatus",
+    "StageStatus",
+    "JointAnglesMiddle",
+    "JointAnglesLeft",
+    "JointAnglesRight",
+    "FingerContact",
+];
+
+/// A signal `harness conform` compares: a physical signal (one with a unit) of a
+/// [`CONFORM_MESSAGES`] message, named `Message.Signal` as on the MCAP's `/can/<Message>`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConformSignal {
+    /// Its message.
+    pub message: &'static can_protocol::catalog::MessageSpec,
+    /// The signal.
+    pub signal: &'static can_protocol::catalog::SignalSpec,
+}
+
+impl ConformSignal {
+    /// Every compared signal, in DBC order.
+    pub fn all() -> Vec<ConformSignal> {
+        CONFORM_MESSAGES
+            .iter()
+            .filter_map(|m| can_protocol::catalog::message_by_name(m))
+            .flat_map(|message| {
+                message
+                    .signals
+                    .iter()
+                    .filter(|s| !s.unit.is_empty())
+                    .map(move |signal| ConformSignal { message, signal })
+            })
+            .collect()
+    }
+
+    /// `Message.Signal`.
+    pub fn name(&self) -> String {
+        format!("{}.{}", self.message.name, self.signal.name)
+    }
+
+    /// The signal called `Message.Signal`, if it is compared.
+    pub fn by_name(name: &str) -> Option<ConformSignal> {
+        Self::all().into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// How far a measured signal may stray from the twin's prediction, in the signal's unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Band {
+    /// Largest residual RMS.
+    pub rms: f64,
+    /// Largest 95th percentile of |residual|.
+    pub p95: f64,
+    /// Largest |residual|.
+    pub max: f64,
+}
+
+impl Band {
+    /// The default band of a signal in `unit` (README § Conformance states them): a few
+    /// DBC steps and sensor noise for positions, more for speeds and currents, which a
+    /// 10 ms status period samples coarsely.
+    pub fn default_for(unit: &str) -> Band {
+        let (rms, p95, max) = match unit {
+            "deg" => (0.5, 1.0, 3.0),
+            "mm" => (0.25, 0.5, 1.5),
+            "deg/s" => (10.0, 20.0, 80.0),
+            "mm/s" => (3.0, 8.0, 40.0),
+            "A" => (0.1, 0.2, 0.5),
+            "N" => (0.5, 1.0, 3.0),
+            _ => (1.0, 2.0, 5.0),
+        };
+        Band { rms, p95, max }
+    }
+}
+
+/// The thresholds of `harness conform` and of shadow runs (`conformance:`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conformance {
+    /// Largest time lag of a signal (cross-correlation), either way.
+    pub max_lag: hil_time::DurationNs,
+    /// Largest offset between a state change or fault event and the twin's.
+    pub max_event_offset: hil_time::DurationNs,
+    /// Bands set for single signals (`Message.Signal`), over [`Band::default_for`].
+    pub bands: Vec<(String, Band)>,
+}
+
+impl Default for Conformance {
+    fn default() -> Self {
+        Self {
+            max_lag: hil_time::DurationNs::from_ms(20),
+            max_event_offset: hil_time::DurationNs::from_ms(50),
+            bands: Vec::new(),
+        }
+    }
+}
+
+impl Conformance {
+    /// The band in force for `signal`.
+    pub fn band(&self, signal: &ConformSignal) -> Band {
+        let name = signal.name();
+        self.bands
+            .iter()
+            .rev()
+            .find(|(n, _)| *n == name)
+            .map_or_else(|| Band::default_for(signal.signal.unit), |(_, b)| *b)
+    }
+}

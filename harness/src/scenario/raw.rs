@@ -241,6 +241,37 @@ pub struct RawScenario {
     /// For a negative scenario: the failure it must produce. The run then counts as an expected
     /// failure, and as an error if it passes or fails for another reason.
     pub expected_failure: Option<Sp<RawExpectedFailure>>,
+    /// How closely the twin must follow the boards for `harness conform` and a shadow run
+    /// (`harness run --shadow`); every key has a default.
+    pub conformance: Option<Sp<RawConformance>>,
+}
+
+/// The conformance thresholds: residual bands per signal, the largest time lag, the largest
+/// offset of a state change or fault event.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawConformance {
+    /// Largest time lag of a signal behind or ahead of the twin's (cross-correlation), ms
+    /// (default 20).
+    pub max_lag_ms: Option<Sp<f64>>,
+    /// Largest offset of a board's state change or fault event from the twin's, ms
+    /// (default 50).
+    pub max_event_offset_ms: Option<Sp<f64>>,
+    /// Bands of single signals by `Message.Signal`, as on the MCAP's `/can/<Message>`
+    /// (`ServoStatus.Stroke_mm: { rms: 0.2 }`); the others keep their unit's default.
+    pub signals: Option<Sp<std::collections::BTreeMap<String, Sp<RawBand>>>>,
+}
+
+/// How far a measured signal may stray from the twin's prediction, in the signal's unit.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawBand {
+    /// Largest residual RMS.
+    pub rms: Option<Sp<f64>>,
+    /// Largest 95th percentile of the residual's magnitude.
+    pub p95: Option<Sp<f64>>,
+    /// Largest residual magnitude.
+    pub max: Option<Sp<f64>>,
 }
 
 /// One alternative of a parameter: a plain number, flag or name.

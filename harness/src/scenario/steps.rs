@@ -6,7 +6,7 @@
 
 use hil_time::DurationNs;
 
-use super::params::Checks;
+use super::params::{Checks, Conformance};
 use super::raw::CheckName;
 use super::vocab::{BoardId, CarcassPreset, FaultCode, Signal, SignalCondition};
 
@@ -244,6 +244,8 @@ pub struct Scenario {
     pub steps: Vec<Step>,
     /// For a negative scenario, the failure it must produce.
     pub expected_failure: Option<ExpectedFailure>,
+    /// The thresholds of `harness conform` and of shadow runs.
+    pub conformance: Conformance,
 }
 
 impl Scenario {

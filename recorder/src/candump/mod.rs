@@ -30,7 +30,7 @@ use crate::RecordError;
 ///
 /// Formatted by hand: `core::fmt` was a tenth of the recorder's time (one line per
 /// frame); the test `formats_like_write` holds it to the `write!` formatting.
-pub(crate) fn format_line(out: &mut String, t_ns: u64, iface: &str, frame: &CanFrame) {
+pub fn format_line(out: &mut String, t_ns: u64, iface: &str, frame: &CanFrame) {
     out.push('(');
     push_decimal(out, t_ns / 1_000_000_000, 10);
     out.push('.');

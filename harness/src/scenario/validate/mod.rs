@@ -12,6 +12,7 @@
 
 mod checks;
 mod condition;
+mod conformance;
 mod faults;
 mod sequence;
 mod steps;
@@ -111,6 +112,7 @@ pub(crate) fn validate(raw: &raw::RawScenario, source: &str) -> V<Scenario> {
         checks,
         steps,
         expected_failure,
+        conformance: conformance::conformance(raw.conformance.as_ref())?,
     })
 }
 

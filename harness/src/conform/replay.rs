@@ -1,0 +1,198 @@
+//! A logged run's commands replayed into a fresh twin in virtual time, and the traces
+//! (signals and events) of what boards — real or predicted — answered.
+
+use std::collections::HashMap;
+
+use can_protocol::messages::Messages;
+use can_protocol::vocab::{BoardState, ValueTable};
+use hil_time::{DurationNs, TimeNs};
+use transport::{Direction, TimedFrame};
+use twin::{FIRMWARE_TICK, Twin};
+
+use crate::observe::{FaultEvent, Observed};
+use crate::scenario::model::ConformSignal;
+
+/// Replays the frames the harness sent (`frames`' [`Direction::Tx`] ones, in time order)
+/// into a fresh twin built from `cfg`, until `end`: the frames the twin's boards send.
+///
+/// The twin steps in its firmware's 1 ms ticks, as the in-process bus steps it; a command
+/// reaches it at the first tick boundary at or after its logged time (a live run sends on
+/// the boundary itself, so its log replays exactly; a bench log's jitter is rounded up to
+/// the next millisecond). Time is integer nanoseconds throughout.
+pub fn replay<'a>(
+    frames: impl IntoIterator<Item = &'a TimedFrame>,
+    end: TimeNs,
+    cfg: &twin::Config,
+    seed: u64,
+) -> Vec<TimedFrame> {
+    let mut twin = Twin::new(cfg.clone(), seed);
+    let mut commands = frames
+        .into_iter()
+        .filter(|f| f.dir == Direction::Tx)
+        .peekable();
+    let mut out = Vec::new();
+    loop {
+        while let Some(f) = commands.next_if(|f| f.at <= twin.now()) {
+            twin.handle(&f.frame);
+        }
+        if twin.now() >= end {
+            return out;
+        }
+        let dt = DurationNs(FIRMWARE_TICK.0.min(end.0 - twin.now().0));
+        let at = twin.now() + dt;
+        let sent = twin.step(dt);
+        out.extend(sent.iter().map(|&frame| TimedFrame {
+            at,
+            dir: Direction::Rx,
+            frame,
+        }));
+    }
+}
+
+/// Something a board reported that happens at an instant: a change of its state, or a
+/// fault raised or cleared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// A drive's `State` in its status message changed to this raw value (the message
+    /// named). A change from `Boot` is the board powering on, not an event of the run.
+    State {
+        /// The status message.
+        message: &'static str,
+        /// The new raw state.
+        state: u8,
+    },
+    /// A fault event.
+    Fault(FaultEvent),
+}
+
+impl std::fmt::Display for EventKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::State { message, state } => {
+                let name = BoardState::from_raw(*state).map_or("unknown", BoardState::name);
+                write!(f, "{message} State → {name}")
+            }
+            Self::Fault(e) => write!(
+                f,
+                "{:?} fault {:?} {}",
+                e.board,
+                e.code,
+                if e.active { "raised" } else { "cleared" }
+            ),
+        }
+    }
+}
+
+/// An event and when it was seen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Event {
+    /// When.
+    pub at: TimeNs,
+    /// What.
+    pub kind: EventKind,
+}
+
+/// What boards answered over a run: each compared signal's samples, and the events.
+#[derive(Debug, Clone, Default)]
+pub struct Traces {
+    /// Per signal of [`ConformSignal::all`] (same order): (time, value) in time order.
+    pub signals: Vec<Vec<(TimeNs, f64)>>,
+    /// State changes and fault events, in time order.
+    pub events: Vec<Event>,
+}
+
+/// Folds received frames into [`Traces`], frame by frame (a shadow run feeds it live).
+#[derive(Debug)]
+pub struct Tracer {
+    /// For each compared message's CAN ID: per signal (DBC order), its trace's index.
+    slots: HashMap<u16, Vec<Option<usize>>>,
+    states: HashMap<u16, u8>,
+    scratch: Observed,
+    /// What was folded in so far.
+    pub traces: Traces,
+}
+
+impl Tracer {
+    /// A tracer of `signals` (normally [`ConformSignal::all`]).
+    pub fn new(signals: &[ConformSignal]) -> Self {
+        let mut slots: HashMap<u16, Vec<Option<usize>>> = HashMap::new();
+        for (i, s) in signals.iter().enumerate() {
+            let slot = slots
+                .entry(s.message.id)
+                .or_insert_with(|| vec![None; s.message.signals.len()]);
+            if let Some(k) = s
+                .message
+                .signals
+                .iter()
+                .position(|x| x.name == s.signal.name)
+            {
+                slot[k] = Some(i);
+            }
+        }
+        Self {
+            slots,
+            states: HashMap::new(),
+            scratch: Observed::default(),
+            traces: Traces {
+                signals: vec![Vec::new(); signals.len()],
+                events: Vec::new(),
+            },
+        }
+    }
+
+    /// One frame; frames the harness sent and frames that do not decode are left out.
+    pub fn frame(&mut self, tf: &TimedFrame) {
+        if tf.dir != Direction::Rx {
+            return;
+        }
+        let Ok(decoded) = can_protocol::decode(&tf.frame) else {
+            return;
+        };
+        let message = &decoded.message;
+        let id = message.spec().id;
+        if let Some(slot) = self.slots.get(&id) {
+            let mut state = None;
+            for (k, (spec, value)) in message.signals().enumerate() {
+                if let Some(Some(i)) = slot.get(k) {
+                    self.traces.signals[*i].push((tf.at, value));
+                }
+                if spec.name == "State" {
+                    state = Some(value);
+                }
+            }
+            if let Some(value) = state {
+                self.state(tf.at, message, id, value);
+            }
+        }
+        if let Some(ev) = self.scratch.update(message) {
+            self.traces.events.push(Event {
+                at: tf.at,
+                kind: EventKind::Fault(ev),
+            });
+        }
+    }
+
+    fn state(&mut self, at: TimeNs, message: &Messages, id: u16, value: f64) {
+        let state = value as u8;
+        let before = self.states.insert(id, state);
+        let boot = BoardState::Boot as u8;
+        if before.is_some_and(|b| b != state && b != boot) {
+            self.traces.events.push(Event {
+                at,
+                kind: EventKind::State {
+                    message: message.spec().name,
+                    state,
+                },
+            });
+        }
+    }
+}
+
+/// The traces of `frames`.
+pub fn traces<'a>(frames: impl IntoIterator<Item = &'a TimedFrame>) -> Traces {
+    let mut tracer = Tracer::new(&ConformSignal::all());
+    for f in frames {
+        tracer.frame(f);
+    }
+    tracer.traces
+}
