@@ -208,18 +208,54 @@ pub fn write_junit(
     cases: &[(&Job, Case<'_>)],
     twin_config: Option<&Path>,
 ) -> std::io::Result<()> {
-    let mut report = Report::new("effector-hil");
-    let mut suite = TestSuite::new("scenarios");
-    for (job, case) in cases {
+    let tests = cases.iter().map(|(job, case)| {
         let mut test = TestCase::new(job.scenario.name.clone(), status(job, case, twin_config));
         test.set_classname(classname(&job.path));
         if let Case::Ran(Ok(rep)) = case {
             test.set_time(std::time::Duration::from_secs_f64(rep.wall_s));
             test.set_system_out(rep.summary.clone());
         }
-        suite.add_test_case(test);
+        test
+    });
+    write_suite(path, "scenarios", tests)
+}
+
+/// One JUnit test case of another command (`harness conform`: one per log): passed, or
+/// failed with `message` and the `detail` (the figures of each signal).
+pub fn junit_case(
+    name: &str,
+    classname: &str,
+    passed: bool,
+    message: &str,
+    detail: &str,
+) -> TestCase {
+    let status = if passed {
+        TestCaseStatus::success()
+    } else {
+        let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
+        st.set_message(message.to_owned());
+        st.set_description(detail.to_owned());
+        st
+    };
+    let mut test = TestCase::new(name.to_owned(), status);
+    test.set_classname(classname.to_owned());
+    test.set_system_out(detail.to_owned());
+    test
+}
+
+/// Writes `tests` as one suite named `suite` of a JUnit report at `path` (its folder made
+/// if needed), in the form Jenkins' xUnit schema validates.
+pub fn write_suite(
+    path: &Path,
+    suite: &str,
+    tests: impl IntoIterator<Item = TestCase>,
+) -> std::io::Result<()> {
+    let mut report = Report::new("effector-hil");
+    let mut test_suite = TestSuite::new(suite.to_owned());
+    for test in tests {
+        test_suite.add_test_case(test);
     }
-    report.add_test_suite(suite);
+    report.add_test_suite(test_suite);
     let xml = without_suites_skipped(&report.to_string().map_err(std::io::Error::other)?);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;

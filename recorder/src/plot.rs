@@ -308,7 +308,7 @@ fn draw_residual_inner(path: &Path, p: &ResidualPlot<'_>) -> Result<(), Failure>
     let all = || p.measured.iter().chain(p.predicted);
     let t0 = all().map(|s| s.0).fold(f64::INFINITY, f64::min);
     let t1 = all().map(|s| s.0).fold(f64::NEG_INFINITY, f64::max);
-    if !(t0 < t1) {
+    if t0.partial_cmp(&t1) != Some(std::cmp::Ordering::Less) {
         root.draw(&Text::new("no samples", (40, 40), (FONT, 20).into_font()))?;
         root.present()?;
         return Ok(());

@@ -4,6 +4,7 @@
 //! interrupted) or a [`CliError`] for what kept it from finding out; [`CliError::exit_code`]
 //! is the one place that maps errors to exit codes.
 
+mod conform;
 mod run;
 mod sweep;
 
@@ -54,6 +55,12 @@ enum Command {
         #[arg(long, value_name = "N")]
         run: Option<usize>,
     },
+    /// Is the twin this bench? Replays the commands of bench logs into the twin and compares
+    /// what the boards answered with its prediction, signal by signal.
+    Conform(conform::ConformArgs),
+    /// Estimates twin-config parameters from bench logs (nonlinear least squares over the
+    /// replayed runs) and writes the fitted configuration.
+    Fit(conform::FitArgs),
     /// Run scenarios many times against the in-process twin, twin-config parameters drawn
     /// from distributions (`--vary PATH=DIST`): pass rate, failures per check, margins and
     /// what drives them; shard with `--partition`, combine shards with `--merge`.
@@ -117,6 +124,9 @@ pub enum CliError {
     /// A sweep's outputs could not be written.
     #[error(transparent)]
     Output(Box<crate::sweep::run::OutputError>),
+    /// A fit that cannot run (a `--param` that cannot be fitted, logs with nothing to fit).
+    #[error(transparent)]
+    Fit(#[from] crate::conform::fit::FitError),
     /// The command line asks for something that cannot be done.
     #[error("{0}")]
     Usage(String),
@@ -169,6 +179,7 @@ impl CliError {
             | Self::TwinConfig { .. }
             | Self::Sweep(_)
             | Self::Merge(_)
+            | Self::Fit(_)
             | Self::Usage(_) => exit::INVALID,
         }
     }
@@ -188,6 +199,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run::run(args),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Conform(args) => conform::conform(&args),
+        Command::Fit(args) => conform::fit(&args),
         Command::Validate { paths } => validate(&paths),
         Command::Check {
             log,

@@ -232,7 +232,8 @@ fn judge(r: &SignalResult, c: &Conformance) -> Verdict {
         ("p95", r.p95, b.p95),
         ("max", r.max, b.max),
     ] {
-        if !(value <= limit) {
+        // NaN (nothing compared) is no pass.
+        if value.is_nan() || value > limit {
             over.push(format!("{what} {value:.4} > {limit}"));
         }
     }

@@ -110,8 +110,6 @@ pub struct FitReport {
     pub replays: usize,
     /// The optimiser's reason to stop.
     pub termination: String,
-    /// The twin with the estimates set.
-    pub fitted: twin::Config,
 }
 
 /// The least-squares problem: parameters `x` (ln of value over start) to residuals.
@@ -311,7 +309,6 @@ pub fn fit(
     let j = problem.jacobian();
     let rms = |r: &DVector<f64>| (r.norm_squared() / r.len() as f64).sqrt();
     let estimates = estimates(paths, &start, &problem.x, &r, j.as_ref());
-    let fitted = problem.config(&problem.x).unwrap_or_else(|| base.clone());
     Ok(FitReport {
         rms_before: rms(&r0),
         rms_after: rms(&r),
@@ -319,7 +316,6 @@ pub fn fit(
         replays: problem.replays.load(std::sync::atomic::Ordering::Relaxed),
         termination: format!("{:?}", report.termination),
         estimates,
-        fitted,
     })
 }
 
@@ -366,8 +362,26 @@ fn estimates(
                 value,
                 ci95,
                 excitation: excitation[i],
-                unexcited: excitation[i] < MIN_EXCITATION || !(half_rel <= UNEXCITED_REL),
+                unexcited: excitation[i] < MIN_EXCITATION || half_rel.is_nan() || half_rel > UNEXCITED_REL,
             }
         })
         .collect()
+}
+
+/// `base` with each estimate set (the configuration file a fit writes: the scenario's
+/// carcass and `twin:` values stay the scenario's).
+///
+/// # Errors
+/// An estimate the configuration refuses.
+pub fn apply(
+    base: &twin::Config,
+    estimates: &[Estimate],
+) -> Result<twin::Config, twin::model::PathError> {
+    let model = estimates.iter().try_fold(base.model.clone(), |m, e| {
+        m.with_path(&e.path, ConfigValue::Number(e.value))
+    })?;
+    Ok(twin::Config {
+        model,
+        ..base.clone()
+    })
 }

@@ -12,12 +12,18 @@ use super::{ConformReport, Replayed, replay};
 use crate::scenario::model::ConformSignal;
 use crate::suite::Job;
 
-/// Where a log's outputs go: `<out>/<log file name>/`.
+/// Where a log's outputs go: `<out>/<log's name up to its first dot>/`
+/// (`bench-1.candump.log` → `<out>/bench-1/`).
 pub fn dir_for(out: &Path, log: &Path) -> PathBuf {
     let name = log
         .file_name()
         .map_or_else(|| "log".to_owned(), |n| n.to_string_lossy().into_owned());
-    out.join(recorder::file_stem(&name))
+    let stem = name
+        .split('.')
+        .next()
+        .filter(|s| !s.is_empty())
+        .unwrap_or("log");
+    out.join(recorder::file_stem(stem))
 }
 
 /// Writes the MCAP (`<dir>/<scenario>.mcap`, with its candump log of the measured

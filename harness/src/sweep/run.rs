@@ -631,7 +631,7 @@ fn failed_checks(report: &ScenarioReport) -> Vec<String> {
 }
 
 /// Writes `cfg` as the YAML `--twin-config` reads.
-fn write_twin_yaml(cfg: &twin::Config, path: &Path) -> Result<(), OutputError> {
+pub(crate) fn write_twin_yaml(cfg: &twin::Config, path: &Path) -> Result<(), OutputError> {
     let text = serde_saphyr::to_string(cfg).map_err(|e| OutputError::Encode {
         path: path.to_owned(),
         message: e.to_string(),
