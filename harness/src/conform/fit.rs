@@ -362,7 +362,9 @@ fn estimates(
                 value,
                 ci95,
                 excitation: excitation[i],
-                unexcited: excitation[i] < MIN_EXCITATION || half_rel.is_nan() || half_rel > UNEXCITED_REL,
+                unexcited: excitation[i] < MIN_EXCITATION
+                    || half_rel.is_nan()
+                    || half_rel > UNEXCITED_REL,
             }
         })
         .collect()
