@@ -73,6 +73,10 @@ impl Sink for Recorder {
         self.rec.frame(f.at.0, f.dir == Direction::Tx, &f.frame);
     }
 
+    fn predicted(&mut self, f: &TimedFrame) {
+        self.rec.predicted(f.at.0, &f.frame);
+    }
+
     fn sample(&mut self, t: TimeNs, m: &Observed) {
         let knuckles_mm = self
             .geometry

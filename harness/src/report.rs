@@ -127,6 +127,9 @@ fn scenario(job: &Job, rep: &ScenarioReport, twin_config: Option<&Path>, out: &m
         rep.sim.as_secs_f64(),
         rep.summary
     );
+    if let Some(line) = &rep.shadow {
+        let _ = writeln!(out, "      {line}");
+    }
     if rep.outcome == Outcome::Passed {
         not_evaluated(&rep.checks, out);
         return;

@@ -116,6 +116,17 @@ pub struct BusOptions {
     pub silence: Duration,
     /// How long to wait for the target's first frame before a scenario starts.
     pub first_frame: Duration,
+    /// A twin in lockstep beside the target (`--shadow`).
+    pub shadow: Option<ShadowOptions>,
+}
+
+/// A shadow run's settings (`--shadow`, `--shadow-abort`, `--twin-config`).
+#[derive(Debug, Clone)]
+pub struct ShadowOptions {
+    /// The shadow twin's configuration, before each scenario's carcass and `twin:`.
+    pub base: twin::Config,
+    /// Abort the scenario with the E-stop at the first divergence.
+    pub abort: bool,
 }
 
 /// Why a scenario is not run on a real bus, if it is not. With a spawned twin
@@ -198,7 +209,7 @@ pub fn run_on_bus(
     let mut bus = opts.bus.open(control)?;
     wait_for_target(&mut *bus, opts.first_frame)?;
     let mut watched = Watched::new(bus, opts.silence);
-    let result = run_watched(job, seed, out_dir, &mut watched, &opts.bus);
+    let result = run_watched(job, seed, out_dir, &mut watched, opts);
     if let Some(t) = twin.as_mut() {
         t.stop();
     }
@@ -223,20 +234,46 @@ fn run_watched(
     seed: u64,
     out_dir: Option<&Path>,
     watched: &mut Watched<Box<dyn Transport>>,
-    bus: &BusAddress,
+    opts: &BusOptions,
 ) -> Result<ScenarioReport, RunError> {
+    let (bus, shadow) = (&opts.bus, opts.shadow.as_ref());
     let Some(dir) = out_dir else {
         let _pinned = bus.pin_sender();
-        return runner::run(&job.scenario, seed, watched, &mut NullSink);
+        return run_maybe_shadowed(job, seed, watched, shadow, &mut NullSink);
     };
     let mut rec =
         crate::record::Recorder::create(dir, job, seed, &watched.describe(), &bus.to_string())?;
     let pinned = bus.pin_sender();
-    let report = runner::run(&job.scenario, seed, watched, &mut rec as &mut dyn Sink);
+    let report = run_maybe_shadowed(job, seed, watched, shadow, &mut rec as &mut dyn Sink);
     drop(pinned);
     let files = rec.finish(report.as_ref().ok());
     let mut report = report?;
     report.recording = Some(files?.mcap.display().to_string());
+    Ok(report)
+}
+
+/// The run, with a shadow twin beside it when asked for (its verdict folded into the
+/// run's: [`crate::conform::shadow::fold_into`]).
+///
+/// # Errors
+/// The run's, or the scenario's `twin:` values that do not fit the shadow's configuration.
+pub fn run_maybe_shadowed<T: Transport + ?Sized>(
+    job: &Job,
+    seed: u64,
+    target: &mut T,
+    shadow: Option<&ShadowOptions>,
+    sink: &mut dyn Sink,
+) -> Result<ScenarioReport, RunError> {
+    use crate::conform::{self, shadow::Shadow};
+    let Some(opts) = shadow else {
+        return runner::run(&job.scenario, seed, target, sink);
+    };
+    let cfg = conform::twin_for(&job.scenario, &opts.base).map_err(RunError::TwinConfig)?;
+    let thresholds = job.scenario.conformance.clone();
+    let mut twin = Shadow::new(cfg, seed, thresholds, opts.abort);
+    let mut report = runner::run_shadowed(&job.scenario, seed, target, &mut twin, sink)?;
+    let judged = twin.finish(report.sim);
+    conform::shadow::fold_into(&mut report, &judged);
     Ok(report)
 }
 

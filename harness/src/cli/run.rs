@@ -55,6 +55,16 @@ pub(super) struct RunArgs {
     /// no twin configuration.
     #[arg(long, value_name = "FILE")]
     twin_config: Option<PathBuf>,
+    /// With --bus: run a twin in lockstep beside the target, fed every command the harness
+    /// sends; its predictions are recorded (`/twin/<Message>`) beside the measurements and
+    /// a divergence beyond the scenario's `conformance:` bands fails the scenario. The
+    /// twin is built from --twin-config (e.g. a fitted one) and each scenario's carcass.
+    #[arg(long, requires = "bus")]
+    shadow: bool,
+    /// With --shadow: abort the scenario with the emergency stop at the first divergence,
+    /// as a failed safety check does.
+    #[arg(long, requires = "shadow")]
+    shadow_abort: bool,
     /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
     #[arg(long, requires = "bus")]
     yes: bool,
@@ -123,7 +133,7 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
         crate::warn!("warning: no Ctrl-C handler ({e}): an interrupt will not send the E-stop");
     }
     match args.bus.clone() {
-        Some(address) => run_bus(&args, address, jobs),
+        Some(address) => run_bus(&args, address, jobs, &base),
         None => Ok(run_in_process(&args, &jobs, &base)),
     }
 }
@@ -135,10 +145,10 @@ fn twin_config(args: &RunArgs) -> Result<twin::Config, CliError> {
     let Some(path) = &args.twin_config else {
         return Ok(twin::Config::default());
     };
-    if args.bus.is_some() && !args.spawn_twin {
+    if args.bus.is_some() && !args.spawn_twin && !args.shadow {
         return Err(CliError::Usage(
-            "--twin-config configures a twin: with --bus it needs --spawn-twin (real boards \
-             take no twin configuration)"
+            "--twin-config configures a twin: with --bus it needs --spawn-twin or --shadow \
+             (real boards take no twin configuration)"
                 .into(),
         ));
     }
@@ -190,14 +200,24 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
         bus: address,
         first_frame: Duration::from_secs_f64(args.first_frame_s.unwrap_or(default_first_frame_s)),
         spawn_twin,
-        twin_config: args.twin_config.clone(),
+        twin_config: args.spawn_twin.then(|| args.twin_config.clone()).flatten(),
         silence: Duration::from_millis(args.silence_ms),
+        shadow: None,
     })
 }
 
-fn run_bus(args: &RunArgs, address: BusAddress, jobs: Vec<Job>) -> Result<u8, CliError> {
+fn run_bus(
+    args: &RunArgs,
+    address: BusAddress,
+    jobs: Vec<Job>,
+    base: &twin::Config,
+) -> Result<u8, CliError> {
     bus::confirm_bench(&address, args.yes).map_err(CliError::Usage)?;
-    let opts = bus_options(args, address)?;
+    let mut opts = bus_options(args, address)?;
+    opts.shadow = args.shadow.then(|| bus::ShadowOptions {
+        base: base.clone(),
+        abort: args.shadow_abort,
+    });
     let spawned = opts.spawn_twin.is_some();
     let (skipped, jobs): (Vec<Job>, Vec<Job>) = jobs
         .into_iter()

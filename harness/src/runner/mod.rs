@@ -31,6 +31,7 @@ use self::master::{Drives, Master};
 use self::steps::{Progress, StepCtx, StepState};
 pub use self::verdict::{Outcome, ScenarioReport, StepReport, StepsSeen, checks_outcome};
 use crate::checks::CheckOutcome;
+use crate::conform::shadow::Shadow;
 use crate::frame_path::FramePath;
 use crate::kin;
 use crate::observe::Observed;
@@ -63,6 +64,8 @@ pub trait Sink {
     fn frame(&mut self, _frame: &TimedFrame) {}
     /// The measured state at the end of a tick.
     fn sample(&mut self, _t: TimeNs, _measured: &Observed) {}
+    /// A frame a shadow twin predicted the boards would send (`--shadow`).
+    fn predicted(&mut self, _frame: &TimedFrame) {}
     /// A step's or a check's verdict, decided at `t`.
     fn verdict(&mut self, _t: TimeNs, _judged: Judged<'_>) {}
 }
@@ -150,10 +153,39 @@ pub fn run_with<T: Transport + ?Sized>(
     truth: Option<&mut dyn GroundTruth<T>>,
     sink: &mut dyn Sink,
 ) -> Result<ScenarioReport, RunError> {
+    run_inner(scenario, seed, target, truth, None, sink)
+}
+
+/// Runs `scenario` on any target with a twin in lockstep beside it ([`Shadow`]): fed every
+/// command, its predictions recorded, divergence reported — and with
+/// [`Shadow::abort`] the run aborted at the first, as by a failed safety check.
+pub fn run_shadowed<T: Transport + ?Sized>(
+    scenario: &Scenario,
+    seed: u64,
+    target: &mut T,
+    shadow: &mut Shadow,
+    sink: &mut dyn Sink,
+) -> Result<ScenarioReport, RunError> {
+    run_inner(scenario, seed, target, None, Some(shadow), sink)
+}
+
+fn run_inner<T: Transport + ?Sized>(
+    scenario: &Scenario,
+    seed: u64,
+    target: &mut T,
+    truth: Option<&mut dyn GroundTruth<T>>,
+    shadow: Option<&mut Shadow>,
+    sink: &mut dyn Sink,
+) -> Result<ScenarioReport, RunError> {
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         // Shortens the trait objects' lifetimes to this run's borrow.
         let truth = truth.map(|t| -> &mut dyn GroundTruth<T> { t });
-        Run::new(scenario, target, truth, sink).play(seed)
+        let mut run = Run::new(scenario, target, truth, sink);
+        if let Some(s) = shadow {
+            s.start(run.t0);
+            run.shadow = Some(s);
+        }
+        run.play(seed)
     }));
     match outcome {
         Ok(Ok(report)) => Ok(report),
@@ -184,6 +216,7 @@ struct Run<'a, T: ?Sized> {
     scenario: &'a Scenario,
     target: &'a mut T,
     truth: Option<&'a mut dyn GroundTruth<T>>,
+    shadow: Option<&'a mut Shadow>,
     sink: &'a mut dyn Sink,
     master: Master,
     path: FramePath,
@@ -217,6 +250,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             scenario,
             target,
             truth,
+            shadow: None,
             sink,
             master: Master::new(),
             path,
@@ -370,7 +404,11 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
         for tf in self.rx.drain(..) {
             self.sink.frame(&tf);
             self.path.on_frame(&tf, self.checks);
+            if let Some(shadow) = self.shadow.as_deref_mut() {
+                shadow.frame(&tf);
+            }
         }
+        self.shadow_tick(now);
         let interference = &self.checks.interference;
         let floor_mm = if interference.enabled {
             interference.min_finger_clearance_mm
@@ -394,6 +432,25 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             self.failed = true;
             let why = format!("a command was not sent: {why}");
             self.abort(why, EStopSource::HarnessAbort);
+        }
+    }
+
+    /// The shadow twin's tick: stepped to `now`, its predictions recorded; its first
+    /// divergence aborts the run through the one abort path when it is to.
+    fn shadow_tick(&mut self, now: TimeNs) {
+        let Some(shadow) = self.shadow.as_deref_mut() else {
+            return;
+        };
+        let diverged = shadow.end_tick(now);
+        for tf in shadow.predictions() {
+            self.sink.predicted(&tf);
+        }
+        if let Some(d) = diverged.filter(|_| shadow.abort) {
+            self.failed = true;
+            self.abort(
+                format!("the shadow twin diverged: {d}"),
+                EStopSource::CheckFailed,
+            );
         }
     }
 
@@ -455,6 +512,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             counters,
             aborted: self.aborted,
             recording: None,
+            shadow: None,
         }
     }
 }

@@ -97,6 +97,8 @@ pub struct ScenarioReport {
     pub aborted: Option<String>,
     /// The MCAP recording, when recording.
     pub recording: Option<String>,
+    /// A shadow run's verdict in one line (`--shadow`).
+    pub shadow: Option<String>,
 }
 
 impl ScenarioReport {
