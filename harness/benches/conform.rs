@@ -48,6 +48,7 @@ fn main() {
                 latency_ns: 2_000_000,
                 jitter_ns: 500_000,
                 seed,
+                powered_before_ns: 0,
             };
             synth::bench_log(&sc, &truth, &noise, &log).expect("a bench log");
             log

@@ -64,6 +64,7 @@ const NOISE: synth::BenchNoise = synth::BenchNoise {
     latency_ns: 2_000_000,
     jitter_ns: 500_000,
     seed: 7,
+    powered_before_ns: 0,
 };
 
 fn bench_log(sc: &scenario::Scenario, truth: &twin::Config, name: &str) -> PathBuf {
@@ -89,6 +90,7 @@ fn a_run_of_the_twin_replays_to_the_bit() {
         latency_ns: 0,
         jitter_ns: 0,
         seed: 1,
+        powered_before_ns: 0,
     };
     let log = dir("exact").join("exact.candump.log");
     synth::bench_log(&sc, &default_twin(&sc), &quiet, &log).unwrap();
@@ -349,4 +351,30 @@ fn thresholds_come_from_the_scenario_and_the_flags() {
         text.contains("did you mean `ServoStatus.Stroke_mm`"),
         "{text}"
     );
+}
+
+#[test]
+fn boards_powered_before_the_log_are_matched_by_a_booted_twin() {
+    // A bench's boards are up before the harness starts: the log shows no `Boot`, and the
+    // harness's first enable acts at once. The replay boots its twin before the log's
+    // first instant (a whole number of 100 ms, the heartbeats' period), so a log of the
+    // twin itself powered 1 s before the run, the frames in the same phase, still replays
+    // to the bit; a bench's boards have a phase of their own, which costs up to a status
+    // period of lag (within the bands).
+    let sc = exercise();
+    let quiet = synth::BenchNoise {
+        lsb_std: 0.0,
+        latency_ns: 0,
+        jitter_ns: 0,
+        seed: 1,
+        powered_before_ns: 1_000_000_000,
+    };
+    let log = dir("powered").join("powered.candump.log");
+    synth::bench_log(&sc, &default_twin(&sc), &quiet, &log).unwrap();
+    let r = conform(&log, &sc, &default_twin(&sc));
+    assert!(r.passed(), "{}", r.summary());
+    let worst = r.signals.iter().map(|s| s.max).fold(0.0, f64::max);
+    assert_eq!(worst, 0.0);
+    assert!(r.events.matched.len() >= 6, "{:?}", r.events);
+    assert!(r.events.matched.iter().all(|m| m.offset_ns() == 0));
 }

@@ -41,7 +41,7 @@ const CASES: &[Case] = &[
         column: 1,
         key_path: "repeat",
         message: "unknown key `repeat`",
-        hint: "allowed keys here: `name`, `parameters`, `description`, `carcass`, `twin`, `seed`, `timeout_s`, `checks`, `steps`, `expected_failure`",
+        hint: "allowed keys here: `name`, `parameters`, `description`, `carcass`, `twin`, `seed`, `timeout_s`, `checks`, `steps`, `expected_failure`, `conformance`",
     },
     Case {
         file: "misspelt-step-key.yaml",

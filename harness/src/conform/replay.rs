@@ -12,34 +12,50 @@ use twin::{FIRMWARE_TICK, Twin};
 use crate::observe::{FaultEvent, Observed};
 use crate::scenario::model::ConformSignal;
 
+/// A booted twin's warm-up is a whole number of these.
+const WARMUP_STEP_MS: u64 = 100;
+
 /// Replays the frames the harness sent (`frames`' [`Direction::Tx`] ones, in time order)
 /// into a fresh twin built from `cfg`, until `end`: the frames the twin's boards send.
 ///
 /// The twin steps in its firmware's 1 ms ticks, as the in-process bus steps it; a command
 /// reaches it at the first tick boundary at or after its logged time (a live run sends on
 /// the boundary itself, so its log replays exactly; a bench log's jitter is rounded up to
-/// the next millisecond). Time is integer nanoseconds throughout.
+/// the next millisecond). Time is integer nanoseconds throughout. Boards that had booted
+/// before the log starts (no `Boot` state in it: [`booted_before`]) are matched by a twin
+/// that has: it runs its boot time before the log's first instant, silently.
 pub fn replay<'a>(
-    frames: impl IntoIterator<Item = &'a TimedFrame>,
+    frames: impl IntoIterator<Item = &'a TimedFrame> + Clone,
     end: TimeNs,
     cfg: &twin::Config,
     seed: u64,
 ) -> Vec<TimedFrame> {
     let mut twin = Twin::new(cfg.clone(), seed);
+    // Past the boot, in whole 100 ms (the longest cycle, the heartbeats'), so the cyclic
+    // frames keep the phase they have from power-on.
+    let warmup = if booted_before(frames.clone()) {
+        DurationNs::from_ms((cfg.boards.boot_ms + 1).div_ceil(WARMUP_STEP_MS) * WARMUP_STEP_MS)
+    } else {
+        DurationNs(0)
+    };
+    while twin.now().0 < warmup.0 {
+        twin.step(FIRMWARE_TICK);
+    }
+    let end = end + warmup;
     let mut commands = frames
         .into_iter()
         .filter(|f| f.dir == Direction::Tx)
         .peekable();
     let mut out = Vec::new();
     loop {
-        while let Some(f) = commands.next_if(|f| f.at <= twin.now()) {
+        while let Some(f) = commands.next_if(|f| f.at + warmup <= twin.now()) {
             twin.handle(&f.frame);
         }
         if twin.now() >= end {
             return out;
         }
         let dt = DurationNs(FIRMWARE_TICK.0.min(end.0 - twin.now().0));
-        let at = twin.now() + dt;
+        let at = TimeNs(twin.now().0 + dt.0 - warmup.0);
         let sent = twin.step(dt);
         out.extend(sent.iter().map(|&frame| TimedFrame {
             at,
@@ -47,6 +63,21 @@ pub fn replay<'a>(
             frame,
         }));
     }
+}
+
+/// Whether the boards of a log had booted before it starts: the first drive status in it
+/// reports a state other than `Boot` (a bench whose boards were powered before the run;
+/// a twin started with the run reports `Boot` first).
+pub fn booted_before<'a>(frames: impl IntoIterator<Item = &'a TimedFrame>) -> bool {
+    frames
+        .into_iter()
+        .filter(|f| f.dir == Direction::Rx)
+        .find_map(|f| {
+            let d = can_protocol::decode(&f.frame).ok()?;
+            let state = d.message.signals().find(|(s, _)| s.name == "State")?;
+            Some(state.1)
+        })
+        .is_some_and(|state| state as u8 != BoardState::Boot as u8)
 }
 
 /// Something a board reported that happens at an instant: a change of its state, or a

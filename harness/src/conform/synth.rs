@@ -26,6 +26,9 @@ pub struct BenchNoise {
     pub jitter_ns: u64,
     /// Seed of the noise.
     pub seed: u64,
+    /// How long the boards had been powered when the run (and the log) began, ns: 0 for
+    /// boards started with the run, as a spawned twin is.
+    pub powered_before_ns: u64,
 }
 
 #[derive(Default)]
@@ -84,6 +87,14 @@ pub fn bench_log(
 ) -> Result<(), String> {
     let twin = twin::Twin::new(cfg.clone(), scenario.seed.unwrap_or(1));
     let mut bus = InProcessBus::new(twin, hil_time::DurationNs::from_ms(1));
+    let mut before = Vec::new();
+    transport::Transport::advance(
+        &mut bus,
+        hil_time::TimeNs(noise.powered_before_ns),
+        &mut before,
+    )
+    .map_err(|e| e.to_string())?;
+    let t0 = noise.powered_before_ns;
     let mut frames = Frames::default();
     runner::run_twin(scenario, 1, &mut bus, &mut frames).map_err(|e| e.to_string())?;
     let mut rng = ChaCha8Rng::seed_from_u64(noise.seed);
@@ -91,10 +102,10 @@ pub fn bench_log(
         .0
         .iter()
         .map(|f| match f.dir {
-            Direction::Tx => (f.at.0, f.frame),
+            Direction::Tx => (f.at.0 - t0, f.frame),
             Direction::Rx => {
                 let jitter = rng.random_range(0..=2 * noise.jitter_ns);
-                let t = (f.at.0 + noise.latency_ns + jitter).saturating_sub(noise.jitter_ns);
+                let t = (f.at.0 - t0 + noise.latency_ns + jitter).saturating_sub(noise.jitter_ns);
                 (t, noisy(&f.frame, &mut rng, noise.lsb_std))
             }
         })
