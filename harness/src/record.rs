@@ -68,6 +68,33 @@ impl Recorder {
     }
 }
 
+impl Recorder {
+    /// Records a verdict that is no check of the runner's (`harness conform`'s per signal).
+    pub fn verdict_on(&mut self, t: TimeNs, subject: String, passed: bool, message: String) {
+        self.last_verdict_ns = t.0;
+        self.rec.verdict(Verdict {
+            t_ns: t.0,
+            subject: Subject::Check(subject),
+            passed,
+            message,
+        });
+    }
+
+    /// Finishes a recording that is no scenario run (`harness conform`): its end-of-run
+    /// record says `outcome`.
+    ///
+    /// # Errors
+    /// As [`Recorder::finish`].
+    pub fn finish_as(mut self, outcome: &str) -> Result<RecordingFiles, recorder::RecordError> {
+        self.rec.end_run(RunEnd {
+            t_ns: self.last_verdict_ns,
+            outcome: outcome.to_owned(),
+            aborted: None,
+        });
+        self.rec.finish()
+    }
+}
+
 impl Sink for Recorder {
     fn frame(&mut self, f: &TimedFrame) {
         self.rec.frame(f.at.0, f.dir == Direction::Tx, &f.frame);

@@ -1,14 +1,18 @@
 //! What `harness conform` leaves behind per log: an MCAP with the measured signals on
-//! `/can/<Message>` and the twin's beside them on `/twin/<Message>`, a verdict per signal,
-//! and an SVG per signal with the band the residual had to stay in.
+//! `/can/<Message>` and the twin's beside them on `/twin/<Message>`, the measured pose
+//! (`/joints`, the 3D view), a verdict per signal, and an SVG per signal with the band the
+//! residual had to stay in.
 
 use std::path::{Path, PathBuf};
 
-use recorder::{Recording, RecordingMeta, ResidualPlot, RunEnd, Subject, Verdict};
+use recorder::ResidualPlot;
 use transport::{Direction, TimedFrame};
 
 use super::compare::{self, SignalResult};
 use super::{ConformReport, Replayed, replay};
+use crate::observe::Observed;
+use crate::record::Recorder;
+use crate::runner::Sink;
 use crate::scenario::model::ConformSignal;
 use crate::suite::Job;
 
@@ -27,7 +31,8 @@ pub fn dir_for(out: &Path, log: &Path) -> PathBuf {
 }
 
 /// Writes the MCAP (`<dir>/<scenario>.mcap`, with its candump log of the measured
-/// frames) and one SVG per compared signal (`<dir>/<Message.Signal>.svg`).
+/// frames and the plot of the measured pose) through the runner's recorder, and one SVG
+/// per compared signal (`<dir>/<Message.Signal>.svg`).
 ///
 /// # Errors
 /// The first file that could not be written.
@@ -38,59 +43,54 @@ pub fn write(
     replayed: &Replayed,
     report: &ConformReport,
 ) -> Result<PathBuf, recorder::RecordError> {
-    let meta = RecordingMeta {
-        scenario_name: job.scenario.name.clone(),
-        scenario_path: job.path.display().to_string(),
-        scenario_yaml: job.scenario.text.clone(),
-        seed,
-        target: "conform: bench log against the twin".to_owned(),
-        harness_version: env!("CARGO_PKG_VERSION").to_owned(),
-        iface: "can0".to_owned(),
-    };
-    let mut rec = Recording::create(dir, &meta)?;
-    record_frames(&mut rec, &replayed.measured, &replayed.predicted)?;
-    let end_ns = report.span.0;
+    let target = "conform: bench log against the twin";
+    let mut rec = Recorder::create(dir, job, seed, target, "can0")?;
+    record_frames(&mut rec, &replayed.measured, &replayed.predicted);
+    let end = hil_time::TimeNs(report.span.0);
     for s in &report.signals {
-        rec.verdict(&Verdict {
-            t_ns: end_ns,
-            subject: Subject::Check(format!("conformance {}", s.signal.name())),
-            passed: !s.verdict.failed(),
-            message: line(s),
-        })?;
+        let subject = format!("conformance {}", s.signal.name());
+        rec.verdict_on(end, subject, !s.verdict.failed(), line(s));
     }
-    rec.end_run(&RunEnd {
-        t_ns: end_ns,
-        outcome: report.label(),
-        aborted: None,
-    })?;
-    let files = rec.finish()?;
+    let files = rec.finish_as(&report.label())?;
     plots(dir, replayed, report)?;
     Ok(files.mcap)
 }
 
-/// Both streams, merged in time order (the twin's after the log's at one instant).
-fn record_frames(
-    rec: &mut Recording,
-    measured: &[TimedFrame],
-    predicted: &[TimedFrame],
-) -> Result<(), recorder::RecordError> {
+/// Both streams, merged in time order (the twin's after the log's at one instant), and
+/// the measured pose whenever it moved, as a run records it.
+fn record_frames(rec: &mut Recorder, measured: &[TimedFrame], predicted: &[TimedFrame]) {
+    let mut observed = Observed::default();
+    let mut last_pose = None;
     let (mut i, mut j) = (0, 0);
     while i < measured.len() || j < predicted.len() {
         let take_measured = match (measured.get(i), predicted.get(j)) {
             (Some(m), Some(p)) => m.at <= p.at,
             (m, _) => m.is_some(),
         };
-        if take_measured {
-            let f = &measured[i];
-            rec.frame(f.at.0, f.dir == Direction::Tx, &f.frame)?;
-            i += 1;
-        } else {
-            let f = &predicted[j];
-            rec.predicted(f.at.0, &f.frame)?;
+        if !take_measured {
+            rec.predicted(&predicted[j]);
             j += 1;
+            continue;
+        }
+        let f = &measured[i];
+        i += 1;
+        rec.frame(f);
+        if f.dir == Direction::Rx
+            && let Ok(d) = can_protocol::decode(&f.frame)
+        {
+            observed.update(&d.message);
+            let pose = (
+                observed.theta_deg,
+                observed.servo.position,
+                observed.gear.position,
+                observed.stage.position,
+            );
+            if observed.theta_seen.iter().all(|s| *s) && last_pose != Some(pose) {
+                last_pose = Some(pose);
+                rec.sample(f.at, &observed);
+            }
         }
     }
-    Ok(())
 }
 
 /// A signal's figures in one line.
