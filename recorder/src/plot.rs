@@ -282,6 +282,8 @@ pub struct ResidualPlot<'a> {
     pub measured: &'a [(f64, f64)],
     /// Predicted (time s, value), in time order.
     pub predicted: &'a [(f64, f64)],
+    /// measured − predicted (time s, value), drawn below within ±`band`.
+    pub residual: &'a [(f64, f64)],
     /// Half-width of the band around the prediction.
     pub band: f64,
 }
@@ -301,8 +303,38 @@ pub fn draw_residual(path: &Path, plot: &ResidualPlot<'_>) -> Result<(), RecordE
     })
 }
 
+/// The residual over time, the band ±`band` shaded around zero.
+fn draw_residual_row(
+    area: &Area,
+    p: &ResidualPlot<'_>,
+    t: std::ops::Range<f64>,
+) -> Result<(), Failure> {
+    let (plot_area, _) = area.split_horizontally(WIDTH_PX - LEGEND_PX);
+    let y = range(p.residual.iter().map(|s| s.1).chain([-p.band, p.band]));
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption("residual: measured − predicted", (FONT, 16))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t.clone(), y)?;
+    draw_mesh(&mut chart, p.unit)?;
+    let band = vec![
+        (t.start, -p.band),
+        (t.end, -p.band),
+        (t.end, p.band),
+        (t.start, p.band),
+    ];
+    chart.draw_series(std::iter::once(Polygon::new(band, BAND_COLOR.filled())))?;
+    let tol = THIN_FRACTION * (chart.y_range().end - chart.y_range().start);
+    chart.draw_series(LineSeries::new(
+        thin(p.residual.iter().copied(), tol),
+        MEASURED_COLOR.stroke_width(1),
+    ))?;
+    Ok(())
+}
+
 fn draw_residual_inner(path: &Path, p: &ResidualPlot<'_>) -> Result<(), Failure> {
-    let root = SVGBackend::new(path, (WIDTH_PX, ROW_PX + 60)).into_drawing_area();
+    let root = SVGBackend::new(path, (WIDTH_PX, 2 * ROW_PX + 60)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(p.title, (FONT, 22))?;
     let all = || p.measured.iter().chain(p.predicted);
@@ -320,7 +352,9 @@ fn draw_residual_inner(path: &Path, p: &ResidualPlot<'_>) -> Result<(), Failure>
                 .flat_map(|s| [s.1 - p.band, s.1 + p.band]),
         ),
     );
-    let (plot_area, legend_area) = root.split_horizontally(WIDTH_PX - LEGEND_PX);
+    let (values, residuals) = root.split_vertically(ROW_PX);
+    let (plot_area, legend_area) = values.split_horizontally(WIDTH_PX - LEGEND_PX);
+    draw_residual_row(&residuals, p, t0..t1)?;
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(8)
         .x_label_area_size(36)

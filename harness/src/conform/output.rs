@@ -124,13 +124,23 @@ fn plots(
             continue;
         };
         let title = format!("{} — {}", s.name(), line(result));
+        let (m, p) = (&measured.signals[i], &predicted.signals[i]);
+        let mut cursor = 0;
+        let residual: Vec<(f64, f64)> = m
+            .iter()
+            .filter_map(|&(t, v)| {
+                let predicted = super::compare::value_at(p, t, &mut cursor)?;
+                Some((t.as_secs_f64(), v - predicted))
+            })
+            .collect();
         recorder::draw_residual(
             &dir.join(format!("{}.svg", s.name())),
             &ResidualPlot {
                 title: &title,
                 unit: s.signal.unit,
-                measured: &seconds(&measured.signals[i]),
-                predicted: &seconds(&predicted.signals[i]),
+                measured: &seconds(m),
+                predicted: &seconds(p),
+                residual: &residual,
                 band: result.band.max,
             },
         )?;
