@@ -79,20 +79,19 @@ fn conform(log: &Path, sc: &scenario::Scenario, cfg: &twin::Config) -> conform::
         .0
 }
 
-#[test]
-fn a_run_of_the_twin_replays_to_the_bit() {
-    // Without noise, latency or jitter the log is the run itself: replaying its commands
-    // into a fresh twin of the same configuration gives every frame again, so every
-    // residual is exactly zero and every event falls on the same instant.
+/// A log of the default twin without noise, latency or jitter (its boards powered
+/// `powered_before_ns` before the run), conformed against that twin: it must replay to the
+/// bit — every residual exactly zero, every event on the same instant.
+fn assert_replays_to_the_bit(name: &str, powered_before_ns: u64) {
     let sc = exercise();
     let quiet = synth::BenchNoise {
         lsb_std: 0.0,
         latency_ns: 0,
         jitter_ns: 0,
         seed: 1,
-        powered_before_ns: 0,
+        powered_before_ns,
     };
-    let log = dir("exact").join("exact.candump.log");
+    let log = dir(name).join(format!("{name}.candump.log"));
     synth::bench_log(&sc, &default_twin(&sc), &quiet, &log).unwrap();
     let r = conform(&log, &sc, &default_twin(&sc));
     assert!(r.passed(), "{}", r.summary());
@@ -102,6 +101,13 @@ fn a_run_of_the_twin_replays_to_the_bit() {
     }
     assert!(r.events.matched.len() >= 6, "{:?}", r.events);
     assert!(r.events.matched.iter().all(|m| m.offset_ns() == 0));
+}
+
+#[test]
+fn a_run_of_the_twin_replays_to_the_bit() {
+    // The log is the run itself: replaying its commands into a fresh twin of the same
+    // configuration gives every frame again.
+    assert_replays_to_the_bit("exact", 0);
 }
 
 #[test]
@@ -361,20 +367,5 @@ fn boards_powered_before_the_log_are_matched_by_a_booted_twin() {
     // twin itself powered 1 s before the run, the frames in the same phase, still replays
     // to the bit; a bench's boards have a phase of their own, which costs up to a status
     // period of lag (within the bands).
-    let sc = exercise();
-    let quiet = synth::BenchNoise {
-        lsb_std: 0.0,
-        latency_ns: 0,
-        jitter_ns: 0,
-        seed: 1,
-        powered_before_ns: 1_000_000_000,
-    };
-    let log = dir("powered").join("powered.candump.log");
-    synth::bench_log(&sc, &default_twin(&sc), &quiet, &log).unwrap();
-    let r = conform(&log, &sc, &default_twin(&sc));
-    assert!(r.passed(), "{}", r.summary());
-    let worst = r.signals.iter().map(|s| s.max).fold(0.0, f64::max);
-    assert_eq!(worst, 0.0);
-    assert!(r.events.matched.len() >= 6, "{:?}", r.events);
-    assert!(r.events.matched.iter().all(|m| m.offset_ns() == 0));
+    assert_replays_to_the_bit("powered", 1_000_000_000);
 }

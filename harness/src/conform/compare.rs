@@ -11,6 +11,8 @@ use crate::scenario::model::{Band, ConformSignal, Conformance};
 pub const GRID: DurationNs = DurationNs::from_ms(1);
 /// Lags searched, either way.
 pub const LAG_SEARCH: DurationNs = DurationNs::from_ms(200);
+/// A lag is judged only for a signal whose spread is this many band RMS or more.
+pub const LAG_MIN_STD_BANDS: f64 = 2.0;
 /// The coarse step of the lag search (refined to [`GRID`] around the best).
 const LAG_COARSE_STEPS: i64 = 5;
 
@@ -30,7 +32,7 @@ pub struct SignalResult {
     /// Largest |residual|.
     pub max: f64,
     /// Time lag of the measured signal behind the twin's, ms (negative: ahead); `None`
-    /// when either does not move (nothing to correlate).
+    /// when the signal does not move beyond its band (nothing to correlate).
     pub lag_ms: Option<f64>,
     /// Why it fails, if it does; why it could not be judged, if it could not.
     pub verdict: Verdict,
@@ -187,6 +189,17 @@ pub fn lag_steps(pairs: &[(f64, f64)], max_steps: i64) -> Option<i64> {
     best(&mut (lo..=hi))
 }
 
+/// Whether the measured signal moves enough for a lag to mean something: its standard
+/// deviation is at least [`LAG_MIN_STD_BANDS`] times its band's RMS. A signal that stays
+/// within its residual band (a current that hardly leaves 0 A, in steps of 0.02 A) has
+/// nothing to align: its correlation peak is noise.
+fn moves(pairs: &[(f64, f64)], band: &Band) -> bool {
+    let n = pairs.len() as f64;
+    let mean = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+    let var = pairs.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / n;
+    var.sqrt() >= LAG_MIN_STD_BANDS * band.rms
+}
+
 /// One signal, measured against predicted, judged with `c`.
 pub fn signal(
     s: ConformSignal,
@@ -219,7 +232,10 @@ pub fn signal(
     result.max = abs.iter().copied().fold(0.0, f64::max);
     result.p95 = p95(&mut abs);
     let max_steps = (LAG_SEARCH.0 / GRID.0) as i64;
-    result.lag_ms = lag_steps(&pairs, max_steps).map(|l| l as f64 * GRID.as_secs_f64() * 1e3);
+    result.lag_ms = moves(&pairs, &band)
+        .then(|| lag_steps(&pairs, max_steps))
+        .flatten()
+        .map(|l| l as f64 * GRID.as_secs_f64() * 1e3);
     result.verdict = judge(&result, c);
     result
 }
