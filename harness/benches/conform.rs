@@ -98,6 +98,12 @@ fn main() {
             if e.unexcited { "  NOT EXCITED" } else { "" }
         );
     }
+    for &(i, j, rho) in &r.correlated {
+        println!(
+            "  correlated: {} and {} (ρ = {rho:+.2})",
+            paths[i], paths[j]
+        );
+    }
     let fitted = fit::apply(&twin::Config::default(), &r.estimates).expect("fitted config");
     let fitted = conform::twin_for(&sc, &fitted).expect("its twin");
     let (after, _) =

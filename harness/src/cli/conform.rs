@@ -327,6 +327,13 @@ fn fit_text(r: &fit::FitReport, logs: usize, wall_s: f64) -> String {
             e.path, e.value, e.ci95.0, e.ci95.1, e.start, e.excitation
         );
     }
+    for &(i, j, rho) in &r.correlated {
+        let _ = writeln!(
+            out,
+            "warning: {} and {} are correlated (ρ = {rho:+.2}): these logs tell them apart poorly, their errors trade off beyond their intervals; record a run that moves them apart, or fit one of them",
+            r.estimates[i].path, r.estimates[j].path
+        );
+    }
     for e in r.estimates.iter().filter(|e| e.unexcited) {
         let _ = writeln!(
             out,

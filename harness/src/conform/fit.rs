@@ -31,6 +31,8 @@ const Z95: f64 = 1.959_964;
 /// A parameter whose interval's half-width exceeds this fraction of its value is reported
 /// as not excited.
 const UNEXCITED_REL: f64 = 0.5;
+/// Estimates correlated beyond this (|ρ| of the covariance at the optimum) are reported.
+pub const CORRELATED: f64 = 0.9;
 /// A Jacobian column below this fraction of the largest one's norm is not excited.
 const MIN_EXCITATION: f64 = 1e-3;
 
@@ -110,6 +112,9 @@ pub struct FitReport {
     pub replays: usize,
     /// The optimiser's reason to stop.
     pub termination: String,
+    /// Pairs of parameters (indices) whose estimates are correlated beyond
+    /// [`CORRELATED`]: the logs tell them apart poorly, and their errors trade off.
+    pub correlated: Vec<(usize, usize, f64)>,
 }
 
 /// The least-squares problem: parameters `x` (ln of value over start) to residuals.
@@ -308,7 +313,7 @@ pub fn fit(
     let r = problem.residuals().unwrap_or_else(|| r0.clone());
     let j = problem.jacobian();
     let rms = |r: &DVector<f64>| (r.norm_squared() / r.len() as f64).sqrt();
-    let estimates = estimates(paths, &start, &problem.x, &r, j.as_ref());
+    let (estimates, correlated) = estimates(paths, &start, &problem.x, &r, j.as_ref());
     Ok(FitReport {
         rms_before: rms(&r0),
         rms_after: rms(&r),
@@ -316,19 +321,21 @@ pub fn fit(
         replays: problem.replays.load(std::sync::atomic::Ordering::Relaxed),
         termination: format!("{:?}", report.termination),
         estimates,
+        correlated,
     })
 }
 
 /// Each estimate with its interval from s²(JᵀJ)⁻¹ (in ln(value), mapped back), and its
-/// excitation. A column near zero is left out of the inverse (its parameter is not
-/// excited: its interval is unbounded), so the others still get theirs.
+/// excitation, and the pairs correlated beyond [`CORRELATED`]. A column near zero is left
+/// out of the inverse (its parameter is not excited: its interval is unbounded), so the
+/// others still get theirs.
 fn estimates(
     paths: &[String],
     start: &[f64],
     x: &DVector<f64>,
     r: &DVector<f64>,
     j: Option<&DMatrix<f64>>,
-) -> Vec<Estimate> {
+) -> (Vec<Estimate>, Vec<(usize, usize, f64)>) {
     let n = paths.len();
     let norms: Vec<f64> = (0..n)
         .map(|i| j.map_or(0.0, |j| j.column(i).norm()))
@@ -346,7 +353,10 @@ fn estimates(
         .map(|j| j.select_columns(&kept))
         .and_then(|j| (j.transpose() * j).try_inverse())
         .map(|inv| inv * s2);
-    (0..n)
+    let correlated = cov
+        .as_ref()
+        .map_or_else(Vec::new, |c| correlations(c, &kept));
+    let estimates = (0..n)
         .map(|i| {
             let value = start[i] * x[i].exp();
             let sigma = kept
@@ -367,7 +377,23 @@ fn estimates(
                     || half_rel > UNEXCITED_REL,
             }
         })
-        .collect()
+        .collect();
+    (estimates, correlated)
+}
+
+/// (i, j, ρ) for the parameters `kept[a]`, `kept[b]` whose correlation in `cov` exceeds
+/// [`CORRELATED`].
+fn correlations(cov: &DMatrix<f64>, kept: &[usize]) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for a in 0..kept.len() {
+        for b in a + 1..kept.len() {
+            let rho = cov[(a, b)] / (cov[(a, a)] * cov[(b, b)]).sqrt();
+            if rho.abs() > CORRELATED {
+                out.push((kept[a], kept[b], rho));
+            }
+        }
+    }
+    out
 }
 
 /// `base` with each estimate set (the configuration file a fit writes: the scenario's
