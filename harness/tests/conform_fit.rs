@@ -251,8 +251,11 @@ fn the_commands_fail_then_fit_then_pass_and_the_fitted_file_loads_where_configs_
     let scenario_s = scenario_s.to_str().unwrap();
     let out = dir("cli");
     let junit = out.join("conform.xml");
+    // Two logs: the twin's own (conforms) and the perturbed bench's (does not).
+    let own = bench_log(&sc, &default_twin(&sc), "own.candump.log");
     let (code, text) = harness_cmd(&[
         "conform",
+        own.to_str().unwrap(),
         log_s,
         "--scenario",
         scenario_s,
@@ -262,9 +265,11 @@ fn the_commands_fail_then_fit_then_pass_and_the_fitted_file_loads_where_configs_
         junit.to_str().unwrap(),
     ]);
     assert_eq!(code, Some(1), "{text}");
-    assert!(text.starts_with("FAIL "), "{text}");
+    assert!(text.starts_with("PASS "), "{text}");
+    assert!(text.contains("\nFAIL "), "{text}");
     let xml = std::fs::read_to_string(&junit).unwrap();
-    assert!(xml.contains("<failure"), "{xml}");
+    assert_eq!(xml.matches("<testcase ").count(), 2, "{xml}");
+    assert_eq!(xml.matches("<failure").count(), 1, "{xml}");
     let mcap = out.join("gains").join("conform-exercise.mcap");
     // The strict reader takes it whole; its channels hold both sides.
     let recording = recorder::read_mcap(&mcap).unwrap();
@@ -273,6 +278,8 @@ fn the_commands_fail_then_fit_then_pass_and_the_fitted_file_loads_where_configs_
         "{:?}",
         recording.shortfalls
     );
+    let (code, text) = harness_cmd(&["check", mcap.to_str().unwrap(), "--scenario", scenario_s]);
+    assert_eq!(code, Some(0), "harness check reads it: {text}");
     let bytes = std::fs::read(&mcap).unwrap();
     for topic in [
         "/can/ServoStatus",
