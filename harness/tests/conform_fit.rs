@@ -376,3 +376,20 @@ fn boards_powered_before_the_log_are_matched_by_a_booted_twin() {
     // period of lag (within the bands).
     assert_replays_to_the_bit("powered", 1_000_000_000);
 }
+
+#[test]
+fn an_mcap_recording_of_a_run_replays_to_the_bit_too() {
+    // The harness's own MCAP of an in-process run: the same reader `harness check` uses,
+    // the same replay, zero residuals.
+    let sc = exercise();
+    let job = harness::suite::Job {
+        path: exercise_path(),
+        scenario: sc.clone(),
+    };
+    let out = dir("mcap");
+    harness::suite::run_in_process(&job, 1, Some(&out), &twin::Config::default()).unwrap();
+    let r = conform(&out.join("conform-exercise.mcap"), &sc, &default_twin(&sc));
+    assert!(r.passed(), "{}", r.summary());
+    assert!(r.signals.iter().all(|s| s.points > 3000 && s.max == 0.0));
+    assert!(r.events.matched.iter().all(|m| m.offset_ns() == 0));
+}

@@ -327,6 +327,10 @@ fn fit_text(r: &fit::FitReport, logs: usize, wall_s: f64) -> String {
             e.path, e.value, e.ci95.0, e.ci95.1, e.start, e.excitation
         );
     }
+    let _ = writeln!(out, "  residual RMS per signal, start → estimate:");
+    for (name, unit, before, after) in &r.signals {
+        let _ = writeln!(out, "    {name:<30} {before:>9.4} → {after:>9.4} {unit}");
+    }
     for &(i, j, rho) in &r.correlated {
         let _ = writeln!(
             out,

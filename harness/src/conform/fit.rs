@@ -112,6 +112,9 @@ pub struct FitReport {
     pub replays: usize,
     /// The optimiser's reason to stop.
     pub termination: String,
+    /// Per compared signal the logs carry: its name, unit, and residual RMS in its unit at
+    /// the start and at the estimate.
+    pub signals: Vec<(String, &'static str, f64, f64)>,
     /// Pairs of parameters (indices) whose estimates are correlated beyond
     /// [`CORRELATED`]: the logs tell them apart poorly, and their errors trade off.
     pub correlated: Vec<(usize, usize, f64)>,
@@ -253,6 +256,39 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 }
 
+/// Per signal (of those the logs carry) the RMS, in its unit, of `before` and `after`:
+/// residual vectors laid out as [`residuals`] lays them out.
+fn signal_rms(
+    runs: &[FitRun],
+    weights: &[f64],
+    before: &DVector<f64>,
+    after: &DVector<f64>,
+) -> Vec<(String, &'static str, f64, f64)> {
+    let signals = ConformSignal::all();
+    let mut sums = vec![(0.0, 0.0, 0usize); signals.len()];
+    let mut k = 0;
+    for run in runs {
+        for (i, measured) in run.measured.signals.iter().enumerate() {
+            for _ in measured {
+                let w = weights[i];
+                sums[i].0 += (before[k] * w).powi(2);
+                sums[i].1 += (after[k] * w).powi(2);
+                sums[i].2 += 1;
+                k += 1;
+            }
+        }
+    }
+    signals
+        .iter()
+        .zip(sums)
+        .filter(|(_, (_, _, n))| *n > 0)
+        .map(|(s, (b, a, n))| {
+            let n = n as f64;
+            (s.name(), s.signal.unit, (b / n).sqrt(), (a / n).sqrt())
+        })
+        .collect()
+}
+
 /// The start values of `paths` on `base`: each a positive number.
 fn start_values(base: &twin::Config, paths: &[String]) -> Result<Vec<f64>, FitError> {
     paths
@@ -313,6 +349,7 @@ pub fn fit(
     let r = problem.residuals().unwrap_or_else(|| r0.clone());
     let j = problem.jacobian();
     let rms = |r: &DVector<f64>| (r.norm_squared() / r.len() as f64).sqrt();
+    let signals = signal_rms(runs, &problem.weights, &r0, &r);
     let (estimates, correlated) = estimates(paths, &start, &problem.x, &r, j.as_ref());
     Ok(FitReport {
         rms_before: rms(&r0),
@@ -322,6 +359,7 @@ pub fn fit(
         termination: format!("{:?}", report.termination),
         estimates,
         correlated,
+        signals,
     })
 }
 
