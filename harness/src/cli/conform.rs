@@ -328,8 +328,12 @@ fn fit_text(r: &fit::FitReport, logs: usize, wall_s: f64) -> String {
         );
     }
     let _ = writeln!(out, "  residual RMS per signal, start → estimate:");
-    for (name, unit, before, after) in &r.signals {
-        let _ = writeln!(out, "    {name:<30} {before:>9.4} → {after:>9.4} {unit}");
+    for s in &r.signals {
+        let _ = writeln!(
+            out,
+            "    {:<30} {:>9.4} → {:>9.4} {}",
+            s.name, s.before, s.after, s.unit
+        );
     }
     for &(i, j, rho) in &r.correlated {
         let _ = writeln!(

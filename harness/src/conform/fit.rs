@@ -97,6 +97,19 @@ pub struct Estimate {
     pub unexcited: bool,
 }
 
+/// How one signal's residual went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalFit {
+    /// `Message.Signal`.
+    pub name: String,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Residual RMS at the start, in the unit.
+    pub before: f64,
+    /// The same at the estimate.
+    pub after: f64,
+}
+
 /// A fit's result.
 #[derive(Debug, Clone)]
 pub struct FitReport {
@@ -112,9 +125,9 @@ pub struct FitReport {
     pub replays: usize,
     /// The optimiser's reason to stop.
     pub termination: String,
-    /// Per compared signal the logs carry: its name, unit, and residual RMS in its unit at
-    /// the start and at the estimate.
-    pub signals: Vec<(String, &'static str, f64, f64)>,
+    /// Per compared signal the logs carry, its residual RMS at the start and at the
+    /// estimate.
+    pub signals: Vec<SignalFit>,
     /// Pairs of parameters (indices) whose estimates are correlated beyond
     /// [`CORRELATED`]: the logs tell them apart poorly, and their errors trade off.
     pub correlated: Vec<(usize, usize, f64)>,
@@ -263,7 +276,7 @@ fn signal_rms(
     weights: &[f64],
     before: &DVector<f64>,
     after: &DVector<f64>,
-) -> Vec<(String, &'static str, f64, f64)> {
+) -> Vec<SignalFit> {
     let signals = ConformSignal::all();
     let mut sums = vec![(0.0, 0.0, 0usize); signals.len()];
     let mut k = 0;
@@ -282,9 +295,11 @@ fn signal_rms(
         .iter()
         .zip(sums)
         .filter(|(_, (_, _, n))| *n > 0)
-        .map(|(s, (b, a, n))| {
-            let n = n as f64;
-            (s.name(), s.signal.unit, (b / n).sqrt(), (a / n).sqrt())
+        .map(|(s, (b, a, n))| SignalFit {
+            name: s.name(),
+            unit: s.signal.unit,
+            before: (b / n as f64).sqrt(),
+            after: (a / n as f64).sqrt(),
         })
         .collect()
 }
