@@ -72,6 +72,7 @@ pub mod files;
 mod foxglove;
 mod mcap_writer;
 mod plot;
+pub use plot::{ResidualPlot, draw_residual};
 pub mod proto;
 pub mod read;
 mod shortfall;
@@ -284,6 +285,8 @@ struct Channels {
     log: u16,
     /// `/can/<Message>` by CAN ID, added on first sight.
     decoded: HashMap<u16, u16>,
+    /// `/twin/<Message>` by CAN ID (predictions), added on first sight.
+    predicted: HashMap<u16, u16>,
 }
 
 struct Inner {
@@ -411,10 +414,12 @@ impl ChannelSpec {
         }
     }
 
-    /// `/can/<Message>` for a DBC message: its signals decoded.
-    fn decoded(spec: &can_protocol::catalog::MessageSpec) -> Self {
+    /// `/can/<Message>` for a DBC message: its signals decoded; or `/twin/<Message>`, the
+    /// twin's prediction of them (conformance and shadow runs). One schema for both.
+    fn signals(spec: &can_protocol::catalog::MessageSpec, predicted: bool) -> Self {
+        let prefix = if predicted { "/twin" } else { "/can" };
         Self::new(
-            &format!("/can/{}", spec.name),
+            &format!("{prefix}/{}", spec.name),
             &format!("effector.{}", spec.name),
             PROTOBUF,
             proto::decoded_schema(spec),
@@ -465,16 +470,15 @@ fn fixed_channels() -> [ChannelSpec; 7] {
     ]
 }
 
-/// Every channel a recording can write: the fixed ones and a `/can/<Message>` for each DBC
-/// message (a recording adds those as it first meets each message). One source for the
-/// MCAP file and the live view.
+/// Every channel a recording can write: the fixed ones, and a `/can/<Message>` and a
+/// `/twin/<Message>` for each DBC message (a recording adds those as it first meets each
+/// message). One source for the MCAP file and the live view.
 pub fn channel_specs() -> Vec<ChannelSpec> {
     let mut all = fixed_channels().to_vec();
-    all.extend(
-        can_protocol::catalog::MESSAGES
-            .iter()
-            .map(ChannelSpec::decoded),
-    );
+    for predicted in [false, true] {
+        let signals = can_protocol::catalog::MESSAGES.iter();
+        all.extend(signals.map(|m| ChannelSpec::signals(m, predicted)));
+    }
     all
 }
 
@@ -564,6 +568,7 @@ impl Opened {
             verdicts,
             log,
             decoded: HashMap::new(),
+            predicted: HashMap::new(),
         };
         mcap.flush().map_err(mcap_err)?;
 
@@ -696,6 +701,25 @@ impl Recording {
             let channel = inner.decoded_channel(d.message.spec())?;
             inner.write(channel, t_ns, |b| {
                 proto::encode_decoded(b, t_ns, dir, &d.message);
+            })?;
+        }
+        inner.maybe_flush(t_ns)
+    }
+
+    /// Records what the twin predicted for a frame the boards sent (`harness conform`, a
+    /// shadow run): its physical signal values on `/twin/<Message>`, beside the measured
+    /// ones on `/can/<Message>`; neither on `/can/raw` nor in the candump log, which hold
+    /// the bus as it was.
+    ///
+    /// # Errors
+    /// [`RecordError::McapWrite`] naming the file.
+    pub fn predicted(&mut self, t_ns: u64, frame: &CanFrame) -> Result<(), RecordError> {
+        let inner = self.inner();
+        inner.flush_verdicts()?;
+        if let Ok(d) = can_protocol::decode(frame) {
+            let channel = inner.predicted_channel(d.message.spec())?;
+            inner.write(channel, t_ns, |b| {
+                proto::encode_decoded(b, t_ns, "rx", &d.message);
             })?;
         }
         inner.maybe_flush(t_ns)
@@ -880,13 +904,40 @@ impl Inner {
         &mut self,
         spec: &'static can_protocol::catalog::MessageSpec,
     ) -> Result<u16, RecordError> {
-        if let Some(&id) = self.channels.decoded.get(&spec.id) {
+        self.signal_channel(spec, false)
+    }
+
+    fn predicted_channel(
+        &mut self,
+        spec: &'static can_protocol::catalog::MessageSpec,
+    ) -> Result<u16, RecordError> {
+        self.signal_channel(spec, true)
+    }
+
+    /// `/can/<Message>`, or `/twin/<Message>` for predictions: one schema per message
+    /// for both, added on first sight.
+    fn signal_channel(
+        &mut self,
+        spec: &'static can_protocol::catalog::MessageSpec,
+        predicted: bool,
+    ) -> Result<u16, RecordError> {
+        let known = if predicted {
+            &self.channels.predicted
+        } else {
+            &self.channels.decoded
+        };
+        if let Some(&id) = known.get(&spec.id) {
             return Ok(id);
         }
-        let channel = ChannelSpec::decoded(spec);
+        let channel = ChannelSpec::signals(spec, predicted);
         let added = add_channel(&mut self.mcap, &channel);
         let id = added.map_err(self.mcap_err())?;
-        self.channels.decoded.insert(spec.id, id);
+        let known = if predicted {
+            &mut self.channels.predicted
+        } else {
+            &mut self.channels.decoded
+        };
+        known.insert(spec.id, id);
         if let Some(t) = &mut self.tap {
             t.topics.insert(id, channel.topic);
         }
