@@ -311,6 +311,44 @@ fn the_commands_fail_then_fit_then_pass_and_the_fitted_file_loads_where_configs_
     ]);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("95 % CI"), "{text}");
+    // `twin fit` is the same fit (it runs this binary): the same file, to the byte.
+    let twin_bin = Path::new(env!("CARGO_BIN_EXE_harness")).with_file_name("twin");
+    assert!(
+        twin_bin.is_file(),
+        "no {} (cargo test --workspace builds it)",
+        twin_bin.display()
+    );
+    let by_twin = out.join("fitted-by-twin.yaml");
+    let status = Command::new(&twin_bin)
+        .args(["fit", log_s, "--scenario", scenario_s])
+        .args([
+            "--param",
+            "servo.position_gain_per_s",
+            "--param",
+            "gear.position_gain_per_s",
+        ])
+        .args([
+            "--param",
+            "stage.position_gain_per_s",
+            "--out",
+            by_twin.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(status.status.code(), Some(0), "{status:?}");
+    assert_eq!(
+        std::fs::read(&by_twin).unwrap(),
+        std::fs::read(&fitted).unwrap()
+    );
+    let bad = Command::new(&twin_bin)
+        .args(["fit", "--param", "no.such"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        bad.status.code(),
+        Some(2),
+        "harness fit's usage error comes through"
+    );
     // What `harness run --twin-config` reads, and what `twin serve --config` reads.
     let run_cfg = twin::Config::from_file(&fitted).unwrap();
     let serve_cfg: twin::Config = twin::model::config::parse_config_file(&fitted).unwrap();

@@ -1,6 +1,7 @@
 //! The `twin` command line. `main.rs` only calls [`main`], so tests can drive [`run`]
 //! in-process with their own input and output.
 
+mod fit;
 pub mod model;
 mod mounting_map;
 pub mod serve;
@@ -35,6 +36,11 @@ pub enum Command {
     Model(model::ModelArgs),
     /// Serve the virtual boards on a CAN interface in real time, until SIGINT/SIGTERM.
     Serve(serve::ServeArgs),
+    /// Estimate twin parameters from bench logs (runs `harness fit`, which replays each
+    /// log's scenario; `twin fit --help` is its help): `twin fit LOG… --scenario FILE
+    /// --param PATH … --out fitted.yaml`.
+    #[command(disable_help_flag = true)]
+    Fit(fit::FitArgs),
 }
 
 /// Why a command failed.
@@ -60,6 +66,9 @@ pub enum CliError {
     /// Reading stdin or writing stdout failed.
     #[error("failed to read or write: {0}")]
     Io(#[from] std::io::Error),
+    /// A command this one ran (`harness fit`) ended with this code; it said why itself.
+    #[error("exit {0}")]
+    Exited(u8),
 }
 
 impl CliError {
@@ -68,6 +77,7 @@ impl CliError {
         match self {
             CliError::Io(_) => EXIT_IO,
             CliError::Bus(_) => EXIT_BUS,
+            CliError::Exited(code) => *code,
             _ => EXIT_INVALID,
         }
     }
@@ -78,6 +88,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<(),
     match cli.command {
         Command::Model(args) => model::run(args, input, out),
         Command::Serve(args) => serve::run(args, out),
+        Command::Fit(args) => fit::run(args),
     }
 }
 
@@ -105,6 +116,7 @@ pub fn main() -> ExitCode {
         Err(CliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {
             ExitCode::from(EXIT_OK)
         }
+        Err(CliError::Exited(code)) => ExitCode::from(code),
         Err(e) => {
             // A closed stderr too: the exit code still says what happened.
             let _ = writeln!(std::io::stderr(), "error: {e}");
