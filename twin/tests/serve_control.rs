@@ -248,7 +248,7 @@ fn the_reader_stops_when_the_loop_is_gone() {
 fn serve_takes_the_control_stdin_flag() {
     let parse = |args: &[&str]| match Cli::try_parse_from(args).unwrap().command {
         Command::Serve(a) => a.control_stdin,
-        Command::Model(_) => unreachable!(),
+        Command::Model(_) | Command::Fit(_) => unreachable!(),
     };
     assert!(parse(&[
         "twin",
