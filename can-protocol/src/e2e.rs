@@ -17,7 +17,8 @@ pub const COUNTER_MODULO: u8 = 16;
 /// sequence rather than ordinary loss: with a 10 ms cycle it means ≥ 30 ms of silence.
 pub const MAX_COUNTER_DELTA: u8 = 3;
 
-const CRC8: Crc<u8> = Crc::<u8>::new(&CRC_8_SAE_J1850);
+/// A `static`, not a `const`: a `const` table would be copied (256 bytes) at every use.
+static CRC8: Crc<u8> = Crc::<u8>::new(&CRC_8_SAE_J1850);
 
 /// CRC-8 SAE J1850 of the ID bytes and payload bytes 0..6.
 pub fn crc8(id: u16, data: &[u8; 8]) -> u8 {

@@ -224,9 +224,9 @@ fn penetration_queries(cfg: &TwinConfig) {
     let parry = start.elapsed().as_secs_f64() * 1e9 / (n / 10) as f64;
     println!(
         "  capsule–viscera depth: {mine:.0} ns hand-written, {parry:.0} ns parry (convex mesh, {} vertices); \
-         at 9 knuckles × 5 sub-steps per 1 ms step: {:.2} µs vs {:.1} µs",
+         at 9 knuckles per 1 ms step (one evaluation per tick): {:.2} µs vs {:.1} µs",
         hull.points().len(),
-        45.0 * mine * 1e-3,
-        45.0 * parry * 1e-3
+        9.0 * mine * 1e-3,
+        9.0 * parry * 1e-3
     );
 }

@@ -442,6 +442,31 @@ struct TendonNow {
     tension_n: f64,
 }
 
+/// What a [`HandPose`] refers to.
+struct PoseParts {
+    points_mm: [[[f64; 3]; 4]; 3],
+    axes: [[f64; 3]; 3],
+    yaw_sin_cos: [(f64, f64); 3],
+    same_as: [Option<usize>; 3],
+    omega_rad_s: [[f64; 2]; 3],
+    depth_mm: f64,
+    depth_rate_mm_s: f64,
+}
+
+impl PoseParts {
+    fn pose(&self) -> HandPose<'_> {
+        HandPose {
+            points_mm: &self.points_mm,
+            axes: &self.axes,
+            yaw_sin_cos: &self.yaw_sin_cos,
+            same_as: self.same_as,
+            omega_rad_s: &self.omega_rad_s,
+            depth_mm: self.depth_mm,
+            depth_rate_mm_s: self.depth_rate_mm_s,
+        }
+    }
+}
+
 /// Tendons and contact at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Now {
@@ -728,33 +753,34 @@ impl Plant {
     fn evaluate_now(&mut self, detail: Option<&mut [[KnuckleContact; 3]; 3]>) {
         let trig = self.joint_trig();
         self.now.tendon = self.tendons_now(&trig);
-        // Filled in place (they are large): moved out of `self` for the evaluation.
-        let mut forces = core::mem::take(&mut self.now.forces);
-        let mut linear = core::mem::take(&mut self.now.linear);
-        self.contacts_now(&mut forces, &mut linear, &trig, detail);
-        self.bristles = forces.bristles_mm;
-        self.now.forces = forces;
-        self.now.linear = linear;
         self.now_fresh = true;
-    }
-
-    /// The contact forces at the current joints, gear and stage (none while the hand is
-    /// wholly outside the carcass), and their linearisation.
-    fn contacts_now(
-        &self,
-        out: &mut ContactForces,
-        linear: &mut ContactLinear,
-        trig: &[JointTrig; 3],
-        detail: Option<&mut [[KnuckleContact; 3]; 3]>,
-    ) {
         if !self.p.contact || self.stage.pos + self.p.reach_mm <= self.p.vent_z0_mm {
-            *out = ContactForces::default();
-            *linear = ContactLinear::default();
+            // Wholly outside the carcass: no contact.
+            self.now.forces = ContactForces::default();
+            self.now.linear = ContactLinear::default();
             if let Some(d) = detail {
                 *d = [[KnuckleContact::default(); 3]; 3];
             }
-            return;
+        } else {
+            // Written in place (they are large): the pose is built first, then the fields
+            // it does not borrow are filled.
+            let parts = self.pose_parts(&trig);
+            let horizon_s = self.p.max_substep_ns as f64 * 1e-9;
+            self.contact.evaluate(
+                &parts.pose(),
+                &self.viscera,
+                &self.bristles,
+                horizon_s,
+                &mut self.now.forces,
+                &mut self.now.linear,
+                detail,
+            );
         }
+        self.bristles = self.now.forces.bristles_mm;
+    }
+
+    /// The hand as contact needs it, at the current joints, gear and stage.
+    fn pose_parts(&self, trig: &[JointTrig; 3]) -> PoseParts {
         // Each finger in its own frame (the hand frame turned by minus its mount yaw, see
         // `HandPose`): frame 0's points moved so the hand axis is the origin.
         let theta1 = HandKinematics::theta1_deg_for_gear(self.gear.pos).map(|t| t + 0.0);
@@ -797,27 +823,15 @@ impl Plant {
             let (s, c) = theta1_trig[f];
             axes[f] = [s, -c, 0.0];
         }
-        let yaw = kin.mounts.map(|m| m.sin_cos_yaw());
-        let omega = self.joints.map(|j| j.map(|j| j.omega_rad_s));
-        let pose = HandPose {
-            points_mm: &points,
-            axes: &axes,
-            yaw_sin_cos: &yaw,
+        PoseParts {
+            points_mm: points,
+            axes,
+            yaw_sin_cos: kin.mounts.map(|m| m.sin_cos_yaw()),
             same_as,
-            omega_rad_s: &omega,
+            omega_rad_s: self.joints.map(|j| j.map(|j| j.omega_rad_s)),
             depth_mm: self.stage.pos,
             depth_rate_mm_s: self.stage.vel,
-        };
-        let horizon_s = self.p.max_substep_ns as f64 * 1e-9;
-        self.contact.evaluate(
-            &pose,
-            &self.viscera,
-            &self.bristles,
-            horizon_s,
-            out,
-            linear,
-            detail,
-        );
+        }
     }
 
     /// One sub-step of `h` seconds: linearly implicit Euler (see the module's § Integration).
