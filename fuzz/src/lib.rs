@@ -58,6 +58,67 @@ pub fn codec(data: &[u8]) {
     }
 }
 
+/// A socketcand byte stream, as a peer sends it: cut into messages (split at every
+/// 7th byte too, as TCP may deliver it), each parsed; a message that parses is written
+/// back and parses to the same. Never a panic; the framer never holds more than one
+/// message's worth.
+pub fn socketcand(data: &[u8]) {
+    use can_bridge::socketcand::{Framer, MAX_MESSAGE_LEN, parse};
+    let mut whole = Vec::new();
+    for chunk in [data.len().max(1), 7] {
+        let mut framer = Framer::new();
+        let mut got = Vec::new();
+        for part in data.chunks(chunk) {
+            framer.push(part);
+            while let Some(m) = framer.next_message() {
+                let Ok(text) = m else {
+                    got.push(None);
+                    continue;
+                };
+                assert!(text.len() <= MAX_MESSAGE_LEN, "a message past the cap");
+                if let Ok(msg) = parse(text) {
+                    let mut out = Vec::new();
+                    msg.write(&mut out);
+                    let again = std::str::from_utf8(&out).expect("ASCII");
+                    assert_eq!(parse(again), Ok(msg), "write → parse changed {text:?}");
+                }
+                got.push(Some(text.to_string()));
+            }
+        }
+        let _ = framer.finish();
+        let oks: Vec<_> = got.into_iter().flatten().collect();
+        if whole.is_empty() {
+            whole = oks;
+        } else {
+            assert_eq!(oks, whole, "the messages depend on how the stream was cut");
+        }
+    }
+}
+
+/// A cannelloni UDP packet: decoded; a packet that decodes to classic frames only
+/// re-encodes to the same bytes. Never a panic.
+pub fn cannelloni(data: &[u8]) {
+    use can_bridge::cannelloni::{Entry, decode, encode};
+    let mut entries = Vec::new();
+    let Ok(header) = decode(data, &mut entries) else {
+        assert!(entries.is_empty(), "a bad packet left frames");
+        return;
+    };
+    assert_eq!(entries.len(), usize::from(header.count));
+    let frames: Vec<CanFrame> = entries
+        .iter()
+        .filter_map(|e| match e {
+            Entry::Data(f) => Some(*f),
+            _ => None,
+        })
+        .collect();
+    if frames.len() == entries.len() && frames.len() <= 100 {
+        let mut out = Vec::new();
+        encode(header.seq, &frames, &mut out);
+        assert_eq!(out, data, "decode → encode changed the packet");
+    }
+}
+
 /// A candump log, checked offline against `scenarios/release.yaml` as `harness check` does
 /// (strict grammar, error and FD frames, several runs, incomplete logs): never a panic.
 pub fn candump(data: &[u8]) {

@@ -36,11 +36,13 @@ type Target = fn(&[u8]);
 
 #[test]
 fn every_corpus_replays() {
-    let targets: [(&str, Target); 4] = [
+    let targets: [(&str, Target); 6] = [
         ("scenario", effector_fuzz::scenario),
         ("codec", effector_fuzz::codec),
         ("candump", effector_fuzz::candump),
         ("mcap", effector_fuzz::mcap),
+        ("socketcand", effector_fuzz::socketcand),
+        ("cannelloni", effector_fuzz::cannelloni),
     ];
     for (target, run) in targets {
         replay(target, run);
