@@ -387,11 +387,15 @@ impl Link {
     }
 
     /// Queues `frame` for the bus. Never blocks: a full queue is [`LinkError::TxFull`],
-    /// a lost peer [`LinkError::Lost`]. A server without clients takes it (a bus with
-    /// nobody listening).
+    /// a lost peer [`LinkError::Lost`] (the frame is still queued: a peer that closed only
+    /// its side of the connection still reads it, and [`LinkStats::tx_frames`] counts what
+    /// was written). A server without clients takes it (a bus with nobody listening).
     pub fn send(&mut self, frame: &CanFrame) -> Result<(), LinkError> {
         if let Some(lost) = self.lost() {
-            Shared::count(&self.shared.dropped_tx, 1);
+            // Best effort still: a peer that closed only its side still reads.
+            if let Outbox::Queue(q) = &self.tx {
+                let _ = q.try_send(*frame);
+            }
             return Err(lost);
         }
         match &self.tx {
@@ -668,11 +672,10 @@ mod client {
                 Err(e) => shared.lose(e),
             }
         };
+        // The writer outlives a server that only closed its side: what is sent after (the
+        // harness's E-stop) still goes out while the connection takes it.
         let writer = write_frames(write, frames, &shared, socketcand::write_send);
-        tokio::select! {
-            () = reader => {}
-            () = writer => {}
-        }
+        tokio::join!(reader, writer);
     }
 }
 

@@ -7,6 +7,8 @@
 //! - [`socketcan::SocketCanBus`]: a real SocketCAN interface (`vcan0`, `can0`) in real time,
 //!   with whatever is on it (the `twin serve` process or real boards); fault injections
 //!   and their ends go to a spawned twin's control channel ([`control::ControlSink`]).
+//! - [`network::NetworkBus`]: a socketcand server or a cannelloni peer over the network, in
+//!   real time, through a [`can_bridge::Link`] on its own tokio runtime.
 //!
 //! Time is the target's: virtual for the in-process bus, the OS clock for real buses.
 //! What only the in-process twin knows (its physics, the ground truth) is not part of the
@@ -19,6 +21,7 @@
 
 pub mod control;
 pub mod inprocess;
+pub mod network;
 pub mod socketcan;
 
 use can_protocol::CanFrame;
@@ -52,6 +55,20 @@ pub enum TransportError {
     /// another OS error (each says what to do).
     #[error(transparent)]
     Socket(#[from] can_socket::Error),
+    /// A network link (socketcand, cannelloni) could not be opened or was lost; each says
+    /// what to do.
+    #[error(transparent)]
+    Link(#[from] can_bridge::LinkError),
+    /// The network link went away mid-run; the run was stopped as for a silent target.
+    #[error(
+        "{why}; the run was stopped and {unsent} frame(s) sent after that (the E-stops among them) may not have arrived: check the network, the server and the boards' state before the next run"
+    )]
+    LinkLost {
+        /// What the link said.
+        why: String,
+        /// Frames the runner sent after the loss (tried, best effort).
+        unsent: u64,
+    },
     /// The target stopped answering (or never did).
     #[error(
         "target silent on {iface}: no frame for {silent_ms} ms; is it powered, connected and at 500 kbit/s?"
@@ -79,6 +96,14 @@ pub enum TransportError {
         /// The OS error.
         source: std::io::Error,
     },
+}
+
+impl TransportError {
+    /// Whether a network link went away under a running transport (not a failure to open
+    /// one): the run is then stopped as for a silent target.
+    pub fn is_link_lost(&self) -> bool {
+        matches!(self, Self::Link(can_bridge::LinkError::Lost { .. }))
+    }
 }
 
 /// Bus statistics a transport keeps for the bus-health checks.
@@ -110,6 +135,12 @@ pub trait Transport {
     /// Error and drop counters so far.
     fn stats(&self) -> BusStats;
 
+    /// What went wrong on a network link underneath, in one line (bad input counted, the
+    /// first quoted; frames dropped), if anything did. Buses without one have none.
+    fn link_problems(&self) -> Option<String> {
+        None
+    }
+
     /// A short name for reports (`in-process twin`, `vcan0`).
     fn describe(&self) -> String;
 
@@ -139,6 +170,9 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
     }
     fn describe(&self) -> String {
         (**self).describe()
+    }
+    fn link_problems(&self) -> Option<String> {
+        (**self).link_problems()
     }
     fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError> {
         (**self).inject(change)

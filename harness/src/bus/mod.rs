@@ -2,6 +2,7 @@
 //! whatever answers there — `twin serve` (started per scenario with `--spawn-twin`) or real
 //! boards. The path takes any [`Transport`]: [`BusAddress`] parses `--bus` and opens it.
 
+mod address;
 mod spawned;
 mod watched;
 
@@ -10,10 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use hil_time::DurationNs;
-use transport::control::ControlSink;
-use transport::socketcan::{PinnedThread, SocketCanBus};
+use transport::socketcan::PinnedThread;
 use transport::{Transport, TransportError};
 
+pub use self::address::BusAddress;
 pub use self::spawned::TwinProcess;
 pub use self::watched::Watched;
 use crate::runner::{self, INTERRUPTED, NullSink, RunError, ScenarioReport, Sink};
@@ -24,81 +25,18 @@ use crate::suite::Job;
 /// itself for a silent target is not taken for the user's.
 pub static USER_INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// Where a real-time run goes: the `--bus` address. A new transport is one variant here
-/// (its address parsed, opened as a [`Transport`]) and one module in `transport`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum BusAddress {
-    /// A SocketCAN interface: `vcan0`, `can0`.
-    SocketCan {
-        /// Interface name.
-        iface: String,
-    },
-}
-
-impl std::str::FromStr for BusAddress {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let valid = !s.is_empty()
-            && s.len() < 16
-            && s.bytes()
-                .all(|b| b.is_ascii_alphanumeric() || b"_-.".contains(&b));
-        if valid {
-            Ok(Self::SocketCan { iface: s.into() })
-        } else {
-            Err(format!(
-                "{s:?} is not a SocketCAN interface name (1 to 15 letters, digits, `_`, `-`, `.`; e.g. vcan0, can0)"
-            ))
-        }
-    }
-}
-
-impl std::fmt::Display for BusAddress {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::SocketCan { iface } => f.write_str(iface),
-        }
-    }
-}
-
 impl BusAddress {
-    /// Whether physical boards may be listening (not a virtual bus): the harness asks
-    /// before enabling drives there.
-    pub fn may_carry_boards(&self) -> bool {
-        match self {
-            Self::SocketCan { iface } => !iface.starts_with("vcan"),
-        }
-    }
-
-    /// Opens the transport; fault injections go to `control` (a spawned twin's stdin).
-    pub fn open(&self, control: Option<ControlSink>) -> Result<Box<dyn Transport>, TransportError> {
-        match self {
-            Self::SocketCan { iface } => {
-                let mut bus = SocketCanBus::open(iface)?;
-                if let Some(control) = control {
-                    bus = bus.with_control(control);
-                }
-                Ok(Box::new(bus))
-            }
-        }
-    }
-
-    /// The arguments that make `twin serve` answer on this bus.
-    pub(crate) fn serve_args(&self) -> Vec<String> {
-        match self {
-            Self::SocketCan { iface } => vec!["--bus".into(), iface.clone()],
-        }
-    }
-
     /// Holds the run's thread (the one that sends) on one CPU for the scenario, where the
     /// bus needs it: vcan keeps a sender's frames in order only within one CPU's backlog
     /// ([`PinnedThread`]); pinned after the recorder's writer thread is started, so that
     /// the writer stays free to run on the other CPUs. Best effort: a thread that cannot
-    /// be pinned runs unpinned, with a warning.
+    /// be pinned runs unpinned, with a warning. A network link keeps its own order.
     fn pin_sender(&self) -> Option<PinnedThread> {
         match self {
             Self::SocketCan { .. } => PinnedThread::here()
                 .map_err(|e| crate::warn!("warning: {e}; frames on vcan may arrive out of order"))
                 .ok(),
+            Self::Socketcand { .. } | Self::Cannelloni { .. } => None,
         }
     }
 }
@@ -184,10 +122,14 @@ pub fn run_on_bus(
     out_dir: Option<&Path>,
     opts: &BusOptions,
 ) -> Result<ScenarioReport, RunError> {
+    let address = match opts.spawn_twin {
+        Some(_) => opts.bus.for_spawned_twin()?,
+        None => opts.bus.clone(),
+    };
     let mut twin = match &opts.spawn_twin {
         Some(path) => Some(TwinProcess::spawn(
             path,
-            &opts.bus,
+            &address,
             seed,
             opts.twin_config.as_deref(),
             &job.scenario,
@@ -195,22 +137,22 @@ pub fn run_on_bus(
         None => None,
     };
     let control = twin.as_mut().and_then(TwinProcess::take_control);
-    let mut bus = opts.bus.open(control)?;
+    let mut bus = address.open(control, opts.first_frame)?;
     wait_for_target(&mut *bus, opts.first_frame)?;
     let mut watched = Watched::new(bus, opts.silence);
-    let result = run_watched(job, seed, out_dir, &mut watched, &opts.bus);
+    let result = run_watched(job, seed, out_dir, &mut watched, &address);
+    if let Some(problems) = watched.link_problems() {
+        crate::warn!("warning: {}: {problems}", job.scenario.name);
+    }
     if let Some(t) = twin.as_mut() {
         t.stop();
     }
-    match watched.silent_ms() {
-        Some(silent_ms) => {
+    match watched.gone(&address) {
+        Some(gone) => {
             if !USER_INTERRUPTED.load(Ordering::Relaxed) {
                 INTERRUPTED.store(false, Ordering::Relaxed);
             }
-            Err(RunError::Transport(TransportError::TargetSilent {
-                iface: opts.bus.to_string(),
-                silent_ms,
-            }))
+            Err(RunError::Transport(gone))
         }
         None => result,
     }
@@ -247,9 +189,9 @@ pub fn target_gone(e: &RunError) -> bool {
 
 /// Asks on the terminal before drives are enabled on a bus that may carry real boards.
 /// `Ok(())` to go ahead; `Err(message)` to refuse (exit code 2).
-pub fn confirm_bench(bus: &BusAddress, yes: bool) -> Result<(), String> {
+pub fn confirm_bench(bus: &BusAddress, twin_spawned: bool, yes: bool) -> Result<(), String> {
     use std::io::{BufRead, IsTerminal, Write};
-    if yes || !bus.may_carry_boards() {
+    if yes || !bus.may_carry_boards(twin_spawned) {
         return Ok(());
     }
     let iface = bus.to_string();

@@ -1,5 +1,5 @@
-//! The watch on a real-time target: a silent target stops the run the way Ctrl-C does, and
-//! the clock reads in whole ticks.
+//! The watch on a real-time target: a silent target or a lost link stops the run the way
+//! Ctrl-C does, and the clock reads in whole ticks.
 
 use std::sync::atomic::Ordering;
 use std::time::Duration;
@@ -14,6 +14,10 @@ use crate::runner::INTERRUPTED;
 /// - It watches the target: after `silence` without a received frame it stops the run the
 ///   way Ctrl-C does (the runner sends the E-stop, repeats it and finishes the recording),
 ///   and remembers why, so the suite reports "target silent" (exit 3).
+/// - A network link that is lost ([`TransportError::is_link_lost`]) stops the run the same
+///   way, at once: from then on time still passes (the wind-down runs, the recording is
+///   finished and complete), frames that cannot go out are counted, and the suite reports
+///   the lost link (exit 3). The E-stop goes out where the link still takes it.
 /// - Its clock reads in whole 1 ms ticks, like the firmware's loop and like virtual time:
 ///   the runner schedules some frames on exact multiples of its periods (the enable step's
 ///   DriveControl every 20 ms), which a nanosecond clock would never hit. Frames keep
@@ -23,6 +27,8 @@ pub struct Watched<T> {
     silence: DurationNs,
     last_rx: TimeNs,
     silent_ms: Option<u64>,
+    lost: Option<String>,
+    unsent: u64,
 }
 
 impl<T: Transport> Watched<T> {
@@ -34,12 +40,42 @@ impl<T: Transport> Watched<T> {
             silence: DurationNs(u64::try_from(silence.as_nanos()).unwrap_or(u64::MAX)),
             last_rx,
             silent_ms: None,
+            lost: None,
+            unsent: 0,
         }
     }
 
     /// How long the target had been silent when the watch stopped the run, if it did.
     pub fn silent_ms(&self) -> Option<u64> {
         self.silent_ms
+    }
+
+    /// Why the watch stopped the run, if it did: the link was lost, or the target on
+    /// `bus` went silent.
+    pub fn gone(&self, bus: impl std::fmt::Display) -> Option<TransportError> {
+        if let Some(why) = &self.lost {
+            return Some(TransportError::LinkLost {
+                why: why.clone(),
+                unsent: self.unsent,
+            });
+        }
+        self.silent_ms
+            .map(|silent_ms| TransportError::TargetSilent {
+                iface: bus.to_string(),
+                silent_ms,
+            })
+    }
+
+    /// A lost link stops the run (once); any other error is the caller's.
+    fn on_error(&mut self, e: TransportError) -> Result<(), TransportError> {
+        if !e.is_link_lost() {
+            return Err(e);
+        }
+        if self.lost.is_none() {
+            self.lost = Some(e.to_string());
+            INTERRUPTED.store(true, Ordering::Relaxed);
+        }
+        Ok(())
     }
 }
 
@@ -52,12 +88,17 @@ impl<T: Transport> Transport for Watched<T> {
     }
 
     fn send(&mut self, frame: &can_protocol::CanFrame) -> Result<(), TransportError> {
-        self.inner.send(frame)
+        self.inner.send(frame).or_else(|e| {
+            self.unsent += 1;
+            self.on_error(e)
+        })
     }
 
     fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
         let seen = rx.len();
-        self.inner.advance(until, rx)?;
+        if let Err(e) = self.inner.advance(until, rx) {
+            self.on_error(e)?;
+        }
         let now = self.now();
         for f in &mut rx[seen..] {
             f.at = f.at.min(now);
@@ -88,6 +129,10 @@ impl<T: Transport> Transport for Watched<T> {
 
     fn describe(&self) -> String {
         self.inner.describe()
+    }
+
+    fn link_problems(&self) -> Option<String> {
+        self.inner.link_problems()
     }
 
     fn inject(&mut self, change: &twin::injection::FaultChange) -> Result<(), TransportError> {

@@ -196,7 +196,7 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
 }
 
 fn run_bus(args: &RunArgs, address: BusAddress, jobs: Vec<Job>) -> Result<u8, CliError> {
-    bus::confirm_bench(&address, args.yes).map_err(CliError::Usage)?;
+    bus::confirm_bench(&address, args.spawn_twin, args.yes).map_err(CliError::Usage)?;
     let opts = bus_options(args, address)?;
     let spawned = opts.spawn_twin.is_some();
     let (skipped, jobs): (Vec<Job>, Vec<Job>) = jobs

@@ -1,6 +1,14 @@
 //! `twin serve --bus IFACE`: the virtual boards as their own process on a real bus, in
 //! real time. The twin itself stays clock-free: this loop owns the clock and the socket.
 //!
+//! # Buses
+//! One of: `--bus IFACE` (SocketCAN); `--socketcand-listen ADDR` (a socketcand server on
+//! TCP: any socketcand client — the harness, python-can's `socketcand` interface — opens
+//! `--socketcand-bus`, default `can0`, in raw mode; each client gets every frame the boards
+//! send, and every client's frames reach the boards); `--cannelloni-listen ADDR
+//! --cannelloni-peer ADDR` (a cannelloni endpoint on UDP). The loop is the same for all:
+//! [`ServeBus`] is what it needs of a bus.
+//!
 //! # Control channel
 //! With `--control-stdin`, stdin carries fault injections and their ends, one JSON
 //! [`FaultChange`] per line (the format of [`crate::injection`]). A thread reads them and hands
@@ -15,7 +23,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
-use can_socket::{CanBus, Payload, Received};
+use can_bridge::Link;
+use can_protocol::CanFrame;
+use can_socket::{CanBus, Counters, Payload, Received};
 use clap::Args;
 
 use super::CliError;
@@ -47,10 +57,30 @@ const TICK: Duration = Duration::from_millis(1);
 
 /// Arguments of `twin serve`.
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("on").required(true).args(["bus", "socketcand_listen", "cannelloni_listen"])))]
 pub struct ServeArgs {
     /// CAN interface to serve on (`vcan0`, `can0`).
     #[arg(long, value_name = "IFACE")]
-    pub bus: String,
+    pub bus: Option<String>,
+    /// Serve as a socketcand server on this TCP address (`127.0.0.1:29536`; port 0 picks
+    /// a free one, printed on the startup line).
+    #[arg(long, value_name = "ADDR")]
+    pub socketcand_listen: Option<std::net::SocketAddr>,
+    /// With --socketcand-listen: the bus name clients open (`< open can0 >`).
+    #[arg(
+        long,
+        value_name = "BUS",
+        default_value = "can0",
+        requires = "socketcand_listen"
+    )]
+    pub socketcand_bus: String,
+    /// Serve as a cannelloni endpoint on this UDP address (with --cannelloni-peer).
+    #[arg(long, value_name = "ADDR", requires = "cannelloni_peer")]
+    pub cannelloni_listen: Option<std::net::SocketAddr>,
+    /// With --cannelloni-listen: the peer's UDP address (frames go there; packets from
+    /// anyone else are counted as bad input).
+    #[arg(long, value_name = "ADDR", requires = "cannelloni_listen")]
+    pub cannelloni_peer: Option<std::net::SocketAddr>,
     /// Seed of the twin (sensor noise, injected faults).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -140,6 +170,67 @@ fn spawn_stdin_control() -> Result<Receiver<FaultChange>, CliError> {
     Ok(rx)
 }
 
+/// What [`serve`] needs of a bus: frames with their arrival times until a deadline, and
+/// one frame out at a time. SocketCAN ([`CanBus`]) and the network links ([`Link`]) are
+/// such buses.
+pub trait ServeBus {
+    /// Arrival times count from here.
+    fn epoch(&self) -> Instant;
+    /// Receives until `deadline`, appending every frame.
+    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), String>;
+    /// Puts one frame on the bus.
+    fn send(&mut self, frame: &CanFrame) -> Result<(), String>;
+    /// Its counters.
+    fn counters(&self) -> Counters;
+    /// What went wrong underneath that the counters do not say (bad input), if anything.
+    fn problems(&self) -> Option<String>;
+}
+
+impl ServeBus for CanBus {
+    fn epoch(&self) -> Instant {
+        CanBus::epoch(self)
+    }
+    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), String> {
+        CanBus::recv_until(self, deadline, out).map_err(|e| e.to_string())
+    }
+    fn send(&mut self, frame: &CanFrame) -> Result<(), String> {
+        CanBus::send(self, frame).map_err(|e| e.to_string())
+    }
+    fn counters(&self) -> Counters {
+        CanBus::counters(self)
+    }
+    fn problems(&self) -> Option<String> {
+        None
+    }
+}
+
+/// A network link: a socketcand server outlives its clients, a cannelloni endpoint its
+/// peer's silences, so neither is ever lost here.
+impl ServeBus for Link {
+    fn epoch(&self) -> Instant {
+        Link::epoch(self)
+    }
+    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), String> {
+        Link::recv_until(self, deadline, out).map_err(|e| e.to_string())
+    }
+    fn send(&mut self, frame: &CanFrame) -> Result<(), String> {
+        Link::send(self, frame).map_err(|e| e.to_string())
+    }
+    fn counters(&self) -> Counters {
+        let s = self.stats();
+        Counters {
+            rx_frames: s.rx_frames,
+            tx_frames: s.tx_frames,
+            error_frames: s.error_frames,
+            bus_off: 0,
+            dropped_rx: s.dropped_rx,
+        }
+    }
+    fn problems(&self) -> Option<String> {
+        self.problems()
+    }
+}
+
 /// What a serve run did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ServeStats {
@@ -151,7 +242,7 @@ pub struct ServeStats {
     pub max_late: Duration,
     /// Fault changes applied from the control channel (injections and clears).
     pub injections: u64,
-    /// Socket counters at the end.
+    /// The bus's counters at the end.
     pub counters: can_socket::Counters,
 }
 
@@ -160,12 +251,12 @@ pub struct ServeStats {
 /// go to [`Twin::handle`], fault changes that came on `control` meanwhile to [`Twin::apply`]
 /// (never waiting for one), and what [`Twin::step`] returns goes on the bus.
 pub fn serve(
-    bus: &mut CanBus,
+    bus: &mut dyn ServeBus,
     twin: &mut Twin,
     stop: &AtomicBool,
     limit: Option<Duration>,
     control: Option<&Receiver<FaultChange>>,
-) -> Result<ServeStats, can_socket::Error> {
+) -> Result<ServeStats, String> {
     let start = Instant::now();
     let mut stats = ServeStats::default();
     let mut rx: Vec<Received> = Vec::with_capacity(256);
@@ -181,7 +272,7 @@ pub fn serve(
             stats.late_ticks += 1;
         }
         stats.max_late = stats.max_late.max(late);
-        // A frame is handled in the tick it arrived in, by its kernel timestamp: after a
+        // A frame is handled in the tick it arrived in, by its arrival time: after a
         // stall (a late tick) the catch-up ticks then see the commands spread as they came,
         // not all at the first one — else the command watchdog would trip on a late loop.
         let tick_end = due.saturating_duration_since(bus.epoch());
@@ -191,20 +282,7 @@ pub fn serve(
                 twin.handle(&frame);
             }
         }
-        // A disconnected channel (EOF on stdin) just means no more injections.
-        for change in control.into_iter().flat_map(Receiver::try_iter) {
-            twin.apply(&change);
-            stats.injections += 1;
-            let done = match change {
-                FaultChange::Start(_) => "injected",
-                FaultChange::Clear(_) => "cleared",
-            };
-            warn!(
-                "twin serve: {done} {} at {:.3} s",
-                control_line(&change),
-                twin.now().0 as f64 * 1e-9
-            );
-        }
+        apply_control(twin, control, &mut stats);
         for frame in twin.step(dt) {
             bus.send(frame)?;
         }
@@ -212,6 +290,45 @@ pub fn serve(
     }
     stats.counters = bus.counters();
     Ok(stats)
+}
+
+/// The fault changes that came on `control` since the last tick, applied now. A
+/// disconnected channel (EOF on stdin) just means no more injections.
+fn apply_control(twin: &mut Twin, control: Option<&Receiver<FaultChange>>, stats: &mut ServeStats) {
+    for change in control.into_iter().flat_map(Receiver::try_iter) {
+        twin.apply(&change);
+        stats.injections += 1;
+        let done = match change {
+            FaultChange::Start(_) => "injected",
+            FaultChange::Clear(_) => "cleared",
+        };
+        warn!(
+            "twin serve: {done} {} at {:.3} s",
+            control_line(&change),
+            twin.now().0 as f64 * 1e-9
+        );
+    }
+}
+
+/// Opens the bus the arguments name; with it, what the startup line calls it.
+fn open_bus(args: &ServeArgs) -> Result<(Box<dyn ServeBus>, String), CliError> {
+    let bus_err = |e: can_bridge::LinkError| CliError::Bus(e.to_string());
+    if let Some(listen) = args.socketcand_listen {
+        let (link, local) =
+            Link::socketcand_server(listen, &args.socketcand_bus).map_err(bus_err)?;
+        let name = format!("socketcand://{local}/{}", args.socketcand_bus);
+        return Ok((Box::new(link), name));
+    }
+    if let (Some(listen), Some(peer)) = (args.cannelloni_listen, args.cannelloni_peer) {
+        let link = Link::cannelloni(listen, peer).map_err(bus_err)?;
+        return Ok((
+            Box::new(link),
+            format!("cannelloni {listen} with peer {peer}"),
+        ));
+    }
+    let iface = args.bus.clone().unwrap_or_default();
+    let bus = CanBus::open(&iface).map_err(|e| CliError::Bus(e.to_string()))?;
+    Ok((Box::new(bus), iface))
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -239,21 +356,24 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     cfg.model
         .validate()
         .map_err(|e| CliError::Usage(format!("the twin's configuration: {e}")))?;
-    let mut bus = CanBus::open(&args.bus).map_err(|e| CliError::Bus(e.to_string()))?;
+    let (mut bus, bus_name) = open_bus(&args)?;
     // SIGINT and SIGTERM end the loop between ticks; a second signal is handled the same way.
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
         .map_err(|e| CliError::Usage(format!("cannot install the signal handler: {e}")))?;
     let control = args.control_stdin.then(spawn_stdin_control).transpose()?;
     // The loop that sends stays on one CPU, so that vcan keeps its frames in order
     // (can_socket::PinnedThread); the control reader above is free to run elsewhere.
-    let _pinned = can_socket::PinnedThread::here()
-        .map_err(|e| warn!("twin serve: warning: {e}; frames on vcan may arrive out of order"))
-        .ok();
+    // (A network link keeps its own order: its thread is left free.)
+    let _pinned = args.bus.is_some().then(|| {
+        can_socket::PinnedThread::here()
+            .map_err(|e| warn!("twin serve: warning: {e}; frames on vcan may arrive out of order"))
+            .ok()
+    });
     let mut twin = Twin::new(cfg, args.seed);
     writeln!(
         out,
         "twin serve: on {} (seed {}, 1 ms tick, real time{}); SIGINT/SIGTERM to stop",
-        args.bus,
+        bus_name,
         args.seed,
         if control.is_some() {
             ", fault injections from stdin"
@@ -264,7 +384,7 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     out.flush()?;
     let t0 = Instant::now();
     let result = serve(
-        &mut bus,
+        &mut *bus,
         &mut twin,
         &STOP,
         args.for_s.map(Duration::from_secs_f64),
@@ -281,7 +401,10 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
             )
         })
         .collect();
-    let stats = result.map_err(|e| CliError::Bus(e.to_string()))?;
+    let stats = result.map_err(CliError::Bus)?;
+    if let Some(problems) = bus.problems() {
+        writeln!(out, "twin serve: {problems}")?;
+    }
     let c = stats.counters;
     writeln!(
         out,
