@@ -88,6 +88,19 @@ fn a_lost_socketcand_link_aborts_with_exit_3_the_estop_and_a_complete_recording(
         String::from_utf8_lossy(&check.stderr)
     );
     assert!(!report.contains("INCOMPLETE"), "{report}");
-    let log = std::fs::read_to_string(out.join("full-cycle.candump.log")).unwrap();
-    assert!(log.ends_with('\n') && log.contains(" 001#"), "{log}");
+    // The candump log reads back (its interface is the socketcand bus, `can0`) and holds
+    // the E-stops.
+    let decoded = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .arg("decode-log")
+        .arg(out.join("full-cycle.candump.log"))
+        .args(["--id", "001"])
+        .output()
+        .unwrap();
+    let estops = String::from_utf8_lossy(&decoded.stdout);
+    assert!(
+        decoded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&decoded.stderr)
+    );
+    assert!(estops.contains("Active=1"), "{estops}");
 }

@@ -189,6 +189,16 @@ impl BusAddress {
         }
     }
 
+    /// The interface name the candump log gives its frames (`candump -L` takes up to 15
+    /// characters, no `#`): the SocketCAN interface, socketcand's bus, `cannelloni`.
+    pub fn log_iface(&self) -> String {
+        match self {
+            Self::SocketCan { iface } => iface.clone(),
+            Self::Socketcand { bus, .. } => bus.chars().take(15).collect(),
+            Self::Cannelloni { .. } => "cannelloni".into(),
+        }
+    }
+
     /// This address with its port-0 parts given free ports, for one spawned twin.
     pub fn for_spawned_twin(&self) -> Result<Self, TransportError> {
         Ok(match self {

@@ -172,7 +172,7 @@ fn run_watched(
         return runner::run(&job.scenario, seed, watched, &mut NullSink);
     };
     let mut rec =
-        crate::record::Recorder::create(dir, job, seed, &watched.describe(), &bus.to_string())?;
+        crate::record::Recorder::create(dir, job, seed, &watched.describe(), &bus.log_iface())?;
     let pinned = bus.pin_sender();
     let report = runner::run(&job.scenario, seed, watched, &mut rec as &mut dyn Sink);
     drop(pinned);
