@@ -7,12 +7,11 @@ use std::time::Duration;
 
 use can_bridge::Link;
 use can_protocol::CanFrame;
-use can_socket::Payload;
 use hil_time::TimeNs;
 use twin::injection::FaultChange;
 
 use crate::control::ControlSink;
-use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
+use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_received};
 
 /// A network link to a CAN bus as a [`Transport`].
 ///
@@ -71,13 +70,9 @@ impl NetworkBus {
     }
 }
 
-fn to_ns(d: Duration) -> TimeNs {
-    TimeNs(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
-}
-
 impl Transport for NetworkBus {
     fn now(&self) -> TimeNs {
-        to_ns(self.link.elapsed())
+        since_open(self.link.elapsed())
     }
 
     fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
@@ -87,14 +82,7 @@ impl Transport for NetworkBus {
     fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
         let deadline = self.link.epoch() + Duration::from_nanos(until.0);
         let result = self.link.recv_until(deadline, &mut self.rx);
-        rx.extend(self.rx.drain(..).filter_map(|r| match r.payload {
-            Payload::Data(frame) => Some(TimedFrame {
-                at: to_ns(r.at),
-                dir: Direction::Rx,
-                frame,
-            }),
-            Payload::Error { .. } => None,
-        }));
+        take_received(&mut self.rx, rx);
         Ok(result?)
     }
 
@@ -129,6 +117,7 @@ mod tests {
     use std::time::Instant;
 
     use super::*;
+    use crate::Direction;
 
     #[test]
     fn frames_from_a_socketcand_server_arrive_with_times_on_this_clock() {

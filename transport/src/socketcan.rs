@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use can_protocol::CanFrame;
-use can_socket::{CanBus, Counters, Payload, Received};
+use can_socket::{CanBus, Counters, Received};
 
 /// Keeps a sending thread on one CPU so that `vcan` delivers its frames in order.
 pub use can_socket::PinnedThread;
@@ -11,7 +11,7 @@ use hil_time::TimeNs;
 use twin::injection::FaultChange;
 
 use crate::control::ControlSink;
-use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
+use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_received};
 
 /// A SocketCAN interface (`vcan0`, `can0`) as a [`Transport`].
 ///
@@ -59,13 +59,9 @@ impl SocketCanBus {
     }
 }
 
-fn to_ns(d: Duration) -> TimeNs {
-    TimeNs(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
-}
-
 impl Transport for SocketCanBus {
     fn now(&self) -> TimeNs {
-        to_ns(self.bus.elapsed())
+        since_open(self.bus.elapsed())
     }
 
     fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
@@ -75,14 +71,7 @@ impl Transport for SocketCanBus {
     fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
         let deadline = self.bus.epoch() + Duration::from_nanos(until.0);
         let result = self.bus.recv_until(deadline, &mut self.rx);
-        rx.extend(self.rx.drain(..).filter_map(|r| match r.payload {
-            Payload::Data(frame) => Some(TimedFrame {
-                at: to_ns(r.at),
-                dir: Direction::Rx,
-                frame,
-            }),
-            Payload::Error { .. } => None,
-        }));
+        take_received(&mut self.rx, rx);
         Ok(result?)
     }
 

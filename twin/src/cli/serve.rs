@@ -333,8 +333,9 @@ fn open_bus(args: &ServeArgs) -> Result<(Box<dyn ServeBus>, String), CliError> {
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
-/// Runs `twin serve`: one startup line, the loop, one summary line.
-pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError> {
+/// The twin's configuration from the arguments: `--config`'s file (or the defaults), the
+/// `--carcass` over it, then each `--set`, the whole validated.
+fn serve_config(args: &ServeArgs) -> Result<crate::Config, CliError> {
     // The whole twin's file (the model is validated below, after --carcass and --set).
     let cfg = match &args.config {
         Some(path) => crate::model::config::parse_config_file::<crate::Config>(path)?,
@@ -356,6 +357,12 @@ pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError
     cfg.model
         .validate()
         .map_err(|e| CliError::Usage(format!("the twin's configuration: {e}")))?;
+    Ok(cfg)
+}
+
+/// Runs `twin serve`: one startup line, the loop, one summary line.
+pub fn run(args: ServeArgs, out: &mut dyn std::io::Write) -> Result<(), CliError> {
+    let cfg = serve_config(&args)?;
     let (mut bus, bus_name) = open_bus(&args)?;
     // SIGINT and SIGTERM end the loop between ticks; a second signal is handled the same way.
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
