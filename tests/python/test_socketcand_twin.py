@@ -59,15 +59,16 @@ def states(db, messages, name):
 def test_python_can_receives_status_and_its_sealed_estop_stops_every_board(twin, db):
     host, port = twin
     with can.Bus(interface="socketcand", channel="can0", host=host, port=port) as bus:
-        seen = receive(bus, lambda got: {m.arbitration_id for m in got} >= set(STATUS.values()))
+        # Boot, then Disabled: waiting for an enable, as the README's virtual boards say.
+        seen = receive(bus, lambda got: all(1 in states(db, got, n) for n in STATUS))
         for name, frame_id in STATUS.items():
             frames = [m for m in seen if m.arbitration_id == frame_id]
             assert frames, f"no {name} in {len(seen)} frames"
             for m in frames:
                 assert not m.is_extended_id and m.dlc == 8
                 assert m.data[7] == crc8_j1850(frame_id.to_bytes(2, "big") + bytes(m.data[:7]))
-            # Booted and waiting for an enable, as the README's virtual boards say.
-            assert states(db, frames, name)[-1] == 1, name  # Disabled
+            seq = states(db, frames, name)
+            assert seq[-1] == 1 and set(seq) <= {0, 1}, (name, seq)  # Boot (0), Disabled (1)
 
         estop = db.get_message_by_name("EStop")
         data = bytearray(estop.encode({"Active": 1, "Source": 0, "Counter": 0, "Crc": 0}))
