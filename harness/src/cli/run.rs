@@ -40,9 +40,11 @@ pub(super) struct RunArgs {
     /// Worker threads, 1 to 256 (default: all cores; always 1 with --bus).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
     jobs: Option<u16>,
-    /// Run in real time on this SocketCAN interface (`vcan0`, `can0`) against whatever
-    /// answers there, one scenario at a time. Scenarios that inject faults are skipped.
-    #[arg(long, value_name = "IFACE")]
+    /// Run in real time on this bus against whatever answers there, one scenario at a
+    /// time: a SocketCAN interface (`vcan0`, `can0`), `socketcand://HOST[:PORT]/BUS` or
+    /// `cannelloni://HOST[:PORT][?local=ADDR:PORT]` (port 0 with --spawn-twin: a free
+    /// loopback port). Scenarios that inject faults are skipped without --spawn-twin.
+    #[arg(long, value_name = "ADDRESS")]
     bus: Option<BusAddress>,
     /// With --bus: start `twin serve` (the `twin` binary next to this one) for each
     /// scenario, with the scenario's seed, and stop it afterwards.
@@ -55,7 +57,8 @@ pub(super) struct RunArgs {
     /// no twin configuration.
     #[arg(long, value_name = "FILE")]
     twin_config: Option<PathBuf>,
-    /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
+    /// With --bus where real boards may be (an interface not named `vcan*`, a network link
+    /// without --spawn-twin): do not ask before enabling drives.
     #[arg(long, requires = "bus")]
     yes: bool,
     /// With --bus: the target counts as silent (exit 3) after this long without a frame,
