@@ -30,7 +30,7 @@ use tokio::net::{TcpListener, TcpStream, UdpSocket};
 use tokio::sync::{broadcast, mpsc, oneshot};
 
 use crate::cannelloni::{self, Entry};
-use crate::socketcand::{self, Framer, Message, Stamp};
+use crate::socketcand::{self, Framer, Message, SocketcandError, Stamp};
 
 /// Frames waiting for the caller of [`Link::recv_until`] (seconds of the twin's ~1 000
 /// frames/s); past that they are dropped and counted.
@@ -508,11 +508,13 @@ fn wall_stamp() -> Stamp {
 }
 
 /// Reads socketcand messages from `read` and hands each to `on` until the peer closes
-/// (`Ok`) or the connection fails (`Err`); bad input is counted on `shared`.
+/// (`Ok`) or the connection fails (`Err`); bad input is counted on `shared` and, when it is
+/// an unknown command, handed to `unknown` (a server answers it).
 async fn read_messages(
     mut read: OwnedReadHalf,
     shared: &Shared,
     mut on: impl FnMut(Message<'_>),
+    mut unknown: impl FnMut(),
 ) -> Result<(), std::io::Error> {
     let mut framer = Framer::new();
     let mut buf = vec![0u8; 8192];
@@ -528,6 +530,10 @@ async fn read_messages(
         while let Some(m) = framer.next_message() {
             match m.and_then(socketcand::parse) {
                 Ok(msg) => on(msg),
+                Err(e @ SocketcandError::Unknown { .. }) => {
+                    shared.bad(e);
+                    unknown();
+                }
                 Err(e) => shared.bad(e),
             }
         }
@@ -654,18 +660,23 @@ mod client {
     ) {
         let (read, write) = stream.into_split();
         let reader = async {
-            let r = read_messages(read, &shared, |m| match m {
-                Message::Frame { frame, .. } => inbox.deliver(Payload::Data(frame)),
-                Message::ErrorFrame { class, .. } => inbox.deliver(Payload::Error {
-                    class,
-                    data: [0; 8],
-                }),
-                Message::Echo | Message::Ok => {}
-                Message::Error { text } => {
-                    shared.bad(format!("the server said `< error {text} >`"))
-                }
-                other => shared.bad(format!("unexpected from a server in raw mode: {other:?}")),
-            })
+            let r = read_messages(
+                read,
+                &shared,
+                |m| match m {
+                    Message::Frame { frame, .. } => inbox.deliver(Payload::Data(frame)),
+                    Message::ErrorFrame { class, .. } => inbox.deliver(Payload::Error {
+                        class,
+                        data: [0; 8],
+                    }),
+                    Message::Echo | Message::Ok => {}
+                    Message::Error { text } => {
+                        shared.bad(format!("the server said `< error {text} >`"))
+                    }
+                    other => shared.bad(format!("unexpected from a server in raw mode: {other:?}")),
+                },
+                || {},
+            )
             .await;
             match r {
                 Ok(()) => shared.lose("the server closed the connection"),
@@ -756,33 +767,41 @@ mod server {
         let (say, said) = mpsc::unbounded_channel::<Say>();
         let _ = say.send(Say::Text(b"< hi >"));
         let mut opened = false;
-        let reader = read_messages(read, &shared, |m| {
-            let reply = match (m, opened) {
-                (Message::Open { bus: asked }, false) if asked == &*bus => {
-                    opened = true;
-                    vec![Say::Text(b"< ok >")]
+        let refuse = || {
+            let _ = say.send(Say::Text(b"< error unknown command >"));
+        };
+        let reader = read_messages(
+            read,
+            &shared,
+            |m| {
+                let reply = match (m, opened) {
+                    (Message::Open { bus: asked }, false) if asked == &*bus => {
+                        opened = true;
+                        vec![Say::Text(b"< ok >")]
+                    }
+                    (Message::Open { .. }, false) => {
+                        vec![Say::Text(b"< error could not open bus >"), Say::Close]
+                    }
+                    (Message::RawMode, true) => vec![Say::Text(b"< ok >"), Say::Raw(true)],
+                    (Message::BcmMode, true) => vec![Say::Raw(false), Say::Text(b"< ok >")],
+                    (Message::Echo, true) => vec![Say::Text(b"< echo >")],
+                    (Message::Send(frame), true) => {
+                        inbox.deliver(Payload::Data(frame));
+                        vec![]
+                    }
+                    (other, _) => {
+                        shared.bad(format!(
+                            "a client sent {other:?} where socketcand does not take it"
+                        ));
+                        vec![Say::Text(b"< error unknown command >")]
+                    }
+                };
+                for r in reply {
+                    let _ = say.send(r);
                 }
-                (Message::Open { .. }, false) => {
-                    vec![Say::Text(b"< error could not open bus >"), Say::Close]
-                }
-                (Message::RawMode, true) => vec![Say::Text(b"< ok >"), Say::Raw(true)],
-                (Message::BcmMode, true) => vec![Say::Raw(false), Say::Text(b"< ok >")],
-                (Message::Echo, true) => vec![Say::Text(b"< echo >")],
-                (Message::Send(frame), true) => {
-                    inbox.deliver(Payload::Data(frame));
-                    vec![]
-                }
-                (other, _) => {
-                    shared.bad(format!(
-                        "a client sent {other:?} where socketcand does not take it"
-                    ));
-                    vec![Say::Text(b"< error unknown command >")]
-                }
-            };
-            for r in reply {
-                let _ = say.send(r);
-            }
-        });
+            },
+            refuse,
+        );
         let writer = client_writer(write, said, frames, &shared);
         tokio::select! {
             _ = reader => {}

@@ -160,3 +160,34 @@ fn two_cannelloni_endpoints_tunnel_frames_and_count_bad_packets() {
     assert!(stats.first_bad.unwrap().contains("not the peer"));
     assert_eq!(stats.rx_frames, 10);
 }
+
+/// A client by hand against the server: the replies socketcand gives (`state_nobus.c`,
+/// `state_raw.c`), and its bad input counted.
+#[test]
+fn the_server_answers_as_socketcand_and_counts_a_clients_bad_input() {
+    let (mut server, addr) = Link::socketcand_server(loopback(), "can0").unwrap();
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let reply = |s: &mut std::net::TcpStream, send: &[u8]| {
+        s.write_all(send).unwrap();
+        let mut buf = [0u8; 256];
+        let n = s.read(&mut buf).unwrap();
+        String::from_utf8_lossy(&buf[..n]).into_owned()
+    };
+    assert_eq!(reply(&mut s, b""), "< hi >");
+    assert_eq!(reply(&mut s, b"< rawmode >"), "< error unknown command >");
+    assert_eq!(reply(&mut s, b"< open can0 >"), "< ok >");
+    assert_eq!(reply(&mut s, b"< echo >"), "< echo >");
+    assert_eq!(
+        reply(&mut s, b"< subscribe 0 0 123 >"),
+        "< error unknown command >"
+    );
+    assert_eq!(
+        reply(&mut s, b"< send 123 9 >< send 110 2 1 a >< echo >"),
+        "< echo >"
+    );
+    assert_eq!(frames(&mut server, 1), vec![frame(0x110, &[1, 0x0A])]);
+    let stats = server.stats();
+    assert_eq!(stats.bad_input, 3, "{stats:?}");
+    assert!(stats.first_bad.unwrap().contains("RawMode"));
+}
