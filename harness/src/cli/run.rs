@@ -46,9 +46,11 @@ pub(super) struct RunArgs {
     /// Worker threads, 1 to 256 (default: all cores; always 1 with --bus).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
     jobs: Option<u16>,
-    /// Run in real time on this SocketCAN interface (`vcan0`, `can0`) against whatever
-    /// answers there, one scenario at a time. Scenarios that inject faults are skipped.
-    #[arg(long, value_name = "IFACE")]
+    /// Run in real time on this bus against whatever answers there, one scenario at a
+    /// time: a SocketCAN interface (`vcan0`, `can0`), `socketcand://HOST[:PORT]/BUS` or
+    /// `cannelloni://HOST[:PORT][?local=ADDR:PORT]` (port 0 with --spawn-twin: a free
+    /// loopback port). Scenarios that inject faults are skipped without --spawn-twin.
+    #[arg(long, value_name = "ADDRESS")]
     bus: Option<BusAddress>,
     /// With --bus: start `twin serve` (the `twin` binary next to this one) for each
     /// scenario, with the scenario's seed, and stop it afterwards.
@@ -71,7 +73,8 @@ pub(super) struct RunArgs {
     /// as a failed safety check does.
     #[arg(long, requires = "shadow")]
     shadow_abort: bool,
-    /// With --bus on an interface that is not `vcan*`: do not ask before enabling drives.
+    /// With --bus where real boards may be (an interface not named `vcan*`, a network link
+    /// without --spawn-twin): do not ask before enabling drives.
     #[arg(long, requires = "bus")]
     yes: bool,
     /// With --bus: the target counts as silent (exit 3) after this long without a frame,
@@ -232,7 +235,7 @@ fn run_bus(
     jobs: Vec<Job>,
     base: &twin::Config,
 ) -> Result<u8, CliError> {
-    bus::confirm_bench(&address, args.yes).map_err(CliError::Usage)?;
+    bus::confirm_bench(&address, args.spawn_twin, args.yes).map_err(CliError::Usage)?;
     let mut opts = bus_options(args, address)?;
     opts.shadow = args.shadow.then(|| bus::ShadowOptions {
         base: base.clone(),
