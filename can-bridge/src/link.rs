@@ -298,8 +298,10 @@ impl Link {
 
     /// Serves the bus `bus` to socketcand clients on `listen` (any number of them; each
     /// in raw mode gets every frame [`Link::send`] puts on the bus, and whatever any of
-    /// them sends arrives here). Returns once the port is bound; [`Link::local_addr`] is
-    /// the address (port 0 picks a free one).
+    /// them sends arrives here). Returns once the port is bound, with the address bound
+    /// (port 0 picks a free one). A client that opens another bus is refused (`< error
+    /// could not open bus >`) and closed, as socketcand does; frames go to a client only
+    /// from 20 ms after its `< rawmode >` was answered (python-can reads that reply whole).
     pub fn socketcand_server(
         listen: SocketAddr,
         bus: &str,
