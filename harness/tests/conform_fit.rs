@@ -416,6 +416,16 @@ fn boards_powered_before_the_log_are_matched_by_a_booted_twin() {
 }
 
 #[test]
+fn boards_still_booting_when_the_log_starts_leave_boot_when_the_logs_did() {
+    // A `twin serve` started with the run (the vcan tier): the boards were powered 20 ms
+    // before the harness's first frame, so they leave `Boot` 20 ms sooner into the log than
+    // a twin powered at its start, and the harness's first enables, sent during a fresh
+    // twin's boot, reach boards that take them. The replay powers its twin that much
+    // before the log's first instant: the log replays to the bit.
+    assert_replays_to_the_bit("booting", 20_000_000);
+}
+
+#[test]
 fn an_mcap_recording_of_a_run_replays_to_the_bit_too() {
     // The harness's own MCAP of an in-process run: the same reader `harness check` uses,
     // the same replay, zero residuals.

@@ -36,7 +36,11 @@ pub fn replay<'a>(
     let warmup = if booted_before(frames.clone()) {
         DurationNs::from_ms((cfg.boards.boot_ms + 1).div_ceil(WARMUP_STEP_MS) * WARMUP_STEP_MS)
     } else {
-        DurationNs(0)
+        // Booting in the log: powered a little before its first frame (the boards started
+        // before the harness's first frame, as a `twin serve` started with the run is).
+        // The twin runs that long before the log's first instant, so it leaves `Boot` when
+        // the boards did: commands sent while they booted are ignored alike.
+        boot_lead(frames.clone(), cfg, seed)
     };
     while twin.now().0 < warmup.0 {
         twin.step(FIRMWARE_TICK);
@@ -63,6 +67,48 @@ pub fn replay<'a>(
             frame,
         }));
     }
+}
+
+/// How long before a log's first frame boards that boot within it were powered: a fresh
+/// twin's time to its first status out of `Boot`, less the log's (whole milliseconds; 0
+/// when the log's boards leave `Boot` no sooner than a fresh twin does).
+fn boot_lead<'a>(
+    frames: impl IntoIterator<Item = &'a TimedFrame>,
+    cfg: &twin::Config,
+    seed: u64,
+) -> DurationNs {
+    let Some(logged) = frames
+        .into_iter()
+        .find(|f| {
+            f.dir == Direction::Rx && state_of(f).is_some_and(|s| s != BoardState::Boot as u8)
+        })
+        .map(|f| f.at)
+    else {
+        return DurationNs(0);
+    };
+    let mut twin = Twin::new(cfg.clone(), seed);
+    while twin.now().0 <= logged.0 + cfg.boards.boot_ms.saturating_mul(1_000_000) + 1_000_000_000 {
+        let booted = twin.step(FIRMWARE_TICK).iter().any(|&frame| {
+            let f = TimedFrame {
+                at: TimeNs(0),
+                dir: Direction::Rx,
+                frame,
+            };
+            state_of(&f).is_some_and(|s| s != BoardState::Boot as u8)
+        });
+        if booted {
+            let lead = twin.now().0.saturating_sub(logged.0);
+            return DurationNs(lead / FIRMWARE_TICK.0 * FIRMWARE_TICK.0);
+        }
+    }
+    DurationNs(0)
+}
+
+/// The `State` a drive status frame reports.
+fn state_of(f: &TimedFrame) -> Option<u8> {
+    let d = can_protocol::decode(&f.frame).ok()?;
+    let state = d.message.signals().find(|(s, _)| s.name == "State")?;
+    Some(state.1 as u8)
 }
 
 /// Whether the boards of a log had booted before it starts: the first drive status in it
