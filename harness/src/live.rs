@@ -56,6 +56,7 @@ pub enum LiveError {
 
 /// The running server and its channels by topic.
 pub struct LiveServer {
+    host: String,
     channels: Arc<HashMap<String, Arc<RawChannel>>>,
     handle: WebSocketServerHandle,
     _context: Arc<Context>,
@@ -114,6 +115,7 @@ impl LiveServer {
                 reason: e.to_string(),
             })?;
         Ok(Self {
+            host: host.to_string(),
             channels: Arc::new(channels),
             handle,
             _context: context,
@@ -123,6 +125,11 @@ impl LiveServer {
     /// The port it listens on.
     pub fn port(&self) -> u16 {
         self.handle.port()
+    }
+
+    /// Where a client connects: `ws://HOST:PORT` (the port it got, for port 0).
+    pub fn url(&self) -> String {
+        format!("ws://{}:{}", self.host, self.port())
     }
 
     /// A tap for one recording: its messages go out on the server's channels.

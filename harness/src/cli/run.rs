@@ -143,10 +143,9 @@ pub(super) fn run(args: RunArgs) -> Result<u8, CliError> {
     }
     if let Some(addr) = &args.live {
         let server = crate::live::serve(addr)?;
-        let host = addr.rsplit_once(':').map_or(addr.as_str(), |(h, _)| h);
         crate::say!(
-            "live view on ws://{host}:{} (Foxglove: Open connection → Foxglove WebSocket)",
-            server.port()
+            "live view on {} (Foxglove: Open connection → Foxglove WebSocket)",
+            server.url()
         );
         if args.bus.is_none() {
             crate::say!(

@@ -80,7 +80,8 @@ fn boot_lead<'a>(
     let Some(logged) = frames
         .into_iter()
         .find(|f| {
-            f.dir == Direction::Rx && state_of(f).is_some_and(|s| s != BoardState::Boot as u8)
+            f.dir == Direction::Rx
+                && frame_state(&f.frame).is_some_and(|s| s != BoardState::Boot as u8)
         })
         .map(|f| f.at)
     else {
@@ -88,14 +89,10 @@ fn boot_lead<'a>(
     };
     let mut twin = Twin::new(cfg.clone(), seed);
     while twin.now().0 <= logged.0 + cfg.boards.boot_ms.saturating_mul(1_000_000) + 1_000_000_000 {
-        let booted = twin.step(FIRMWARE_TICK).iter().any(|&frame| {
-            let f = TimedFrame {
-                at: TimeNs(0),
-                dir: Direction::Rx,
-                frame,
-            };
-            state_of(&f).is_some_and(|s| s != BoardState::Boot as u8)
-        });
+        let booted = twin
+            .step(FIRMWARE_TICK)
+            .iter()
+            .any(|frame| frame_state(frame).is_some_and(|s| s != BoardState::Boot as u8));
         if booted {
             let lead = twin.now().0.saturating_sub(logged.0);
             return DurationNs(lead / FIRMWARE_TICK.0 * FIRMWARE_TICK.0);
@@ -104,9 +101,9 @@ fn boot_lead<'a>(
     DurationNs(0)
 }
 
-/// The `State` a drive status frame reports.
-fn state_of(f: &TimedFrame) -> Option<u8> {
-    let d = can_protocol::decode(&f.frame).ok()?;
+/// The `State` signal of a frame, if it has one.
+fn frame_state(frame: &can_protocol::CanFrame) -> Option<u8> {
+    let d = can_protocol::decode(frame).ok()?;
     let state = d.message.signals().find(|(s, _)| s.name == "State")?;
     Some(state.1 as u8)
 }
@@ -118,12 +115,8 @@ pub fn booted_before<'a>(frames: impl IntoIterator<Item = &'a TimedFrame>) -> bo
     frames
         .into_iter()
         .filter(|f| f.dir == Direction::Rx)
-        .find_map(|f| {
-            let d = can_protocol::decode(&f.frame).ok()?;
-            let state = d.message.signals().find(|(s, _)| s.name == "State")?;
-            Some(state.1)
-        })
-        .is_some_and(|state| state as u8 != BoardState::Boot as u8)
+        .find_map(|f| frame_state(&f.frame))
+        .is_some_and(|state| state != BoardState::Boot as u8)
 }
 
 /// Something a board reported that happens at an instant: a change of its state, or a

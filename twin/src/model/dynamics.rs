@@ -229,6 +229,19 @@ struct Joint {
     omega_rad_s: f64,
 }
 
+impl Axis {
+    /// Back on `lo`…`hi` where a step passed it, no longer moving outward.
+    fn keep_within(&mut self, lo: f64, hi: f64) {
+        if self.pos > hi {
+            self.pos = hi;
+            self.vel = self.vel.min(0.0);
+        } else if self.pos < lo {
+            self.pos = lo;
+            self.vel = self.vel.max(0.0);
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Axis {
     pos: f64,
@@ -890,13 +903,7 @@ impl Plant {
         lp.integrate(&mut self.gear.integ, h, w_new, w);
         self.gear.vel = w_new.to_degrees();
         self.gear.pos += h * self.gear.vel;
-        if self.gear.pos > p.gear_hi_deg {
-            self.gear.pos = p.gear_hi_deg;
-            self.gear.vel = self.gear.vel.min(0.0);
-        } else if self.gear.pos < p.gear_lo_deg {
-            self.gear.pos = p.gear_lo_deg;
-            self.gear.vel = self.gear.vel.max(0.0);
-        }
+        self.gear.keep_within(p.gear_lo_deg, p.gear_hi_deg);
     }
 
     /// The stage: its speed loop implicit, the contacts' axial load explicit.
@@ -922,13 +929,7 @@ impl Plant {
         lp.integrate(&mut self.stage.integ, h, v_new, self.stage.vel);
         self.stage.vel = v_new;
         self.stage.pos += h * self.stage.vel;
-        if self.stage.pos > p.stage_max {
-            self.stage.pos = p.stage_max;
-            self.stage.vel = self.stage.vel.min(0.0);
-        } else if self.stage.pos < 0.0 {
-            self.stage.pos = 0.0;
-            self.stage.vel = self.stage.vel.max(0.0);
-        }
+        self.stage.keep_within(0.0, p.stage_max);
     }
 
     /// The fingers and the servo, coupled by the tendons: one linear solve for the new
@@ -985,6 +986,14 @@ impl Plant {
         self.held_on_stop = held;
         lp.integrate(&mut self.servo.integ, h, w_new, self.servo.vel);
         let omega = blocks.map(|blk| [0, 1].map(|k| blk.y[k] - blk.z[k] * w_new));
+        self.move_fingers_and_roller(h, &omega, w_new);
+        self.joints.map(|j| j.map(|j| j.omega_rad_s))
+    }
+
+    /// The joints and the roller at their new rates for `h` seconds, put back on a chamfer
+    /// stop (speed reversed × restitution) or the reel's limit where they pass it.
+    fn move_fingers_and_roller(&mut self, h: f64, omega: &[[f64; 2]; 3], w_new: f64) {
+        let p = &self.p;
         for (f, om) in omega.iter().enumerate() {
             for (k, joint) in self.joints[f].iter_mut().enumerate() {
                 joint.omega_rad_s = om[k];
@@ -1004,15 +1013,8 @@ impl Plant {
         }
         self.servo.vel = w_new;
         self.servo.pos += h * w_new;
-        let (lo, hi) = (p.reel_lo / p.roller_r, p.reel_hi / p.roller_r);
-        if self.servo.pos > hi {
-            self.servo.pos = hi;
-            self.servo.vel = self.servo.vel.min(0.0);
-        } else if self.servo.pos < lo {
-            self.servo.pos = lo;
-            self.servo.vel = self.servo.vel.max(0.0);
-        }
-        self.joints.map(|j| j.map(|j| j.omega_rad_s))
+        self.servo
+            .keep_within(p.reel_lo / p.roller_r, p.reel_hi / p.roller_r);
     }
 
     /// The roller's new speed: `J·(w′ − w) = h·(E − R·ΣT − b·w′)`, the drive `lp` and the
