@@ -8,7 +8,7 @@ use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
 
 use crate::checks::CheckOutcome;
 use crate::exit;
-use crate::runner::{Outcome, RunError, ScenarioReport};
+use crate::runner::{Outcome, RunError, ScenarioReport, TickLateness};
 use crate::suite::Job;
 
 /// A progress bar on a terminal, nothing elsewhere.
@@ -81,10 +81,14 @@ pub fn print(
 ) -> Summary {
     let mut s = Summary::default();
     let mut sim_s = 0.0;
+    let mut ticks: Option<TickLateness> = None;
     for (job, r) in jobs.iter().zip(results) {
         match r {
             Ok(rep) => {
                 sim_s += rep.sim.as_secs_f64();
+                if let Some(t) = &rep.ticks {
+                    ticks.get_or_insert_with(TickLateness::new).add(t);
+                }
                 if rep.outcome.ok() {
                     s.passed += 1;
                 } else {
@@ -113,6 +117,11 @@ pub fn print(
         s.failed,
         sim_s / wall_s.max(1e-9)
     );
+    // A real-time run's ticks, every scenario's pooled: how well this host kept the 1 ms
+    // loop (a late tick delays the commands sent in it).
+    if let Some(t) = ticks.as_ref().and_then(TickLateness::summary) {
+        let _ = writeln!(out, "harness ticks: {t}");
+    }
     s
 }
 
@@ -129,6 +138,9 @@ fn scenario(job: &Job, rep: &ScenarioReport, twin_config: Option<&Path>, out: &m
     );
     if let Some(line) = &rep.shadow {
         let _ = writeln!(out, "      {line}");
+    }
+    if let Some(ticks) = rep.ticks.as_ref().and_then(TickLateness::summary) {
+        let _ = writeln!(out, "      ticks: {ticks}");
     }
     if rep.outcome == Outcome::Passed {
         not_evaluated(&rep.checks, out);

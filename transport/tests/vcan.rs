@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use can_protocol::CanFrame;
 use can_socket::{CanBus, Payload, Received};
 use hil_time::{DurationNs, TimeNs};
-use transport::socketcan::SocketCanBus;
+use transport::socketcan::{SocketCanBus, Wait};
 use transport::{Transport, TransportError};
 
 const IFACE: &str = "vcan0";
@@ -45,8 +45,15 @@ fn data_frames(rx: &[Received]) -> Vec<CanFrame> {
 
 #[test]
 fn frames_go_from_one_socket_to_another_in_order() {
+    for wait in [Wait::Ppoll, Wait::Tokio] {
+        frames_arrive_in_order_waiting(wait);
+    }
+}
+
+fn frames_arrive_in_order_waiting(wait: Wait) {
     let mut a = SocketCanBus::open(IFACE).expect("open a");
-    let mut b = SocketCanBus::open(IFACE).expect("open b");
+    let mut b = SocketCanBus::open_with(IFACE, wait).expect("open b");
+    assert_eq!(b.bus().wait(), wait);
     let sent: Vec<CanFrame> = (0..50u8)
         .map(|i| frame(0x100 + u16::from(i), &[i, 1, 2]))
         .collect();
@@ -56,8 +63,12 @@ fn frames_go_from_one_socket_to_another_in_order() {
     let mut rx = Vec::new();
     let until = b.now() + DurationNs::from_ms(200);
     b.advance(until, &mut rx).expect("advance");
-    assert!(b.now() >= until, "advance returned early");
-    assert_eq!(rx.iter().map(|t| t.frame).collect::<Vec<_>>(), sent);
+    assert!(b.now() >= until, "advance returned early ({wait:?})");
+    assert_eq!(
+        rx.iter().map(|t| t.frame).collect::<Vec<_>>(),
+        sent,
+        "{wait:?}"
+    );
     assert!(
         rx.windows(2).all(|w| w[0].at <= w[1].at),
         "timestamps go backwards"
@@ -70,31 +81,76 @@ fn frames_go_from_one_socket_to_another_in_order() {
     assert_eq!(b.describe(), IFACE);
 }
 
+/// The 1 ms tick on an idle bus and under a peer's traffic (a status frame every 100 µs),
+/// waiting with `ppoll` and with tokio, in turns so that both see the same host: each tick's
+/// lateness (how long after its deadline `advance` came back) is printed as p50, p99 and
+/// worst. The figures are the vcan tier's transport-level measurement of the two (README,
+/// "SocketCAN: ppoll, not tokio"); the test itself asserts only that neither busy-loops.
 #[test]
 fn advance_keeps_1ms_ticks_without_busy_looping() {
-    let mut bus = SocketCanBus::open(IFACE).expect("open");
-    let mut rx = Vec::new();
-    let t0 = bus.now();
-    let cpu0 = cpu_time();
-    let mut worst = DurationNs::ZERO;
-    for k in 1..=500u64 {
-        let due = t0 + DurationNs::from_ms(k);
-        bus.advance(due, &mut rx).expect("advance");
-        worst = worst.max(bus.now().since(due));
+    const TICKS: u64 = 500;
+    let waits = [Wait::Ppoll, Wait::Tokio];
+    let mut late: Vec<Vec<u64>> = vec![Vec::new(); waits.len()];
+    for traffic in [false, true] {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let peer = traffic.then(|| {
+            let stop = std::sync::Arc::clone(&stop);
+            std::thread::spawn(move || {
+                let mut tx = CanBus::open(IFACE).expect("open peer");
+                let status = frame(0x210, &[0; 8]);
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    let _ = tx.send(&status);
+                    std::thread::sleep(Duration::from_micros(100));
+                }
+            })
+        });
+        for round in 0..2 {
+            for (i, &wait) in waits.iter().enumerate() {
+                let mut bus = SocketCanBus::open_with(IFACE, wait).expect("open");
+                let mut rx = Vec::new();
+                let t0 = bus.now();
+                let cpu0 = cpu_time();
+                for k in 1..=TICKS {
+                    let due = t0 + DurationNs::from_ms(k);
+                    bus.advance(due, &mut rx).expect("advance");
+                    late[i].push(bus.now().since(due).0 / 1_000);
+                    rx.clear();
+                }
+                let wall = bus.now().since(t0).as_secs_f64();
+                let cpu = cpu_time() - cpu0;
+                assert!(wall >= 0.5, "ticks shorter than 1 ms ({wait:?})");
+                // Generous: the VM is emulated, but a busy loop would burn ~all of the wall
+                // time (this thread's CPU only: the peer's is not counted; taking its
+                // frames is, hence more room with traffic).
+                let share = if traffic { 0.8 } else { 0.6 };
+                assert!(
+                    cpu < wall * share,
+                    "advance seems to busy-loop ({wait:?}, round {round}): {cpu} s CPU in {wall} s"
+                );
+            }
+        }
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(p) = peer {
+            p.join().expect("peer");
+        }
     }
-    let wall = bus.now().since(t0).as_secs_f64();
-    let cpu = cpu_time() - cpu0;
-    eprintln!("500 ticks: {wall:.3} s wall, {cpu:.3} s CPU, worst lateness {worst}");
-    assert!(wall >= 0.5, "ticks shorter than 1 ms");
-    // Generous: the VM is emulated, but a busy loop would burn ~all of the wall time.
-    assert!(
-        cpu < wall * 0.6,
-        "advance seems to busy-loop: {cpu} s CPU in {wall} s"
-    );
+    for (wait, late) in waits.iter().zip(&mut late) {
+        late.sort_unstable();
+        let q = |p: f64| late[((late.len() - 1) as f64 * p).round() as usize] as f64 / 1e3;
+        eprintln!(
+            "{} ticks [{}]: late p50 {:.3} ms, p99 {:.3} ms, worst {:.3} ms",
+            late.len(),
+            wait.name(),
+            q(0.5),
+            q(0.99),
+            q(1.0)
+        );
+    }
 }
 
+/// The calling thread's CPU time (user + system), s.
 fn cpu_time() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
     let fields: Vec<&str> = stat
         .rsplit(')')
         .next()

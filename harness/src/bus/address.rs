@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use transport::control::ControlSink;
 use transport::network::NetworkBus;
-use transport::socketcan::SocketCanBus;
+use transport::socketcan::{SocketCanBus, Wait};
 use transport::{Transport, TransportError};
 
 /// socketcand's port (its `-p` default).
@@ -215,15 +215,17 @@ impl BusAddress {
     }
 
     /// Opens the transport; fault injections go to `control` (a spawned twin's stdin). A
-    /// socketcand server that is not listening yet is retried for up to `patience`.
+    /// socketcand server that is not listening yet is retried for up to `patience`; a
+    /// SocketCAN interface waits the `wait` way.
     pub fn open(
         &self,
         control: Option<ControlSink>,
         patience: Duration,
+        wait: Wait,
     ) -> Result<Box<dyn Transport>, TransportError> {
         match self {
             Self::SocketCan { iface } => {
-                let bus = SocketCanBus::open(iface)?;
+                let bus = SocketCanBus::open_with(iface, wait)?;
                 Ok(Box::new(match control {
                     Some(c) => bus.with_control(c),
                     None => bus,

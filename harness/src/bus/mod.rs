@@ -56,6 +56,8 @@ pub struct BusOptions {
     pub first_frame: Duration,
     /// A twin in lockstep beside the target (`--shadow`).
     pub shadow: Option<ShadowOptions>,
+    /// How a SocketCAN transport waits (`--socketcan-wait`); other buses ignore it.
+    pub socketcan_wait: transport::socketcan::Wait,
 }
 
 /// A shadow run's settings (`--shadow`, `--shadow-abort`, `--twin-config`).
@@ -148,10 +150,13 @@ pub fn run_on_bus(
         None => None,
     };
     let control = twin.as_mut().and_then(TwinProcess::take_control);
-    let mut bus = address.open(control, opts.first_frame)?;
+    let mut bus = address.open(control, opts.first_frame, opts.socketcan_wait)?;
     wait_for_target(&mut *bus, opts.first_frame)?;
     let mut watched = Watched::new(bus, opts.silence);
-    let result = run_watched(job, seed, out_dir, &mut watched, (opts, &address));
+    let result = run_watched(job, seed, out_dir, &mut watched, (opts, &address)).map(|mut r| {
+        r.ticks = Some(watched.ticks().clone());
+        r
+    });
     if let Some(problems) = watched.link_problems() {
         crate::warn!("warning: {}: {problems}", job.scenario.name);
     }

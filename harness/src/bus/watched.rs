@@ -7,7 +7,7 @@ use std::time::Duration;
 use hil_time::{DurationNs, TimeNs};
 use transport::{BusStats, Direction, TimedFrame, Transport, TransportError};
 
-use crate::runner::INTERRUPTED;
+use crate::runner::{INTERRUPTED, TickLateness};
 
 /// A real-time transport as the runner needs it.
 ///
@@ -22,6 +22,9 @@ use crate::runner::INTERRUPTED;
 ///   the runner schedules some frames on exact multiples of its periods (the enable step's
 ///   DriveControl every 20 ms), which a nanosecond clock would never hit. Frames keep
 ///   their kernel timestamps, clamped to the current tick.
+///
+/// It also times the run's ticks ([`Watched::ticks`]): how long after its deadline each
+/// [`Transport::advance`] came back, on the transport's own clock.
 pub struct Watched<T> {
     inner: T,
     silence: DurationNs,
@@ -29,6 +32,7 @@ pub struct Watched<T> {
     silent_ms: Option<u64>,
     lost: Option<String>,
     unsent: u64,
+    ticks: TickLateness,
 }
 
 impl<T: Transport> Watched<T> {
@@ -42,7 +46,13 @@ impl<T: Transport> Watched<T> {
             silent_ms: None,
             lost: None,
             unsent: 0,
+            ticks: TickLateness::new(),
         }
+    }
+
+    /// How late the ticks came back so far.
+    pub fn ticks(&self) -> &TickLateness {
+        &self.ticks
     }
 
     /// How long the target had been silent when the watch stopped the run, if it did.
@@ -99,6 +109,7 @@ impl<T: Transport> Transport for Watched<T> {
         if let Err(e) = self.inner.advance(until, rx) {
             self.on_error(e)?;
         }
+        self.ticks.record(self.inner.now().since(until));
         let now = self.now();
         for f in &mut rx[seen..] {
             f.at = f.at.min(now);
@@ -144,6 +155,73 @@ impl<T: Transport> Transport for Watched<T> {
 mod tests {
     use super::*;
     use transport::inprocess::InProcessBus;
+
+    /// A bus whose n-th advance comes back n µs after its deadline.
+    struct LateBus {
+        now: TimeNs,
+        n: u64,
+    }
+
+    impl Transport for LateBus {
+        fn now(&self) -> TimeNs {
+            self.now
+        }
+        fn send(&mut self, _: &can_protocol::CanFrame) -> Result<(), TransportError> {
+            Ok(())
+        }
+        fn advance(
+            &mut self,
+            until: TimeNs,
+            _: &mut Vec<TimedFrame>,
+        ) -> Result<(), TransportError> {
+            self.n += 1;
+            self.now = until + DurationNs(self.n * 1_000);
+            Ok(())
+        }
+        fn stats(&self) -> BusStats {
+            BusStats::default()
+        }
+        fn describe(&self) -> String {
+            "late".into()
+        }
+        fn inject(&mut self, _: &twin::injection::FaultChange) -> Result<(), TransportError> {
+            Err(TransportError::NoTwin {
+                target: "late".into(),
+            })
+        }
+    }
+
+    #[test]
+    fn each_tick_is_timed_against_its_deadline() {
+        let mut watched = Watched::new(
+            LateBus {
+                now: TimeNs(0),
+                n: 0,
+            },
+            Duration::from_secs(3600),
+        );
+        assert_eq!(watched.ticks().summary(), None);
+        let mut rx = Vec::new();
+        for _ in 0..1000 {
+            // As the runner does: the next whole tick after the (whole-tick) clock.
+            let until = watched.now() + DurationNs::from_ms(1);
+            watched.advance(until, &mut rx).unwrap();
+        }
+        // Lateness 1, 2, …, 1000 µs: by nearest rank, p50 is the 500th, p99 the 990th.
+        let s = watched.ticks().summary().unwrap();
+        assert_eq!(
+            (s.ticks, s.p50_ms, s.p99_ms, s.worst_ms),
+            (1000, 0.5, 0.99, 1.0)
+        );
+        let mut pooled = watched.ticks().clone();
+        pooled.add(watched.ticks());
+        let p = pooled.summary().unwrap();
+        assert_eq!((p.ticks, p.p50_ms, p.worst_ms), (2000, 0.5, 1.0));
+        assert_eq!(
+            s.to_string(),
+            "1000 of 1 ms, late p50 0.500 ms, p99 0.990 ms, worst 1.000 ms"
+        );
+    }
 
     #[test]
     fn the_watch_passes_injections_and_clears_on() {

@@ -86,6 +86,30 @@ pub(super) struct RunArgs {
     /// 600 s (default 2 s, 10 s with --spawn-twin).
     #[arg(long, value_name = "S", value_parser = seconds_up_to_600)]
     first_frame_s: Option<f64>,
+    /// With --bus on a SocketCAN interface: how the harness waits for frames and for its
+    /// next 1 ms tick — `ppoll` (the kernel's high-resolution timer) or `tokio` (its
+    /// reactor and millisecond timer). Each run prints its tick lateness; the vcan tier
+    /// measures both (README, "SocketCAN: ppoll, not tokio").
+    #[arg(long, requires = "bus", value_enum, default_value_t = SocketCanWait::Ppoll, value_name = "HOW")]
+    socketcan_wait: SocketCanWait,
+}
+
+/// `--socketcan-wait`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SocketCanWait {
+    /// `ppoll` on the run's thread.
+    Ppoll,
+    /// A current-thread tokio runtime the run's thread drives.
+    Tokio,
+}
+
+impl From<SocketCanWait> for transport::socketcan::Wait {
+    fn from(w: SocketCanWait) -> Self {
+        match w {
+            SocketCanWait::Ppoll => Self::Ppoll,
+            SocketCanWait::Tokio => Self::Tokio,
+        }
+    }
 }
 
 type Results = Vec<Result<ScenarioReport, RunError>>;
@@ -225,6 +249,7 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
         twin_config: args.spawn_twin.then(|| args.twin_config.clone()).flatten(),
         silence: Duration::from_millis(args.silence_ms),
         shadow: None,
+        socketcan_wait: args.socketcan_wait.into(),
     })
 }
 

@@ -29,7 +29,9 @@ use twin::model::HandGeometry;
 
 use self::master::{Drives, Master};
 use self::steps::{Progress, StepCtx, StepState};
-pub use self::verdict::{Outcome, ScenarioReport, StepReport, StepsSeen, checks_outcome};
+pub use self::verdict::{
+    Outcome, ScenarioReport, StepReport, StepsSeen, TickLateness, TickSummary, checks_outcome,
+};
 use crate::checks::CheckOutcome;
 use crate::conform::shadow::Shadow;
 use crate::frame_path::FramePath;
@@ -513,6 +515,7 @@ impl<'a, T: Transport + ?Sized> Run<'a, T> {
             aborted: self.aborted,
             recording: None,
             shadow: None,
+            ticks: None,
         }
     }
 }

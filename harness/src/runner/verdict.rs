@@ -99,6 +99,8 @@ pub struct ScenarioReport {
     pub recording: Option<String>,
     /// A shadow run's verdict in one line (`--shadow`).
     pub shadow: Option<String>,
+    /// On a real-time bus: how late the harness's own ticks came back.
+    pub ticks: Option<TickLateness>,
 }
 
 impl ScenarioReport {
@@ -110,6 +112,75 @@ impl ScenarioReport {
     /// The first failed step, if one failed.
     pub fn failed_step(&self) -> Option<&StepReport> {
         self.steps.iter().find(|s| s.failure.is_some())
+    }
+}
+
+/// How late a real-time run's ticks came back: for each [`Transport::advance`] to a
+/// deadline, how long after the deadline it returned (the OS waking the thread, the
+/// runtime's timer, a stalled host). Microseconds, 3 significant digits, up to 60 s, in a
+/// few kB whatever the run's length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickLateness {
+    us: hdrhistogram::Histogram<u64>,
+}
+
+impl TickLateness {
+    /// None timed yet.
+    pub fn new() -> Self {
+        Self {
+            us: hdrhistogram::Histogram::new_with_bounds(1, 60_000_000, 3)
+                .expect("constant bounds are valid"),
+        }
+    }
+
+    /// One tick that came back `late` after its deadline (a later one counts as 60 s).
+    pub fn record(&mut self, late: DurationNs) {
+        self.us.saturating_record(late.0 / 1_000);
+    }
+
+    /// Adds `other`'s ticks (a suite's scenarios pooled).
+    pub fn add(&mut self, other: &Self) {
+        self.us.add(&other.us).expect("same bounds");
+    }
+
+    /// The percentiles so far, if a tick was timed.
+    pub fn summary(&self) -> Option<TickSummary> {
+        let ms = |us: u64| us as f64 / 1_000.0;
+        (!self.us.is_empty()).then(|| TickSummary {
+            ticks: self.us.len(),
+            p50_ms: ms(self.us.value_at_quantile(0.50)),
+            p99_ms: ms(self.us.value_at_quantile(0.99)),
+            worst_ms: ms(self.us.max()),
+        })
+    }
+}
+
+impl Default for TickLateness {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// A summary of [`TickLateness`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickSummary {
+    /// Ticks timed.
+    pub ticks: u64,
+    /// Median lateness, ms.
+    pub p50_ms: f64,
+    /// 99th percentile, ms.
+    pub p99_ms: f64,
+    /// The latest tick, ms.
+    pub worst_ms: f64,
+}
+
+impl std::fmt::Display for TickSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} of 1 ms, late p50 {:.3} ms, p99 {:.3} ms, worst {:.3} ms",
+            self.ticks, self.p50_ms, self.p99_ms, self.worst_ms
+        )
     }
 }
 
