@@ -102,6 +102,9 @@ pub enum LinkError {
         /// What happened.
         why: String,
     },
+    /// A SocketCAN interface could not be opened ([`Link::socketcan`]); it says what to do.
+    #[error(transparent)]
+    Socket(#[from] can_socket::Error),
     /// More frames are waiting to go out than the queue holds: the network is not
     /// taking them.
     #[error("{TX_QUEUE} frames wait to go to {peer}: the network is not taking them")]
@@ -177,12 +180,16 @@ struct Inbox {
 
 impl Inbox {
     fn deliver(&self, payload: Payload) {
+        self.deliver_at(self.epoch.elapsed(), payload);
+    }
+
+    /// A frame that arrived `at` after [`Link::epoch`] (a SocketCAN frame's kernel stamp).
+    fn deliver_at(&self, at: Duration, payload: Payload) {
         let counter = match payload {
             Payload::Data(_) => &self.shared.rx_frames,
             Payload::Error { .. } => &self.shared.error_frames,
         };
         Shared::count(counter, 1);
-        let at = self.epoch.elapsed();
         if let Err(TrySendError::Full(_)) = self.tx.try_send(Received { at, payload }) {
             Shared::count(&self.shared.dropped_rx, 1);
         }
@@ -280,12 +287,27 @@ impl Link {
     ) -> Result<Self, LinkError> {
         let rt = runtime()?;
         let stream = rt.block_on(client::connect(addr, bus, patience))?;
-        let (inbox, rx, shared, peer) = Self::parts(format!("socketcand {addr} {bus}"));
+        Self::point_to_point(
+            format!("socketcand {addr} {bus}"),
+            (rt, "socketcand-client"),
+            |inbox, frames, shared| client::run(stream, inbox, frames, shared),
+        )
+    }
+
+    /// A link to one peer: `task` on `rt` in a thread named `thread`, fed from a queue.
+    fn point_to_point<F>(
+        peer: String,
+        (rt, thread): (tokio::runtime::Runtime, &str),
+        task: impl FnOnce(Inbox, mpsc::Receiver<CanFrame>, Arc<Shared>) -> F,
+    ) -> Result<Self, LinkError>
+    where
+        F: std::future::Future<Output = ()> + Send + 'static,
+    {
+        let (inbox, rx, shared, peer) = Self::parts(peer);
         Shared::count(&shared.connections, 1);
         let (tx, frames) = mpsc::channel(TX_QUEUE);
         let epoch = inbox.epoch;
-        let task = client::run(stream, inbox, frames, Arc::clone(&shared));
-        let driver = drive("socketcand-client", rt, task)?;
+        let driver = drive(thread, rt, task(inbox, frames, Arc::clone(&shared)))?;
         Ok(Self {
             peer,
             epoch,
@@ -349,20 +371,30 @@ impl Link {
                 addr: local,
                 source,
             })?;
-        let (inbox, rx, shared, name) = Self::parts(format!("cannelloni {peer}"));
-        Shared::count(&shared.connections, 1);
-        let (tx, frames) = mpsc::channel(TX_QUEUE);
-        let epoch = inbox.epoch;
-        let task = udp::run(socket, peer, inbox, frames, Arc::clone(&shared));
-        let driver = drive("cannelloni", rt, task)?;
-        Ok(Self {
-            peer: name,
-            epoch,
-            rx,
-            tx: Outbox::Queue(tx),
-            shared,
-            _driver: driver,
-        })
+        Self::point_to_point(
+            format!("cannelloni {peer}"),
+            (rt, "cannelloni"),
+            |inbox, frames, shared| udp::run(socket, peer, inbox, frames, shared),
+        )
+    }
+
+    /// A SocketCAN interface on a tokio runtime in a thread of its own, as the network
+    /// links are: the socket on the runtime's reactor (an `AsyncFd`, as `socketcan`'s tokio
+    /// support does it), its frames taken with `can_socket`'s `recvmsg` (kernel stamps,
+    /// drop counts) and queued for [`Link::recv_until`]; [`Link::send`]'s frames written
+    /// from that thread, which is held on one CPU so that vcan keeps their order. A bus-off
+    /// or a failed write is [`LinkError::Lost`] from then on.
+    ///
+    /// Not the harness's default SocketCAN path: the vcan tier measures it against
+    /// `ppoll` on the run's own thread (README, "SocketCAN: ppoll, not tokio").
+    pub fn socketcan(iface: &str) -> Result<Self, LinkError> {
+        let rt = runtime()?;
+        let bus = can_socket::CanBus::open(iface)?;
+        Self::point_to_point(
+            format!("{iface} (tokio thread)"),
+            (rt, "socketcan"),
+            |inbox, frames, shared| socketcan::run(bus, inbox, frames, shared),
+        )
     }
 
     /// What the link goes to, for reports (`socketcand 127.0.0.1:29536 can0`).
@@ -919,6 +951,84 @@ mod udp {
                 data: [0; 8],
             }),
             Entry::Fd { .. } => Shared::count(&shared.fd_frames, 1),
+        }
+    }
+}
+
+mod socketcan {
+    use std::os::fd::AsFd;
+
+    use tokio::io::Interest;
+    use tokio::io::unix::AsyncFd;
+
+    use super::*;
+
+    /// The socket's frames in, the queue's frames out, until the link is dropped or the
+    /// bus fails.
+    pub(super) async fn run(
+        mut bus: can_socket::CanBus,
+        inbox: Inbox,
+        mut frames: mpsc::Receiver<CanFrame>,
+        shared: Arc<Shared>,
+    ) {
+        // Held on one CPU: vcan delivers a sender's frames in order only within one CPU's
+        // backlog (can_socket::PinnedThread). Best effort, as on the run's own thread.
+        let _pinned = can_socket::PinnedThread::here().ok();
+        let ready = match bus.as_fd().try_clone_to_owned().and_then(|fd| {
+            // tokio deprecated the safe constructor for descriptors it does not own; this
+            // `OwnedFd` is a duplicate the registration owns, open as long as it is.
+            #[allow(deprecated)]
+            AsyncFd::with_interest(fd, Interest::READABLE)
+        }) {
+            Ok(r) => r,
+            Err(e) => {
+                shared.lose(format!("cannot register {} with tokio: {e}", bus.iface()));
+                return;
+            }
+        };
+        // Kernel stamps are on the bus's clock; the link's starts a little later.
+        let offset = inbox.epoch.saturating_duration_since(bus.epoch());
+        let mut got = Vec::with_capacity(256);
+        let mut kernel_drops = 0;
+        loop {
+            tokio::select! {
+                r = ready.readable() => {
+                    if let Ok(mut guard) = r {
+                        guard.clear_ready();
+                    }
+                    // Readiness is cleared first, so a frame after this wakes the next
+                    // wait; taken until the kernel holds none (a deadline already past
+                    // takes one batch).
+                    loop {
+                        let result = bus.recv_until(Instant::now(), &mut got);
+                        let n = got.len();
+                        for r in got.drain(..) {
+                            inbox.deliver_at(r.at.saturating_sub(offset), r.payload);
+                        }
+                        let drops = bus.counters().dropped_rx;
+                        Shared::count(&shared.dropped_rx, drops - kernel_drops);
+                        kernel_drops = drops;
+                        if let Err(e) = result {
+                            shared.lose(e);
+                            return;
+                        }
+                        if n == 0 {
+                            break;
+                        }
+                    }
+                }
+                f = frames.recv() => {
+                    let Some(f) = f else { return };
+                    match bus.send(&f) {
+                        Ok(()) => Shared::count(&shared.tx_frames, 1),
+                        Err(e) => {
+                            Shared::count(&shared.dropped_tx, 1);
+                            shared.lose(e);
+                            return;
+                        }
+                    }
+                }
+            }
         }
     }
 }

@@ -482,6 +482,14 @@ impl CanBus {
     }
 }
 
+/// The socket's descriptor (for a reactor to wait on; frames are still taken with
+/// [`CanBus::recv_until`]).
+impl AsFd for CanBus {
+    fn as_fd(&self) -> std::os::fd::BorrowedFd<'_> {
+        self.sock.as_fd()
+    }
+}
+
 /// Whether sysfs says the interface is `UP` (true when sysfs cannot tell).
 fn is_up(iface: &str) -> bool {
     std::fs::read_to_string(format!("/sys/class/net/{iface}/flags"))

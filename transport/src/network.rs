@@ -24,12 +24,14 @@ use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_re
 ///
 /// Whether boards may be on the other end ([`Transport::is_bench`]): yes, unless a spawned
 /// twin's control channel is attached ([`NetworkBus::with_control`]) — a link is point to
-/// point, so then the twin is all there is.
+/// point, so then the twin is all there is — or the link is a virtual SocketCAN interface.
 #[derive(Debug)]
 pub struct NetworkBus {
     link: Link,
     rx: Vec<can_socket::Received>,
     control: ControlSink,
+    /// A virtual SocketCAN interface: no boards can be on it.
+    virtual_bus: bool,
 }
 
 impl NetworkBus {
@@ -48,11 +50,21 @@ impl NetworkBus {
         Ok(Self::on(Link::cannelloni(local, remote)?))
     }
 
+    /// A SocketCAN interface on a tokio thread of its own ([`Link::socketcan`]): measured
+    /// against [`crate::socketcan::SocketCanBus`] in the vcan tier, not the default. Boards
+    /// may be there unless it is a `vcan*`/`vxcan*` interface or a twin is attached.
+    pub fn socketcan(iface: &str) -> Result<Self, TransportError> {
+        let mut bus = Self::on(Link::socketcan(iface)?);
+        bus.virtual_bus = iface.starts_with("vcan") || iface.starts_with("vxcan");
+        Ok(bus)
+    }
+
     fn on(link: Link) -> Self {
         Self {
             link,
             rx: Vec::with_capacity(256),
             control: ControlSink::default(),
+            virtual_bus: false,
         }
     }
 
@@ -87,7 +99,7 @@ impl Transport for NetworkBus {
     }
 
     fn is_bench(&self) -> bool {
-        !self.control.is_connected()
+        !(self.control.is_connected() || self.virtual_bus)
     }
 
     fn stats(&self) -> BusStats {

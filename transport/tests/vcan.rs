@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use can_protocol::CanFrame;
 use can_socket::{CanBus, Payload, Received};
 use hil_time::{DurationNs, TimeNs};
+use transport::network::NetworkBus;
 use transport::socketcan::{SocketCanBus, Wait};
 use transport::{Transport, TransportError};
 
@@ -43,17 +44,27 @@ fn data_frames(rx: &[Received]) -> Vec<CanFrame> {
         .collect()
 }
 
-#[test]
-fn frames_go_from_one_socket_to_another_in_order() {
-    for wait in [Wait::Ppoll, Wait::Tokio] {
-        frames_arrive_in_order_waiting(wait);
+/// The ways the harness can open a SocketCAN interface (`--socketcan-io`).
+const WAYS: [&str; 3] = ["ppoll", "tokio", "tokio-thread"];
+
+fn open_way(way: &str) -> Box<dyn Transport> {
+    match way {
+        "ppoll" => Box::new(SocketCanBus::open_with(IFACE, Wait::Ppoll).expect("open")),
+        "tokio" => Box::new(SocketCanBus::open_with(IFACE, Wait::Tokio).expect("open")),
+        _ => Box::new(NetworkBus::socketcan(IFACE).expect("open")),
     }
 }
 
-fn frames_arrive_in_order_waiting(wait: Wait) {
+#[test]
+fn frames_go_from_one_socket_to_another_in_order() {
+    for way in WAYS {
+        frames_arrive_in_order(way);
+    }
+}
+
+fn frames_arrive_in_order(way: &str) {
     let mut a = SocketCanBus::open(IFACE).expect("open a");
-    let mut b = SocketCanBus::open_with(IFACE, wait).expect("open b");
-    assert_eq!(b.bus().wait(), wait);
+    let mut b = open_way(way);
     let sent: Vec<CanFrame> = (0..50u8)
         .map(|i| frame(0x100 + u16::from(i), &[i, 1, 2]))
         .collect();
@@ -63,11 +74,11 @@ fn frames_arrive_in_order_waiting(wait: Wait) {
     let mut rx = Vec::new();
     let until = b.now() + DurationNs::from_ms(200);
     b.advance(until, &mut rx).expect("advance");
-    assert!(b.now() >= until, "advance returned early ({wait:?})");
+    assert!(b.now() >= until, "advance returned early ({way})");
     assert_eq!(
         rx.iter().map(|t| t.frame).collect::<Vec<_>>(),
         sent,
-        "{wait:?}"
+        "{way}"
     );
     assert!(
         rx.windows(2).all(|w| w[0].at <= w[1].at),
@@ -78,19 +89,19 @@ fn frames_arrive_in_order_waiting(wait: Wait) {
         "timestamp in the future"
     );
     assert_eq!(b.stats().dropped_rx, 0);
-    assert_eq!(b.describe(), IFACE);
+    assert!(b.describe().starts_with(IFACE), "{}", b.describe());
+    assert!(!b.is_bench(), "{way}: vcan carries no boards");
 }
 
 /// The 1 ms tick on an idle bus and under a peer's traffic (a status frame every 100 µs),
-/// waiting with `ppoll` and with tokio, in turns so that both see the same host: each tick's
+/// each way of [`WAYS`], in turns so that both see the same host: each tick's
 /// lateness (how long after its deadline `advance` came back) is printed as p50, p99 and
 /// worst. The figures are the vcan tier's transport-level measurement of the two (README,
 /// "SocketCAN: ppoll, not tokio"); the test itself asserts only that neither busy-loops.
 #[test]
 fn advance_keeps_1ms_ticks_without_busy_looping() {
     const TICKS: u64 = 500;
-    let waits = [Wait::Ppoll, Wait::Tokio];
-    let mut late: Vec<Vec<u64>> = vec![Vec::new(); waits.len()];
+    let mut late: Vec<Vec<u64>> = vec![Vec::new(); WAYS.len()];
     for traffic in [false, true] {
         let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         let peer = traffic.then(|| {
@@ -105,8 +116,8 @@ fn advance_keeps_1ms_ticks_without_busy_looping() {
             })
         });
         for round in 0..2 {
-            for (i, &wait) in waits.iter().enumerate() {
-                let mut bus = SocketCanBus::open_with(IFACE, wait).expect("open");
+            for (i, way) in WAYS.into_iter().enumerate() {
+                let mut bus = open_way(way);
                 let mut rx = Vec::new();
                 let t0 = bus.now();
                 let cpu0 = cpu_time();
@@ -118,14 +129,14 @@ fn advance_keeps_1ms_ticks_without_busy_looping() {
                 }
                 let wall = bus.now().since(t0).as_secs_f64();
                 let cpu = cpu_time() - cpu0;
-                assert!(wall >= 0.5, "ticks shorter than 1 ms ({wait:?})");
+                assert!(wall >= 0.5, "ticks shorter than 1 ms ({way})");
                 // Generous: the VM is emulated, but a busy loop would burn ~all of the wall
                 // time (this thread's CPU only: the peer's is not counted; taking its
                 // frames is, hence more room with traffic).
                 let share = if traffic { 0.8 } else { 0.6 };
                 assert!(
                     cpu < wall * share,
-                    "advance seems to busy-loop ({wait:?}, round {round}): {cpu} s CPU in {wall} s"
+                    "advance seems to busy-loop ({way}, round {round}): {cpu} s CPU in {wall} s"
                 );
             }
         }
@@ -134,13 +145,12 @@ fn advance_keeps_1ms_ticks_without_busy_looping() {
             p.join().expect("peer");
         }
     }
-    for (wait, late) in waits.iter().zip(&mut late) {
+    for (way, late) in WAYS.iter().zip(&mut late) {
         late.sort_unstable();
         let q = |p: f64| late[((late.len() - 1) as f64 * p).round() as usize] as f64 / 1e3;
         eprintln!(
-            "{} ticks [{}]: late p50 {:.3} ms, p99 {:.3} ms, worst {:.3} ms",
+            "{} ticks [{way}]: late p50 {:.3} ms, p99 {:.3} ms, worst {:.3} ms",
             late.len(),
-            wait.name(),
             q(0.5),
             q(0.99),
             q(1.0)

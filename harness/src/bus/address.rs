@@ -23,6 +23,20 @@ pub const SOCKETCAND_PORT: u16 = 29536;
 /// cannelloni's port (its `-r`/`-l` default).
 pub const CANNELLONI_PORT: u16 = 20000;
 
+/// How a SocketCAN run waits for frames and ticks (`--socketcan-io`): the default
+/// ([`SocketCanBus`] with [`Wait::Ppoll`]), and the two tokio shapes the vcan tier measures
+/// against it ([`Wait::Tokio`]; [`NetworkBus::socketcan`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SocketCanIo {
+    /// ppoll on the run's thread (the default)
+    #[default]
+    Ppoll,
+    /// the run's thread drives a tokio runtime: its reactor and timer
+    Tokio,
+    /// a tokio runtime in a thread of its own owns the socket; the run waits on its queue
+    TokioThread,
+}
+
 /// Where a real-time run goes: the `--bus` address. A new transport is one variant here
 /// (its address parsed, opened as a [`Transport`]) and one module in `transport`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -216,15 +230,26 @@ impl BusAddress {
 
     /// Opens the transport; fault injections go to `control` (a spawned twin's stdin). A
     /// socketcand server that is not listening yet is retried for up to `patience`; a
-    /// SocketCAN interface waits the `wait` way.
+    /// SocketCAN interface is opened the `io` way.
     pub fn open(
         &self,
         control: Option<ControlSink>,
         patience: Duration,
-        wait: Wait,
+        io: SocketCanIo,
     ) -> Result<Box<dyn Transport>, TransportError> {
         match self {
+            Self::SocketCan { iface } if io == SocketCanIo::TokioThread => {
+                let link = NetworkBus::socketcan(iface)?;
+                Ok(Box::new(match control {
+                    Some(c) => link.with_control(c),
+                    None => link,
+                }))
+            }
             Self::SocketCan { iface } => {
+                let wait = match io {
+                    SocketCanIo::Tokio => Wait::Tokio,
+                    SocketCanIo::Ppoll | SocketCanIo::TokioThread => Wait::Ppoll,
+                };
                 let bus = SocketCanBus::open_with(iface, wait)?;
                 Ok(Box::new(match control {
                     Some(c) => bus.with_control(c),

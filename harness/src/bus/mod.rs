@@ -14,7 +14,7 @@ use hil_time::DurationNs;
 use transport::socketcan::PinnedThread;
 use transport::{Transport, TransportError};
 
-pub use self::address::BusAddress;
+pub use self::address::{BusAddress, SocketCanIo};
 pub use self::spawned::TwinProcess;
 pub use self::watched::Watched;
 use crate::runner::{self, INTERRUPTED, NullSink, RunError, ScenarioReport, Sink};
@@ -56,8 +56,8 @@ pub struct BusOptions {
     pub first_frame: Duration,
     /// A twin in lockstep beside the target (`--shadow`).
     pub shadow: Option<ShadowOptions>,
-    /// How a SocketCAN transport waits (`--socketcan-wait`); other buses ignore it.
-    pub socketcan_wait: transport::socketcan::Wait,
+    /// How a SocketCAN transport waits (`--socketcan-io`); other buses ignore it.
+    pub socketcan_io: SocketCanIo,
 }
 
 /// A shadow run's settings (`--shadow`, `--shadow-abort`, `--twin-config`).
@@ -150,7 +150,7 @@ pub fn run_on_bus(
         None => None,
     };
     let control = twin.as_mut().and_then(TwinProcess::take_control);
-    let mut bus = address.open(control, opts.first_frame, opts.socketcan_wait)?;
+    let mut bus = address.open(control, opts.first_frame, opts.socketcan_io)?;
     wait_for_target(&mut *bus, opts.first_frame)?;
     let mut watched = Watched::new(bus, opts.silence);
     let result = run_watched(job, seed, out_dir, &mut watched, (opts, &address)).map(|mut r| {
