@@ -100,7 +100,9 @@ fn frames_arrive_in_order(way: &str) {
 /// "SocketCAN: ppoll, not tokio"); the test itself asserts only that neither busy-loops.
 #[test]
 fn advance_keeps_1ms_ticks_without_busy_looping() {
-    const TICKS: u64 = 500;
+    // Short turns, many of them: a stall of the emulated host lands on one way's turn, and
+    // every way gets as many turns.
+    const TICKS: u64 = 200;
     let mut late: Vec<Vec<u64>> = vec![Vec::new(); WAYS.len()];
     for traffic in [false, true] {
         let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -115,7 +117,7 @@ fn advance_keeps_1ms_ticks_without_busy_looping() {
                 }
             })
         });
-        for round in 0..2 {
+        for round in 0..5 {
             for (i, way) in WAYS.into_iter().enumerate() {
                 let mut bus = open_way(way);
                 let mut rx = Vec::new();
@@ -129,7 +131,7 @@ fn advance_keeps_1ms_ticks_without_busy_looping() {
                 }
                 let wall = bus.now().since(t0).as_secs_f64();
                 let cpu = cpu_time() - cpu0;
-                assert!(wall >= 0.5, "ticks shorter than 1 ms ({way})");
+                assert!(wall >= 0.2, "ticks shorter than 1 ms ({way})");
                 // Generous: the VM is emulated, but a busy loop would burn ~all of the wall
                 // time (this thread's CPU only: the peer's is not counted; taking its
                 // frames is, hence more room with traffic).
