@@ -382,11 +382,12 @@ impl Link {
     /// links are: the socket on the runtime's reactor (an `AsyncFd`, as `socketcan`'s tokio
     /// support does it), its frames taken with `can_socket`'s `recvmsg` (kernel stamps,
     /// drop counts) and queued for [`Link::recv_until`]; [`Link::send`]'s frames written
-    /// from that thread, which is held on one CPU so that vcan keeps their order. A bus-off
-    /// or a failed write is [`LinkError::Lost`] from then on.
+    /// from that thread, which is held on one CPU so that vcan keeps their order. A bus-off,
+    /// the interface going down or a failed write is [`LinkError::Lost`] from then on;
+    /// frames sent after it are still tried (the E-stop).
     ///
-    /// Not the harness's default SocketCAN path: the vcan tier measures it against
-    /// `ppoll` on the run's own thread (README, "SocketCAN: ppoll, not tokio").
+    /// The harness's SocketCAN path; the vcan tier measures its tick lateness against
+    /// `ppoll` on the run's own thread each time (README, "SocketCAN on tokio").
     pub fn socketcan(iface: &str) -> Result<Self, LinkError> {
         let rt = runtime()?;
         let bus = can_socket::CanBus::open(iface)?;
@@ -963,8 +964,10 @@ mod socketcan {
 
     use super::*;
 
-    /// The socket's frames in, the queue's frames out, until the link is dropped or the
-    /// bus fails.
+    /// The socket's frames in, the queue's frames out, until the link is dropped. A
+    /// failed receive (bus-off, the interface down) loses the link but not the writer:
+    /// what the runner sends after it (the E-stop) is still tried, each frame for at most
+    /// `can_socket::SEND_TIMEOUT`, as the run's own thread would.
     pub(super) async fn run(
         mut bus: can_socket::CanBus,
         inbox: Inbox,
@@ -990,9 +993,10 @@ mod socketcan {
         let offset = inbox.epoch.saturating_duration_since(bus.epoch());
         let mut got = Vec::with_capacity(256);
         let mut kernel_drops = 0;
+        let mut reading = true;
         loop {
             tokio::select! {
-                r = ready.readable() => {
+                r = ready.readable(), if reading => {
                     if let Ok(mut guard) = r {
                         guard.clear_ready();
                     }
@@ -1010,7 +1014,8 @@ mod socketcan {
                         kernel_drops = drops;
                         if let Err(e) = result {
                             shared.lose(e);
-                            return;
+                            reading = false;
+                            break;
                         }
                         if n == 0 {
                             break;
@@ -1024,7 +1029,6 @@ mod socketcan {
                         Err(e) => {
                             Shared::count(&shared.dropped_tx, 1);
                             shared.lose(e);
-                            return;
                         }
                     }
                 }

@@ -153,74 +153,9 @@ pub struct Counters {
     pub dropped_rx: u64,
 }
 
-/// How [`CanBus::recv_until`] waits for frames and for its deadline.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub enum Wait {
-    /// `ppoll` on the calling thread, its timeout on the kernel's high-resolution timer.
-    #[default]
-    Ppoll,
-    /// tokio: the socket registered with a tokio reactor (an `AsyncFd`, as socketcan's
-    /// tokio support does it) and the deadline on tokio's timer, on a current-thread
-    /// runtime the calling thread drives. Frames are still taken with the same `recvmsg`,
-    /// so timestamps and drop counts are the same as with [`Wait::Ppoll`].
-    Tokio,
-}
-
-impl Wait {
-    /// Its name on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Ppoll => "ppoll",
-            Self::Tokio => "tokio",
-        }
-    }
-}
-
-/// [`Wait::Tokio`]'s reactor registration and runtime (the registration is dropped first).
-#[derive(Debug)]
-struct TokioWait {
-    fd: tokio::io::unix::AsyncFd<std::os::fd::OwnedFd>,
-    rt: tokio::runtime::Runtime,
-}
-
-impl TokioWait {
-    /// Registers a duplicate of `sock`'s descriptor (the same socket) for readability.
-    fn new(sock: std::os::fd::BorrowedFd<'_>) -> io::Result<Self> {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_io()
-            .enable_time()
-            .build()?;
-        let owned = sock.try_clone_to_owned()?;
-        let fd = {
-            let _in = rt.enter();
-            // tokio deprecated the safe constructor because a type that does not own its
-            // descriptor could close it under the reactor; an `OwnedFd` owns its own
-            // duplicate, so it stays open as long as the registration (the condition of
-            // the `unsafe` replacement, which this workspace forbids).
-            #[allow(deprecated)]
-            tokio::io::unix::AsyncFd::with_interest(owned, tokio::io::Interest::READABLE)?
-        };
-        Ok(Self { fd, rt })
-    }
-
-    /// Until the socket is readable or `deadline` passes, whichever is first.
-    fn wait(&self, deadline: Instant) -> io::Result<()> {
-        self.rt.block_on(async {
-            tokio::select! {
-                biased;
-                ready = self.fd.readable() => ready?.clear_ready(),
-                () = tokio::time::sleep_until(deadline.into()) => {}
-            }
-            Ok(())
-        })
-    }
-}
-
 /// One raw CAN socket bound to one interface, non-blocking underneath.
 #[derive(Debug)]
 pub struct CanBus {
-    /// Set for [`Wait::Tokio`]; declared before `sock` so that it is dropped first.
-    tokio: Option<TokioWait>,
     iface: String,
     sock: socketcan::CanSocket,
     epoch: Instant,
@@ -231,13 +166,8 @@ pub struct CanBus {
 }
 
 impl CanBus {
-    /// Opens `iface`, receiving every data frame and every error frame; waits with `ppoll`.
+    /// Opens `iface`, receiving every data frame and every error frame.
     pub fn open(iface: &str) -> Result<Self, Error> {
-        Self::open_with(iface, Wait::Ppoll)
-    }
-
-    /// Opens `iface` as [`CanBus::open`] does, waiting for frames the `wait` way.
-    pub fn open_with(iface: &str, wait: Wait) -> Result<Self, Error> {
         let sock =
             socketcan::CanSocket::open(iface).map_err(|e| Error::from_os(iface, "open", e))?;
         if !is_up(iface) {
@@ -263,19 +193,11 @@ impl CanBus {
             let _ = sock.as_raw_socket().set_recv_buffer_size(RCVBUF_BYTES);
         }
         opt(sock.set_nonblocking(true), "set non-blocking")?;
-        let tokio = match wait {
-            Wait::Ppoll => None,
-            Wait::Tokio => Some(
-                TokioWait::new(sock.as_fd())
-                    .map_err(|e| Error::io(format!("register {iface} with tokio"), e))?,
-            ),
-        };
         let epoch = Instant::now();
         let epoch_wall_ns = SystemTime::now()
             .duration_since(UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos() as i128);
         Ok(Self {
-            tokio,
             iface: iface.to_string(),
             sock,
             epoch,
@@ -304,15 +226,6 @@ impl CanBus {
     /// Counters since open.
     pub fn counters(&self) -> Counters {
         self.counters
-    }
-
-    /// How [`CanBus::recv_until`] waits.
-    pub fn wait(&self) -> Wait {
-        if self.tokio.is_some() {
-            Wait::Tokio
-        } else {
-            Wait::Ppoll
-        }
     }
 
     /// Receive only frames matching one of `(id, mask)` (`received & mask == id & mask`).
@@ -390,11 +303,6 @@ impl CanBus {
             let now = Instant::now();
             if now >= deadline {
                 return Ok(());
-            }
-            if let Some(t) = &self.tokio {
-                t.wait(deadline)
-                    .map_err(|e| Error::io(format!("wait for frames on {}", self.iface), e))?;
-                continue;
             }
             let mut fds = [PollFd::new(
                 self.sock.as_raw_socket().as_fd(),

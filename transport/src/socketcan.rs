@@ -3,8 +3,6 @@
 use std::time::Duration;
 
 use can_protocol::CanFrame;
-/// How the bus waits for frames and ticks: `ppoll` (the default) or tokio.
-pub use can_socket::Wait;
 use can_socket::{CanBus, Counters, Received};
 
 /// Keeps a sending thread on one CPU so that `vcan` delivers its frames in order.
@@ -18,8 +16,7 @@ use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_re
 /// A SocketCAN interface (`vcan0`, `can0`) as a [`Transport`].
 ///
 /// Time is the OS's monotonic clock since open; [`Transport::advance`] sleeps in the kernel
-/// (`ppoll`, or tokio's reactor with [`Wait::Tokio`]) until the deadline while frames
-/// arrive, so a 1 ms tick costs no busy loop.
+/// (`ppoll`) until the deadline while frames arrive, so a 1 ms tick costs no busy loop.
 /// Frames carry the kernel's arrival time. Error frames are counted (not passed on: the
 /// runner decodes data frames only); frames the kernel drops are counted in
 /// [`BusStats::dropped_rx`]. Fault injections (and clears) go to the control channel set with
@@ -35,13 +32,7 @@ pub struct SocketCanBus {
 impl SocketCanBus {
     /// Opens `iface`. Fails with what to do when it is missing, down, or the kernel has no CAN.
     pub fn open(iface: &str) -> Result<Self, TransportError> {
-        Self::open_with(iface, Wait::Ppoll)
-    }
-
-    /// Opens `iface`, its [`Transport::advance`] waiting the `wait` way (the vcan tier
-    /// measures both; see the README's "SocketCAN: ppoll, not tokio").
-    pub fn open_with(iface: &str, wait: Wait) -> Result<Self, TransportError> {
-        let bus = CanBus::open_with(iface, wait)?;
+        let bus = CanBus::open(iface)?;
         Ok(Self {
             bus,
             rx: Vec::with_capacity(256),

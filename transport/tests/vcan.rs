@@ -14,7 +14,7 @@ use can_protocol::CanFrame;
 use can_socket::{CanBus, Payload, Received};
 use hil_time::{DurationNs, TimeNs};
 use transport::network::NetworkBus;
-use transport::socketcan::{SocketCanBus, Wait};
+use transport::socketcan::SocketCanBus;
 use transport::{Transport, TransportError};
 
 const IFACE: &str = "vcan0";
@@ -44,13 +44,12 @@ fn data_frames(rx: &[Received]) -> Vec<CanFrame> {
         .collect()
 }
 
-/// The ways the harness can open a SocketCAN interface (`--socketcan-io`).
-const WAYS: [&str; 3] = ["ppoll", "tokio", "tokio-thread"];
+/// The ways the harness can drive a SocketCAN interface (`--socketcan-io`).
+const WAYS: [&str; 2] = ["ppoll", "tokio"];
 
 fn open_way(way: &str) -> Box<dyn Transport> {
     match way {
-        "ppoll" => Box::new(SocketCanBus::open_with(IFACE, Wait::Ppoll).expect("open")),
-        "tokio" => Box::new(SocketCanBus::open_with(IFACE, Wait::Tokio).expect("open")),
+        "ppoll" => Box::new(SocketCanBus::open(IFACE).expect("open")),
         _ => Box::new(NetworkBus::socketcan(IFACE).expect("open")),
     }
 }
@@ -246,6 +245,39 @@ fn error_frames_are_received_counted_and_bus_off_ends_the_wait() {
     assert_eq!(rx.counters().bus_off, 1);
     let t = TransportError::from(r.unwrap_err());
     assert!(t.to_string().contains("bus-off"), "{t}");
+}
+
+/// On the tokio path a bus-off loses the link (the harness's watch then stops the run and
+/// exits 3), but what is sent after it still goes out: the E-stop reaches the bus.
+#[test]
+fn a_bus_off_loses_the_tokio_link_and_the_estop_still_goes_out() {
+    let mut peer = CanBus::open(IFACE).expect("open peer");
+    peer.set_filters(&[(0x001, 0x7FF)]).expect("filters");
+    let mut link = NetworkBus::socketcan(IFACE).expect("open link");
+    let py = "import socket,struct\ns=socket.socket(socket.AF_CAN,socket.SOCK_RAW,socket.CAN_RAW)\ns.bind(('vcan0',))\n\
+              s.send(struct.pack('=IB3x8s',0x20000040,8,bytes(8)))\n";
+    let st = Command::new(python())
+        .args(["-c", py])
+        .status()
+        .expect("python3");
+    assert!(st.success());
+    let mut rx = Vec::new();
+    let give_up = link.now() + DurationNs::from_ms(2000);
+    let lost = loop {
+        let until = link.now() + DurationNs::from_ms(10);
+        match link.advance(until, &mut rx) {
+            Err(e) => break e,
+            Ok(()) => assert!(link.now() < give_up, "no loss reported within 2 s"),
+        }
+    };
+    assert!(lost.is_link_lost(), "{lost:?}");
+    assert!(lost.to_string().contains("bus-off"), "{lost}");
+    assert_eq!(link.stats().error_frames, 1);
+    let estop = frame(0x001, &[1, 0, 0, 0, 0, 0, 0, 0]);
+    let sent = link.send(&estop);
+    assert!(matches!(&sent, Err(e) if e.is_link_lost()), "{sent:?}");
+    let got = data_frames(&recv_for(&mut peer, Duration::from_millis(300)));
+    assert_eq!(got, vec![estop], "the E-stop after the loss");
 }
 
 fn python() -> String {

@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use transport::control::ControlSink;
 use transport::network::NetworkBus;
-use transport::socketcan::{SocketCanBus, Wait};
+use transport::socketcan::SocketCanBus;
 use transport::{Transport, TransportError};
 
 /// socketcand's port (its `-p` default).
@@ -23,18 +23,16 @@ pub const SOCKETCAND_PORT: u16 = 29536;
 /// cannelloni's port (its `-r`/`-l` default).
 pub const CANNELLONI_PORT: u16 = 20000;
 
-/// How a SocketCAN run waits for frames and ticks (`--socketcan-io`): the default
-/// ([`SocketCanBus`] with [`Wait::Ppoll`]), and the two tokio shapes the vcan tier measures
-/// against it ([`Wait::Tokio`]; [`NetworkBus::socketcan`]).
+/// How a SocketCAN interface is driven (`--socketcan-io`). The vcan tier measures both
+/// each time (README, "SocketCAN on tokio").
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum SocketCanIo {
-    /// ppoll on the run's thread (the default)
+    /// a tokio runtime in a thread of its own owns the socket, as for the network links;
+    /// the run waits on its queue (the default)
     #[default]
-    Ppoll,
-    /// the run's thread drives a tokio runtime: its reactor and timer
     Tokio,
-    /// a tokio runtime in a thread of its own owns the socket; the run waits on its queue
-    TokioThread,
+    /// the run's own thread reads the socket and sleeps in ppoll
+    Ppoll,
 }
 
 /// Where a real-time run goes: the `--bus` address. A new transport is one variant here
@@ -238,7 +236,7 @@ impl BusAddress {
         io: SocketCanIo,
     ) -> Result<Box<dyn Transport>, TransportError> {
         match self {
-            Self::SocketCan { iface } if io == SocketCanIo::TokioThread => {
+            Self::SocketCan { iface } if io == SocketCanIo::Tokio => {
                 let link = NetworkBus::socketcan(iface)?;
                 Ok(Box::new(match control {
                     Some(c) => link.with_control(c),
@@ -246,11 +244,7 @@ impl BusAddress {
                 }))
             }
             Self::SocketCan { iface } => {
-                let wait = match io {
-                    SocketCanIo::Tokio => Wait::Tokio,
-                    SocketCanIo::Ppoll | SocketCanIo::TokioThread => Wait::Ppoll,
-                };
-                let bus = SocketCanBus::open_with(iface, wait)?;
+                let bus = SocketCanBus::open(iface)?;
                 Ok(Box::new(match control {
                     Some(c) => bus.with_control(c),
                     None => bus,

@@ -56,7 +56,7 @@ pub struct BusOptions {
     pub first_frame: Duration,
     /// A twin in lockstep beside the target (`--shadow`).
     pub shadow: Option<ShadowOptions>,
-    /// How a SocketCAN transport waits (`--socketcan-io`); other buses ignore it.
+    /// How a SocketCAN interface is driven (`--socketcan-io`); network links ignore it.
     pub socketcan_io: SocketCanIo,
 }
 

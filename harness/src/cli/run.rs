@@ -86,15 +86,13 @@ pub(super) struct RunArgs {
     /// 600 s (default 2 s, 10 s with --spawn-twin).
     #[arg(long, value_name = "S", value_parser = seconds_up_to_600)]
     first_frame_s: Option<f64>,
-    /// With --bus on a SocketCAN interface: how the harness waits for frames and for its
-    /// next 1 ms tick. `ppoll`: on the run's thread, on the kernel's high-resolution timer
-    /// (the default). `tokio`: the run's thread drives a tokio runtime, the socket on its
-    /// reactor and the tick on its millisecond timer. `tokio-thread`: a tokio runtime in a
-    /// thread of its own owns the socket, as the network links do, and the run waits on
-    /// its queue. Each run prints its tick lateness; the vcan tier measures all three
-    /// (README, "SocketCAN: ppoll, not tokio").
-    #[arg(long, requires = "bus", value_enum, default_value_t = bus::SocketCanIo::Ppoll, value_name = "HOW")]
-    socketcan_io: bus::SocketCanIo,
+    /// With --bus on a SocketCAN interface: how it is driven. `tokio` (the default): a
+    /// tokio runtime in a thread of its own owns the socket, as for the network links, and
+    /// the run waits on its queue. `ppoll`: the run's own thread reads the socket and
+    /// sleeps in ppoll. Each run prints its tick lateness; the vcan tier measures both
+    /// (README, "SocketCAN on tokio").
+    #[arg(long, requires = "bus", value_enum, value_name = "HOW")]
+    socketcan_io: Option<bus::SocketCanIo>,
 }
 
 type Results = Vec<Result<ScenarioReport, RunError>>;
@@ -226,11 +224,9 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
         .then(bus::twin_next_to_me)
         .transpose()
         .map_err(CliError::Target)?;
-    if args.socketcan_io != bus::SocketCanIo::Ppoll
-        && !matches!(address, BusAddress::SocketCan { .. })
-    {
+    if args.socketcan_io.is_some() && !matches!(address, BusAddress::SocketCan { .. }) {
         return Err(CliError::Usage(format!(
-            "--socketcan-io is for a SocketCAN interface (vcan0, can0), not {address}: a network link always runs on tokio"
+            "--socketcan-io is for a SocketCAN interface (vcan0, can0), not {address}: a network link is always driven by tokio"
         )));
     }
     let default_first_frame_s = if spawn_twin.is_some() { 10.0 } else { 2.0 };
@@ -241,7 +237,7 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
         twin_config: args.spawn_twin.then(|| args.twin_config.clone()).flatten(),
         silence: Duration::from_millis(args.silence_ms),
         shadow: None,
-        socketcan_io: args.socketcan_io,
+        socketcan_io: args.socketcan_io.unwrap_or_default(),
     })
 }
 
