@@ -5,7 +5,7 @@
 //!   server's queue holds, client → server as fast as the client's queue takes them) and
 //!   through a cannelloni tunnel;
 //! - the round trip harness → twin → harness at p50 and p99: the harness's side is the
-//!   [`NetworkBus`] transport, the twin's a server loop that answers each frame with one of
+//!   [`LinkBus`] transport, the twin's a server loop that answers each frame with one of
 //!   its own, (a) at once, the links alone, and (b) at the end of the 1 ms tick the frame
 //!   arrived in, as `twin serve` does — what a command's effect waits for on the bus.
 
@@ -19,7 +19,7 @@ use can_protocol::CanFrame;
 use can_socket::Payload;
 use hil_time::DurationNs;
 use transport::Transport;
-use transport::network::NetworkBus;
+use transport::link::LinkBus;
 
 fn loopback() -> SocketAddr {
     "127.0.0.1:0".parse().unwrap()
@@ -85,7 +85,7 @@ fn peer(mut link: Link, tick: Option<Duration>, stop: Arc<AtomicBool>) {
 
 /// `n` round trips from `bus` through `peer`: (p50, p99) in µs, from the send to the
 /// answer's arrival stamp.
-fn round_trips(bus: &mut NetworkBus, n: usize) -> (f64, f64) {
+fn round_trips(bus: &mut LinkBus, n: usize) -> (f64, f64) {
     let mut rtt_us = Vec::with_capacity(n);
     let mut rx = Vec::new();
     for i in 0..n as u32 {
@@ -113,7 +113,7 @@ fn latency(tick: Option<Duration>, label: &str) {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     let twin = std::thread::spawn(move || peer(server, tick, flag));
-    let mut bus = NetworkBus::socketcand(addr, "can0", Duration::from_secs(5)).unwrap();
+    let mut bus = LinkBus::socketcand(addr, "can0", Duration::from_secs(5)).unwrap();
     std::thread::sleep(Duration::from_millis(50)); // past the raw-mode grace
     let (p50, p99) = round_trips(&mut bus, N);
     println!(

@@ -4,11 +4,16 @@
 //! # Layout
 //! - [`inprocess::InProcessBus`]: the twin in the same process, in deterministic virtual
 //!   time, far faster than real time.
-//! - [`socketcan::SocketCanBus`]: a real SocketCAN interface (`vcan0`, `can0`) in real time,
-//!   with whatever is on it (the `twin serve` process or real boards); fault injections
-//!   and their ends go to a spawned twin's control channel ([`control::ControlSink`]).
-//! - [`network::NetworkBus`]: a socketcand server or a cannelloni peer over the network, in
-//!   real time, through a [`can_bridge::Link`] on its own tokio runtime.
+//! - [`link::LinkBus`]: a [`can_bridge::Link`] on a tokio runtime of its own, in real
+//!   time: a SocketCAN interface (`vcan0`, `can0`; the harness's default way to drive
+//!   one), a socketcand server or a cannelloni peer.
+//! - [`socketcan::SocketCanBus`]: a SocketCAN interface read on the caller's own thread,
+//!   sleeping in `ppoll` (`--socketcan-io ppoll`, the baseline the vcan tier measures the
+//!   tokio path against).
+//!
+//! Either way, whatever is on the bus is the target (`twin serve` or real boards); fault
+//! injections and their ends go to a spawned twin's control channel
+//! ([`control::ControlSink`]).
 //!
 //! Time is the target's: virtual for the in-process bus, the OS clock for real buses.
 //! What only the in-process twin knows (its physics, the ground truth) is not part of the
@@ -21,7 +26,7 @@
 
 pub mod control;
 pub mod inprocess;
-pub mod network;
+pub mod link;
 pub mod socketcan;
 
 use can_protocol::CanFrame;

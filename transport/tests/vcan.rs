@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use can_protocol::CanFrame;
 use can_socket::{CanBus, Payload, Received};
 use hil_time::{DurationNs, TimeNs};
-use transport::network::NetworkBus;
+use transport::link::LinkBus;
 use transport::socketcan::SocketCanBus;
 use transport::{Transport, TransportError};
 
@@ -50,7 +50,7 @@ const WAYS: [&str; 2] = ["ppoll", "tokio"];
 fn open_way(way: &str) -> Box<dyn Transport> {
     match way {
         "ppoll" => Box::new(SocketCanBus::open(IFACE).expect("open")),
-        _ => Box::new(NetworkBus::socketcan(IFACE).expect("open")),
+        _ => Box::new(LinkBus::socketcan(IFACE).expect("open")),
     }
 }
 
@@ -253,7 +253,7 @@ fn error_frames_are_received_counted_and_bus_off_ends_the_wait() {
 fn a_bus_off_loses_the_tokio_link_and_the_estop_still_goes_out() {
     let mut peer = CanBus::open(IFACE).expect("open peer");
     peer.set_filters(&[(0x001, 0x7FF)]).expect("filters");
-    let mut link = NetworkBus::socketcan(IFACE).expect("open link");
+    let mut link = LinkBus::socketcan(IFACE).expect("open link");
     let py = "import socket,struct\ns=socket.socket(socket.AF_CAN,socket.SOCK_RAW,socket.CAN_RAW)\ns.bind(('vcan0',))\n\
               s.send(struct.pack('=IB3x8s',0x20000040,8,bytes(8)))\n";
     let st = Command::new(python())
@@ -276,8 +276,13 @@ fn a_bus_off_loses_the_tokio_link_and_the_estop_still_goes_out() {
     let estop = frame(0x001, &[1, 0, 0, 0, 0, 0, 0, 0]);
     let sent = link.send(&estop);
     assert!(matches!(&sent, Err(e) if e.is_link_lost()), "{sent:?}");
-    let got = data_frames(&recv_for(&mut peer, Duration::from_millis(300)));
-    assert_eq!(got, vec![estop], "the E-stop after the loss");
+    // The peer saw the bus-off too: its receive says so and is called again.
+    let mut seen = Vec::new();
+    let until = Instant::now() + Duration::from_millis(300);
+    while Instant::now() < until {
+        let _ = peer.recv_until(until, &mut seen);
+    }
+    assert_eq!(data_frames(&seen), vec![estop], "the E-stop after the loss");
 }
 
 fn python() -> String {

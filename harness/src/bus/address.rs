@@ -14,7 +14,7 @@ use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, TcpListener, ToSocketAddr
 use std::time::Duration;
 
 use transport::control::ControlSink;
-use transport::network::NetworkBus;
+use transport::link::LinkBus;
 use transport::socketcan::SocketCanBus;
 use transport::{Transport, TransportError};
 
@@ -237,7 +237,7 @@ impl BusAddress {
     ) -> Result<Box<dyn Transport>, TransportError> {
         match self {
             Self::SocketCan { iface } if io == SocketCanIo::Tokio => {
-                let link = NetworkBus::socketcan(iface)?;
+                let link = LinkBus::socketcan(iface)?;
                 Ok(Box::new(match control {
                     Some(c) => link.with_control(c),
                     None => link,
@@ -251,14 +251,14 @@ impl BusAddress {
                 }))
             }
             Self::Socketcand { addr, bus } => {
-                let link = NetworkBus::socketcand(*addr, bus, patience)?;
+                let link = LinkBus::socketcand(*addr, bus, patience)?;
                 Ok(Box::new(match control {
                     Some(c) => link.with_control(c),
                     None => link,
                 }))
             }
             Self::Cannelloni { remote, local } => {
-                let link = NetworkBus::cannelloni(*local, *remote)?;
+                let link = LinkBus::cannelloni(*local, *remote)?;
                 Ok(Box::new(match control {
                     Some(c) => link.with_control(c),
                     None => link,

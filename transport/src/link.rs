@@ -1,6 +1,7 @@
-//! CAN over the network in real time: a socketcand server (TCP) or a cannelloni peer (UDP)
-//! is the target. The link runs on a tokio runtime of its own ([`can_bridge::Link`]); this
-//! side stays synchronous, as the runner is.
+//! A [`can_bridge::Link`] as a transport, in real time: a SocketCAN interface (the
+//! harness's default way to drive one), a socketcand server (TCP) or a cannelloni peer (UDP)
+//! is the target. The link runs on a tokio runtime of its own; this side stays
+//! synchronous, as the runner is.
 
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -13,7 +14,7 @@ use twin::injection::FaultChange;
 use crate::control::ControlSink;
 use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_received};
 
-/// A network link to a CAN bus as a [`Transport`].
+/// A link to a CAN bus (SocketCAN on tokio, socketcand, cannelloni) as a [`Transport`].
 ///
 /// Time is the OS's monotonic clock since open; [`Transport::advance`] waits on the link's
 /// queue until the deadline while frames arrive, each stamped when it reached this
@@ -23,10 +24,10 @@ use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_re
 /// watch's business, as on any bus.
 ///
 /// Whether boards may be on the other end ([`Transport::is_bench`]): yes, unless a spawned
-/// twin's control channel is attached ([`NetworkBus::with_control`]) — a link is point to
+/// twin's control channel is attached ([`LinkBus::with_control`]) — a link is point to
 /// point, so then the twin is all there is — or the link is a virtual SocketCAN interface.
 #[derive(Debug)]
-pub struct NetworkBus {
+pub struct LinkBus {
     link: Link,
     rx: Vec<can_socket::Received>,
     control: ControlSink,
@@ -34,7 +35,7 @@ pub struct NetworkBus {
     virtual_bus: bool,
 }
 
-impl NetworkBus {
+impl LinkBus {
     /// Connects to the socketcand server at `addr` and opens `bus` in raw mode, retrying
     /// the connection for up to `patience` while nothing listens there yet.
     pub fn socketcand(
@@ -82,7 +83,7 @@ impl NetworkBus {
     }
 }
 
-impl Transport for NetworkBus {
+impl Transport for LinkBus {
     fn now(&self) -> TimeNs {
         since_open(self.link.elapsed())
     }
@@ -135,7 +136,7 @@ mod tests {
     fn frames_from_a_socketcand_server_arrive_with_times_on_this_clock() {
         let (mut server, addr) =
             Link::socketcand_server("127.0.0.1:0".parse().unwrap(), "can0").unwrap();
-        let mut bus = NetworkBus::socketcand(addr, "can0", Duration::from_secs(5)).unwrap();
+        let mut bus = LinkBus::socketcand(addr, "can0", Duration::from_secs(5)).unwrap();
         assert!(bus.is_bench(), "no twin attached: boards may be there");
         let status = CanFrame::standard(0x210, &[0; 8]).unwrap();
         let mut rx = Vec::new();
