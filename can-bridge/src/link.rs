@@ -531,6 +531,36 @@ impl Link {
     }
 }
 
+impl can_socket::RealBus for Link {
+    type Error = LinkError;
+    fn epoch(&self) -> Instant {
+        self.epoch
+    }
+    fn send(&mut self, frame: &CanFrame) -> Result<(), LinkError> {
+        Link::send(self, frame)
+    }
+    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), LinkError> {
+        Link::recv_until(self, deadline, out)
+    }
+    /// A link's counters as a socket's (a link cannot tell a bus-off from other loss).
+    fn counters(&self) -> can_socket::Counters {
+        let s = self.stats();
+        can_socket::Counters {
+            rx_frames: s.rx_frames,
+            tx_frames: s.tx_frames,
+            error_frames: s.error_frames,
+            bus_off: 0,
+            dropped_rx: s.dropped_rx,
+        }
+    }
+    fn name(&self) -> String {
+        self.peer.clone()
+    }
+    fn problems(&self) -> Option<String> {
+        Link::problems(self)
+    }
+}
+
 /// The wall clock as socketcand stamps frames (`SO_TIMESTAMP`'s `timeval`).
 fn wall_stamp() -> Stamp {
     let d = SystemTime::now()

@@ -390,6 +390,49 @@ impl CanBus {
     }
 }
 
+/// A CAN bus in real time as the harness's transport and `twin serve` use it: a clock since
+/// open, one frame out at a time, every frame in until a deadline, counters. [`CanBus`] is
+/// one; `can-bridge`'s links (SocketCAN on tokio, socketcand, cannelloni) are the others.
+pub trait RealBus {
+    /// Why a call failed (each says what to do).
+    type Error: std::error::Error + Send + Sync + 'static;
+    /// Arrival times count from here.
+    fn epoch(&self) -> Instant;
+    /// Puts one frame on the bus.
+    fn send(&mut self, frame: &CanFrame) -> Result<(), Self::Error>;
+    /// Receives until `deadline`, appending every frame (data and error frames) with its
+    /// arrival time since [`RealBus::epoch`].
+    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>)
+    -> Result<(), Self::Error>;
+    /// Its counters since open.
+    fn counters(&self) -> Counters;
+    /// What it is, for reports (`vcan0`, `socketcand 127.0.0.1:29536 can0`).
+    fn name(&self) -> String;
+    /// What went wrong underneath that the counters do not say (bad input), if anything.
+    fn problems(&self) -> Option<String> {
+        None
+    }
+}
+
+impl RealBus for CanBus {
+    type Error = Error;
+    fn epoch(&self) -> Instant {
+        self.epoch
+    }
+    fn send(&mut self, frame: &CanFrame) -> Result<(), Error> {
+        CanBus::send(self, frame)
+    }
+    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), Error> {
+        CanBus::recv_until(self, deadline, out)
+    }
+    fn counters(&self) -> Counters {
+        self.counters
+    }
+    fn name(&self) -> String {
+        self.iface.clone()
+    }
+}
+
 /// The socket's descriptor (for a reactor to wait on; frames are still taken with
 /// [`CanBus::recv_until`]).
 impl AsFd for CanBus {

@@ -27,6 +27,7 @@
 pub mod control;
 pub mod inprocess;
 pub mod link;
+pub mod realtime;
 pub mod socketcan;
 
 use can_protocol::CanFrame;

@@ -1,39 +1,25 @@
-//! A [`can_bridge::Link`] as a transport, in real time: a SocketCAN interface (the
-//! harness's default way to drive one), a socketcand server (TCP) or a cannelloni peer (UDP)
-//! is the target. The link runs on a tokio runtime of its own; this side stays
+//! A [`can_bridge::Link`] as a transport, in real time: a SocketCAN interface on tokio
+//! (the harness's default way to drive one), a socketcand server (TCP) or a cannelloni
+//! peer (UDP) is the target. The link runs on a tokio runtime of its own; this side stays
 //! synchronous, as the runner is.
 
 use std::net::SocketAddr;
 use std::time::Duration;
 
 use can_bridge::Link;
-use can_protocol::CanFrame;
-use hil_time::TimeNs;
-use twin::injection::FaultChange;
 
-use crate::control::ControlSink;
-use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_received};
+use crate::TransportError;
+use crate::realtime::{RealTimeBus, may_carry_boards};
 
-/// A link to a CAN bus (SocketCAN on tokio, socketcand, cannelloni) as a [`Transport`].
+/// A link as a [`crate::Transport`]: [`Link`] in a [`RealTimeBus`]. Frames are stamped
+/// when they reached this process (SocketCAN's with the kernel's stamp); a lost link (the
+/// server closed, the connection reset, a bus-off) is [`can_bridge::LinkError::Lost`]
+/// from every call after it, which the harness's watch turns into an abort.
 ///
-/// Time is the OS's monotonic clock since open; [`Transport::advance`] waits on the link's
-/// queue until the deadline while frames arrive, each stamped when it reached this
-/// process. Error frames are counted, not passed on (as on SocketCAN). A lost link (the
-/// server closed, the connection reset) is [`can_bridge::LinkError::Lost`] from every
-/// call after it, which the harness's watch turns into an abort; a silent one is the
-/// watch's business, as on any bus.
-///
-/// Whether boards may be on the other end ([`Transport::is_bench`]): yes, unless a spawned
-/// twin's control channel is attached ([`LinkBus::with_control`]) — a link is point to
-/// point, so then the twin is all there is — or the link is a virtual SocketCAN interface.
-#[derive(Debug)]
-pub struct LinkBus {
-    link: Link,
-    rx: Vec<can_socket::Received>,
-    control: ControlSink,
-    /// A virtual SocketCAN interface: no boards can be on it.
-    virtual_bus: bool,
-}
+/// Boards may be on the other end of a network link (a link is point to point: with a
+/// spawned twin attached the twin is all there is), and on a SocketCAN interface that is
+/// not virtual.
+pub type LinkBus = RealTimeBus<Link>;
 
 impl LinkBus {
     /// Connects to the socketcand server at `addr` and opens `bus` in raw mode, retrying
@@ -43,85 +29,22 @@ impl LinkBus {
         bus: &str,
         patience: Duration,
     ) -> Result<Self, TransportError> {
-        Ok(Self::on(Link::socketcand_client(addr, bus, patience)?))
+        Ok(Self::new(
+            Link::socketcand_client(addr, bus, patience)?,
+            true,
+        ))
     }
 
     /// A cannelloni endpoint on `local` whose peer is `remote`.
     pub fn cannelloni(local: SocketAddr, remote: SocketAddr) -> Result<Self, TransportError> {
-        Ok(Self::on(Link::cannelloni(local, remote)?))
+        Ok(Self::new(Link::cannelloni(local, remote)?, true))
     }
 
-    /// A SocketCAN interface on a tokio thread of its own ([`Link::socketcan`]): measured
-    /// against [`crate::socketcan::SocketCanBus`] in the vcan tier, not the default. Boards
-    /// may be there unless it is a `vcan*`/`vxcan*` interface or a twin is attached.
+    /// A SocketCAN interface on a tokio thread of its own ([`Link::socketcan`]): the
+    /// harness's default (`--socketcan-io tokio`), measured against
+    /// [`crate::socketcan::SocketCanBus`] in the vcan tier.
     pub fn socketcan(iface: &str) -> Result<Self, TransportError> {
-        let mut bus = Self::on(Link::socketcan(iface)?);
-        bus.virtual_bus = iface.starts_with("vcan") || iface.starts_with("vxcan");
-        Ok(bus)
-    }
-
-    fn on(link: Link) -> Self {
-        Self {
-            link,
-            rx: Vec::with_capacity(256),
-            control: ControlSink::default(),
-            virtual_bus: false,
-        }
-    }
-
-    /// Sends fault injections and clears to `control` (a spawned `twin serve
-    /// --control-stdin`'s stdin); the target is then that twin, not a bench.
-    #[must_use]
-    pub fn with_control(mut self, control: ControlSink) -> Self {
-        self.control = control;
-        self
-    }
-
-    /// The link underneath (its counters).
-    pub fn link(&self) -> &Link {
-        &self.link
-    }
-}
-
-impl Transport for LinkBus {
-    fn now(&self) -> TimeNs {
-        since_open(self.link.elapsed())
-    }
-
-    fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
-        Ok(self.link.send(frame)?)
-    }
-
-    fn advance(&mut self, until: TimeNs, rx: &mut Vec<TimedFrame>) -> Result<(), TransportError> {
-        let deadline = self.link.epoch() + Duration::from_nanos(until.0);
-        let result = self.link.recv_until(deadline, &mut self.rx);
-        take_received(&mut self.rx, rx);
-        Ok(result?)
-    }
-
-    fn is_bench(&self) -> bool {
-        !(self.control.is_connected() || self.virtual_bus)
-    }
-
-    fn stats(&self) -> BusStats {
-        let s = self.link.stats();
-        BusStats {
-            error_frames: s.error_frames,
-            dropped_rx: s.dropped_rx,
-        }
-    }
-
-    fn describe(&self) -> String {
-        self.link.peer().to_string()
-    }
-
-    fn link_problems(&self) -> Option<String> {
-        self.link.problems()
-    }
-
-    fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError> {
-        let target = self.link.peer().to_string();
-        self.control.inject(change, &target)
+        Ok(Self::new(Link::socketcan(iface)?, may_carry_boards(iface)))
     }
 }
 
@@ -130,7 +53,27 @@ mod tests {
     use std::time::Instant;
 
     use super::*;
-    use crate::Direction;
+    use crate::{Direction, Transport};
+    use can_protocol::CanFrame;
+
+    /// Here the kernel has no CAN: the tokio path says what the ppoll path says.
+    #[test]
+    fn a_socketcan_link_without_the_interface_says_what_to_do() {
+        if std::path::Path::new("/sys/class/net/vcan0").exists() {
+            return;
+        }
+        match LinkBus::socketcan("vcan0") {
+            Err(
+                e @ TransportError::Link(can_bridge::LinkError::Socket(
+                    can_socket::Error::NoCanSupport | can_socket::Error::NoInterface { .. },
+                )),
+            ) => {
+                let msg = e.to_string();
+                assert!(msg.contains("scripts/vcan-vm"), "{msg}");
+            }
+            other => panic!("expected no CAN or no interface, got {other:?}"),
+        }
+    }
 
     #[test]
     fn frames_from_a_socketcand_server_arrive_with_times_on_this_clock() {

@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 
 use can_bridge::Link;
 use can_protocol::CanFrame;
-use can_socket::{CanBus, Counters, Payload, Received};
+use can_socket::{CanBus, Counters, Payload, RealBus, Received};
 use clap::Args;
 
 use super::CliError;
@@ -186,48 +186,24 @@ pub trait ServeBus {
     fn problems(&self) -> Option<String>;
 }
 
-impl ServeBus for CanBus {
+/// Any real bus ([`CanBus`], a [`Link`]) serves, its errors as text. A network link: a
+/// socketcand server outlives its clients, a cannelloni endpoint its peer's silences, so
+/// neither is ever lost here.
+impl<B: RealBus> ServeBus for B {
     fn epoch(&self) -> Instant {
-        CanBus::epoch(self)
+        RealBus::epoch(self)
     }
     fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), String> {
-        CanBus::recv_until(self, deadline, out).map_err(|e| e.to_string())
+        RealBus::recv_until(self, deadline, out).map_err(|e| e.to_string())
     }
     fn send(&mut self, frame: &CanFrame) -> Result<(), String> {
-        CanBus::send(self, frame).map_err(|e| e.to_string())
+        RealBus::send(self, frame).map_err(|e| e.to_string())
     }
     fn counters(&self) -> Counters {
-        CanBus::counters(self)
+        RealBus::counters(self)
     }
     fn problems(&self) -> Option<String> {
-        None
-    }
-}
-
-/// A network link: a socketcand server outlives its clients, a cannelloni endpoint its
-/// peer's silences, so neither is ever lost here.
-impl ServeBus for Link {
-    fn epoch(&self) -> Instant {
-        Link::epoch(self)
-    }
-    fn recv_until(&mut self, deadline: Instant, out: &mut Vec<Received>) -> Result<(), String> {
-        Link::recv_until(self, deadline, out).map_err(|e| e.to_string())
-    }
-    fn send(&mut self, frame: &CanFrame) -> Result<(), String> {
-        Link::send(self, frame).map_err(|e| e.to_string())
-    }
-    fn counters(&self) -> Counters {
-        let s = self.stats();
-        Counters {
-            rx_frames: s.rx_frames,
-            tx_frames: s.tx_frames,
-            error_frames: s.error_frames,
-            bus_off: 0,
-            dropped_rx: s.dropped_rx,
-        }
-    }
-    fn problems(&self) -> Option<String> {
-        self.problems()
+        RealBus::problems(self)
     }
 }
 
