@@ -21,6 +21,9 @@ pub struct DriveStatus {
     pub state: u8,
     /// Whether a status frame has been seen.
     pub seen: bool,
+    /// Status frames received so far: a step tells a report that came after it began
+    /// (a fresh one) from an older one.
+    pub reports: u64,
 }
 
 /// A fault event seen on the bus.
@@ -125,15 +128,15 @@ impl Observed {
             }
             Messages::ServoStatus(m) => {
                 let (p, v, i) = (m.stroke_mm(), m.speed_mm_s(), m.current_a());
-                self.servo = status(p, v, i, m.state_raw_val());
+                self.servo = status(p, v, i, m.state_raw_val(), self.servo.reports + 1);
             }
             Messages::GearStatus(m) => {
                 let (p, v, i) = (m.angle_deg(), m.speed_deg_s(), m.current_a());
-                self.gear = status(p, v, i, m.state_raw_val());
+                self.gear = status(p, v, i, m.state_raw_val(), self.gear.reports + 1);
             }
             Messages::StageStatus(m) => {
                 let (p, v, i) = (m.depth_mm(), m.speed_mm_s(), m.current_a());
-                self.stage = status(p, v, i, m.state_raw_val());
+                self.stage = status(p, v, i, m.state_raw_val(), self.stage.reports + 1);
             }
             _ => return fault_event(message),
         }
@@ -200,13 +203,14 @@ impl DriveStatus {
     }
 }
 
-fn status(position: f32, speed: f32, current_a: f32, state: u8) -> DriveStatus {
+fn status(position: f32, speed: f32, current_a: f32, state: u8, reports: u64) -> DriveStatus {
     DriveStatus {
         position: f64::from(position),
         speed: f64::from(speed),
         current_a: f64::from(current_a),
         state,
         seen: true,
+        reports,
     }
 }
 

@@ -581,6 +581,33 @@ fn a_cleared_stall_needs_both_the_clear_and_the_boards_reset() {
     }
 }
 
+/// A board that went silent after reporting Enabled does not pass an `enable` on its last
+/// (stale) status: the step waits for a status reported after it began, and fails naming
+/// the board that sent none.
+#[test]
+fn an_enable_is_not_passed_by_a_silent_boards_last_status() {
+    let text = "name: gear-gone\n\
+        description: The gear board falls silent while enabled; a second enable cannot be passed by its last status.\n\
+        carcass: cherry-valley-duck\n\
+        timeout_s: 5\n\
+        steps:\n  - enable: {}\n  - inject: { fault: board_silent, board: gear }\n\
+        \x20 - enable: { within_s: 0.3 }\n";
+    let job = Job {
+        scenario: scenario::load_str("gear-gone.yaml", text).unwrap(),
+        path: PathBuf::from("gear-gone.yaml"),
+    };
+    let report = run(&job);
+    assert_eq!(report.outcome, Outcome::Failed, "{}", report.summary);
+    let step = report.failed_step().expect("a step failed");
+    assert_eq!((step.kind, step.index), ("enable", 2), "{step:?}");
+    let failure = step.failure.as_deref().unwrap_or_default();
+    assert!(
+        failure.contains("no status from gear since the step began")
+            && failure.contains("gear=enabled"),
+        "{failure}"
+    );
+}
+
 #[test]
 fn a_cleared_heartbeat_stop_resumes_the_heartbeat_and_enable_recovers() {
     let text = "name: heartbeat-back\n\
@@ -599,9 +626,13 @@ fn a_cleared_heartbeat_stop_resumes_the_heartbeat_and_enable_recovers() {
         scenario: scenario::load_str("heartbeat-back.yaml", text).unwrap(),
         path: PathBuf::from("heartbeat-back.yaml"),
     };
-    // The `wait` lets a status frame report the watchdog's Fault: `enable` judges the last
-    // status it saw, which in the tick the fault event arrives still says Enabled.
     let report = run(&job(text));
+    assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
+    // Without the `wait`, the enable begins in the tick the fault events arrive, when each
+    // board's last status still says Enabled: it must wait for a status reported after it
+    // began (which says Fault), reset, and enable — not take the stale one and leave the
+    // drives faulted for the rotation.
+    let report = run(&job(&text.replace("  - wait: { for_s: 0.05 }\n", "")));
     assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
     // Without the clear, no board enables without its master.
     let report = run(&job(

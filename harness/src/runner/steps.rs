@@ -38,6 +38,8 @@ pub(crate) struct StepState {
     pub deadline: Option<TimeNs>,
     frozen: bool,
     next_resend: TimeNs,
+    /// The drives' status reports counted when the step began (servo, gear, stage).
+    reports_at_start: [u64; 3],
 }
 
 impl StepState {
@@ -47,6 +49,7 @@ impl StepState {
             deadline: None,
             frozen: false,
             next_resend: start,
+            reports_at_start: [0; 3],
         }
     }
 }
@@ -142,22 +145,28 @@ pub(crate) fn tick(kind: &StepKind, cx: &mut StepCtx) -> Progress {
 }
 
 fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
+    let obs = cx.obs;
     if cx.first() {
         cx.deadline(within);
         // Hold where each drive is: enabling never moves anything.
-        cx.master.servo = hold_at(cx.obs.servo.position.max(0.0));
-        cx.master.gear = hold_at(cx.obs.gear.position);
-        cx.master.stage = hold_at(cx.obs.stage.position.max(0.0));
+        cx.master.servo = hold_at(obs.servo.position.max(0.0));
+        cx.master.gear = hold_at(obs.gear.position);
+        cx.master.stage = hold_at(obs.stage.position.max(0.0));
+        cx.st.reports_at_start = [&obs.servo, &obs.gear, &obs.stage].map(|s| s.reports);
     }
-    let obs = cx.obs;
     let wanted = [
         (drives.servo, &obs.servo),
         (drives.gear, &obs.gear),
         (drives.stage, &obs.stage),
     ];
+    // Enabled by a report that came after the step began: an older one may predate a
+    // fault (or a board gone silent) that the next report would show.
+    let start = cx.st.reports_at_start;
+    let fresh: [bool; 3] = std::array::from_fn(|i| wanted[i].1.reports > start[i]);
     if wanted
         .iter()
-        .all(|(w, s)| !*w || s.board_state() == Some(BoardState::Enabled))
+        .zip(fresh)
+        .all(|((w, s), f)| !*w || (f && s.board_state() == Some(BoardState::Enabled)))
     {
         return Progress::Done;
     }
@@ -177,8 +186,22 @@ fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
         }
     }
     if cx.late() {
+        let silent: Vec<&str> = wanted
+            .iter()
+            .zip(fresh)
+            .zip(["servo", "gear", "stage"])
+            .filter(|(((w, _), f), _)| *w && !f)
+            .map(|(_, n)| n)
+            .collect();
+        let silent = match silent.as_slice() {
+            [] => String::new(),
+            names => format!(
+                " (no status from {} since the step began)",
+                names.join(", ")
+            ),
+        };
         return Progress::Failed(format!(
-            "drives not enabled within {}: {}",
+            "drives not enabled within {}: {}{silent}",
             within,
             states(&wanted)
         ));
