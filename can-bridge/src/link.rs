@@ -392,7 +392,7 @@ impl Link {
         let rt = runtime()?;
         let bus = can_socket::CanBus::open(iface)?;
         Self::point_to_point(
-            format!("{iface} (tokio thread)"),
+            iface.to_string(),
             (rt, "socketcan"),
             |inbox, frames, shared| socketcan::run(bus, inbox, frames, shared),
         )
