@@ -608,6 +608,39 @@ fn an_enable_is_not_passed_by_a_silent_boards_last_status() {
     );
 }
 
+/// Nor is a motion: a rotation to where a silent gear board last said it was does not
+/// arrive on that (stale) status.
+#[test]
+fn a_motion_does_not_arrive_on_a_silent_boards_last_status() {
+    let text = "name: gear-gone-rotate\n\
+        description: The gear board falls silent at rest; a rotation to where it last reported cannot pass on that report.\n\
+        carcass: cherry-valley-duck\n\
+        timeout_s: 5\n\
+        steps:\n  - enable: {}\n  - inject: { fault: board_silent, board: gear }\n\
+        \x20 - rotate: { theta1_deg: 0, speed_deg_s: 90, within_s: 0.3 }\n";
+    let job = Job {
+        scenario: scenario::load_str("gear-gone-rotate.yaml", text).unwrap(),
+        path: PathBuf::from("gear-gone-rotate.yaml"),
+    };
+    let report = run(&job);
+    assert_eq!(report.outcome, Outcome::Failed, "{}", report.summary);
+    let step = report.failed_step().expect("a step failed");
+    assert_eq!((step.kind, step.index), ("rotate", 2), "{step:?}");
+    let failure = step.failure.as_deref().unwrap_or_default();
+    assert!(
+        failure.contains("no status from the drive since the step began"),
+        "{failure}"
+    );
+    // With the board speaking, the same rotation (already there) passes.
+    let alive = text.replace("  - inject: { fault: board_silent, board: gear }\n", "");
+    let job = Job {
+        scenario: scenario::load_str("gear-rotate.yaml", &alive).unwrap(),
+        path: PathBuf::from("gear-rotate.yaml"),
+    };
+    let report = run(&job);
+    assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
+}
+
 #[test]
 fn a_cleared_heartbeat_stop_resumes_the_heartbeat_and_enable_recovers() {
     let text = "name: heartbeat-back\n\

@@ -80,6 +80,22 @@ impl StepCtx<'_> {
         self.st.deadline.is_some_and(|d| self.now > d)
     }
 
+    /// Counts the drives' status reports so far (on a step's first tick): see
+    /// [`StepCtx::fresh`].
+    fn mark_reports(&mut self) {
+        let o = self.obs;
+        self.st.reports_at_start = [&o.servo, &o.gear, &o.stage].map(|s| s.reports);
+    }
+
+    /// Per drive (servo, gear, stage), whether it has reported since the step began. A
+    /// step that ends on a drive's status ends on a fresh one: the last may predate a fault
+    /// the board latched, or the board falling silent.
+    fn fresh(&self) -> [bool; 3] {
+        let o = self.obs;
+        let now = [&o.servo, &o.gear, &o.stage].map(|s| s.reports);
+        std::array::from_fn(|i| now[i] > self.st.reports_at_start[i])
+    }
+
     /// Sets the deadline `within` after the start, once.
     fn deadline(&mut self, within: DurationNs) {
         if self.first() {
@@ -152,7 +168,7 @@ fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
         cx.master.servo = hold_at(obs.servo.position.max(0.0));
         cx.master.gear = hold_at(obs.gear.position);
         cx.master.stage = hold_at(obs.stage.position.max(0.0));
-        cx.st.reports_at_start = [&obs.servo, &obs.gear, &obs.stage].map(|s| s.reports);
+        cx.mark_reports();
     }
     let wanted = [
         (drives.servo, &obs.servo),
@@ -161,8 +177,7 @@ fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
     ];
     // Enabled by a report that came after the step began: an older one may predate a
     // fault (or a board gone silent) that the next report would show.
-    let start = cx.st.reports_at_start;
-    let fresh: [bool; 3] = std::array::from_fn(|i| wanted[i].1.reports > start[i]);
+    let fresh = cx.fresh();
     if wanted
         .iter()
         .zip(fresh)
@@ -226,28 +241,38 @@ fn states(wanted: &[(bool, &DriveStatus); 3]) -> String {
 
 /// A motion: on the first tick the setpoint goes out; without a deadline (`no_wait`) the
 /// step is done at once, else when the drive has arrived, or failed past the deadline.
+///
+/// Arrival is judged on a status the drive (`drive`: 0 servo, 1 gear, 2 stage) reported
+/// after the step began ([`StepCtx::fresh`]).
 fn motion(
     cx: &mut StepCtx,
-    within: Option<DurationNs>,
+    (within, drive): (Option<DurationNs>, usize),
     set: impl FnOnce(&mut Master),
     arrived: bool,
     describe: impl FnOnce() -> String,
 ) -> Progress {
     if cx.first() {
         set(cx.master);
+        cx.mark_reports();
         match within {
             Some(ns) => cx.deadline(ns),
             None => return Progress::Done,
         }
     }
-    if arrived {
+    let fresh = cx.fresh()[drive];
+    if arrived && fresh {
         Progress::Done
     } else if cx.late() {
         let took = cx
             .st
             .deadline
             .map_or(DurationNs::ZERO, |d| d.since(cx.st.start));
-        Progress::Failed(format!("deadline of {took} missed: {}", describe()))
+        let silent = if fresh {
+            ""
+        } else {
+            " (no status from the drive since the step began)"
+        };
+        Progress::Failed(format!("deadline of {took} missed: {}{silent}", describe()))
     } else {
         Progress::Running
     }
@@ -276,7 +301,11 @@ fn move_to(
         Axis::Gear => m.gear = setpoint(target, speed),
     };
     let arrived = (at - target).abs() <= tolerance;
-    motion(cx, within, set, arrived, || match axis {
+    let drive = match axis {
+        Axis::Stage => 2,
+        Axis::Gear => 1,
+    };
+    motion(cx, (within, drive), set, arrived, || match axis {
         Axis::Stage => format!("stage at {at:.2} mm, target {target} mm"),
         Axis::Gear => format!("θ1 at {at:.2}°, target {target}°"),
     })
@@ -300,7 +329,7 @@ fn reel_to(cx: &mut StepCtx, reel: Reel, speed_mm_s: f64, within: Option<Duratio
         Reel::Release(s) => (s, at <= s + STROKE_TOL_MM),
     };
     let set = |m: &mut Master| m.servo = setpoint(stroke_mm, speed_mm_s);
-    motion(cx, within, set, arrived, || {
+    motion(cx, (within, 0), set, arrived, || {
         format!("stroke at {at:.3} mm, target {stroke_mm} mm")
     })
 }
