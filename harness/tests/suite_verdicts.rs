@@ -29,6 +29,14 @@ fn job(name: &str) -> Job {
 }
 
 /// The shipped scenario `name` with `from` replaced by `to` in its text, as `file`.
+/// A scenario written here, as the file `file`.
+fn inline(file: &str, text: &str) -> Job {
+    Job {
+        scenario: scenario::load_str(file, text).unwrap(),
+        path: PathBuf::from(file),
+    }
+}
+
 fn edited(name: &str, from: &str, to: &str, file: &str) -> Job {
     let mut job = job(name);
     let text = job.scenario.text.replace(from, to);
@@ -592,10 +600,7 @@ fn an_enable_is_not_passed_by_a_silent_boards_last_status() {
         timeout_s: 5\n\
         steps:\n  - enable: {}\n  - inject: { fault: board_silent, board: gear }\n\
         \x20 - enable: { within_s: 0.3 }\n";
-    let job = Job {
-        scenario: scenario::load_str("gear-gone.yaml", text).unwrap(),
-        path: PathBuf::from("gear-gone.yaml"),
-    };
+    let job = inline("gear-gone.yaml", text);
     let report = run(&job);
     assert_eq!(report.outcome, Outcome::Failed, "{}", report.summary);
     let step = report.failed_step().expect("a step failed");
@@ -618,10 +623,7 @@ fn a_motion_does_not_arrive_on_a_silent_boards_last_status() {
         timeout_s: 5\n\
         steps:\n  - enable: {}\n  - inject: { fault: board_silent, board: gear }\n\
         \x20 - rotate: { theta1_deg: 0, speed_deg_s: 90, within_s: 0.3 }\n";
-    let job = Job {
-        scenario: scenario::load_str("gear-gone-rotate.yaml", text).unwrap(),
-        path: PathBuf::from("gear-gone-rotate.yaml"),
-    };
+    let job = inline("gear-gone-rotate.yaml", text);
     let report = run(&job);
     assert_eq!(report.outcome, Outcome::Failed, "{}", report.summary);
     let step = report.failed_step().expect("a step failed");
@@ -633,10 +635,7 @@ fn a_motion_does_not_arrive_on_a_silent_boards_last_status() {
     );
     // With the board speaking, the same rotation (already there) passes.
     let alive = text.replace("  - inject: { fault: board_silent, board: gear }\n", "");
-    let job = Job {
-        scenario: scenario::load_str("gear-rotate.yaml", &alive).unwrap(),
-        path: PathBuf::from("gear-rotate.yaml"),
-    };
+    let job = inline("gear-rotate.yaml", &alive);
     let report = run(&job);
     assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
 }
@@ -655,10 +654,7 @@ fn a_cleared_heartbeat_stop_resumes_the_heartbeat_and_enable_recovers() {
         \x20 - wait: { for_s: 0.05 }\n\
         \x20 - enable: {}\n\
         \x20 - rotate: { theta1_deg: 30, speed_deg_s: 90, within_s: 2 }\n";
-    let job = |text: &str| Job {
-        scenario: scenario::load_str("heartbeat-back.yaml", text).unwrap(),
-        path: PathBuf::from("heartbeat-back.yaml"),
-    };
+    let job = |text: &str| inline("heartbeat-back.yaml", text);
     let report = run(&job(text));
     assert_eq!(report.outcome, Outcome::Passed, "{}", report.summary);
     // Without the `wait`, the enable begins in the tick the fault events arrive, when each

@@ -157,25 +157,6 @@ pub trait Transport {
     fn inject(&mut self, change: &FaultChange) -> Result<(), TransportError>;
 }
 
-/// A time on a real bus's clock (since its open) as [`TimeNs`].
-pub(crate) fn since_open(d: std::time::Duration) -> TimeNs {
-    TimeNs(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
-}
-
-/// Moves what a real bus received into `out` as [`TimedFrame`]s: data frames with their
-/// arrival times; error frames stay behind in the bus's counters (the runner decodes data
-/// frames only).
-pub(crate) fn take_received(rx: &mut Vec<can_socket::Received>, out: &mut Vec<TimedFrame>) {
-    out.extend(rx.drain(..).filter_map(|r| match r.payload {
-        can_socket::Payload::Data(frame) => Some(TimedFrame {
-            at: since_open(r.at),
-            dir: Direction::Rx,
-            frame,
-        }),
-        can_socket::Payload::Error { .. } => None,
-    }));
-}
-
 /// A boxed transport is a transport (the real-time path opens one by its `--bus` address).
 impl<T: Transport + ?Sized> Transport for Box<T> {
     fn now(&self) -> TimeNs {

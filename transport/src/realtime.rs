@@ -10,7 +10,7 @@ use hil_time::TimeNs;
 use twin::injection::FaultChange;
 
 use crate::control::ControlSink;
-use crate::{BusStats, TimedFrame, Transport, TransportError, since_open, take_received};
+use crate::{BusStats, Direction, TimedFrame, Transport, TransportError};
 
 /// A real bus as a [`Transport`], in real time.
 ///
@@ -106,7 +106,27 @@ where
     }
 }
 
-/// Whether boards can be on a SocketCAN interface of this name (not on `vcan*`, `vxcan*`).
-pub(crate) fn may_carry_boards(iface: &str) -> bool {
+/// A time on a real bus's clock (since its open) as [`TimeNs`].
+fn since_open(d: std::time::Duration) -> TimeNs {
+    TimeNs(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+}
+
+/// Moves what a real bus received into `out` as [`TimedFrame`]s: data frames with their
+/// arrival times; error frames stay behind in the bus's counters (the runner decodes data
+/// frames only).
+fn take_received(rx: &mut Vec<Received>, out: &mut Vec<TimedFrame>) {
+    out.extend(rx.drain(..).filter_map(|r| match r.payload {
+        can_socket::Payload::Data(frame) => Some(TimedFrame {
+            at: since_open(r.at),
+            dir: Direction::Rx,
+            frame,
+        }),
+        can_socket::Payload::Error { .. } => None,
+    }));
+}
+
+/// Whether boards can be on a SocketCAN interface of this name (not on the virtual `vcan*`,
+/// `vxcan*`): the transports' [`Transport::is_bench`] and the harness's prompt ask this.
+pub fn may_carry_boards(iface: &str) -> bool {
     !(iface.starts_with("vcan") || iface.starts_with("vxcan"))
 }

@@ -191,12 +191,13 @@ fn reachable(a: SocketAddr) -> SocketAddr {
 }
 
 impl BusAddress {
-    /// Whether physical boards may be listening: a SocketCAN interface that is not
-    /// `vcan*`; a network link unless the twin on it is spawned (a link is point to point).
+    /// Whether physical boards may be listening: a SocketCAN interface that is not virtual
+    /// (`vcan*`, `vxcan*`: [`transport::realtime::may_carry_boards`]); a network link unless
+    /// the twin on it is spawned (a link is point to point).
     /// The harness asks before enabling drives there.
     pub fn may_carry_boards(&self, twin_spawned: bool) -> bool {
         match self {
-            Self::SocketCan { iface } => !iface.starts_with("vcan"),
+            Self::SocketCan { iface } => transport::realtime::may_carry_boards(iface),
             Self::Socketcand { .. } | Self::Cannelloni { .. } => !twin_spawned,
         }
     }

@@ -226,7 +226,7 @@ fn bus_options(args: &RunArgs, address: BusAddress) -> Result<bus::BusOptions, C
         .map_err(CliError::Target)?;
     if args.socketcan_io.is_some() && !matches!(address, BusAddress::SocketCan { .. }) {
         return Err(CliError::Usage(format!(
-            "--socketcan-io is for a SocketCAN interface (vcan0, can0), not {address}: a network link is always driven by tokio"
+            "--socketcan-io is for a SocketCAN interface (vcan0, can0), not {address}: leave it out (a network link is always driven by tokio)"
         )));
     }
     let default_first_frame_s = if spawn_twin.is_some() { 10.0 } else { 2.0 };

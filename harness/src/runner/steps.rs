@@ -38,7 +38,7 @@ pub(crate) struct StepState {
     pub deadline: Option<TimeNs>,
     frozen: bool,
     next_resend: TimeNs,
-    /// The drives' status reports counted when the step began (servo, gear, stage).
+    /// The drives' status reports counted when the step began, in [`DRIVES`]' order.
     reports_at_start: [u64; 3],
 }
 
@@ -53,6 +53,12 @@ impl StepState {
         }
     }
 }
+
+/// The boards that report a drive status, in [`BoardId`]'s order.
+const DRIVES: [BoardId; 3] = [BoardId::Servo, BoardId::Gear, BoardId::Stage];
+
+/// What a step's failure adds for drives that sent no status since it began.
+const NO_STATUS_HINT: &str = "is the board powered, on the bus, and at 500 kbit/s?";
 
 /// Everything a step may look at or act on in one tick.
 pub(crate) struct StepCtx<'a> {
@@ -84,16 +90,15 @@ impl StepCtx<'_> {
     /// [`StepCtx::fresh`].
     fn mark_reports(&mut self) {
         let o = self.obs;
-        self.st.reports_at_start = [&o.servo, &o.gear, &o.stage].map(|s| s.reports);
+        self.st.reports_at_start = DRIVES.map(|b| o.drive(b).map_or(0, |s| s.reports));
     }
 
-    /// Per drive (servo, gear, stage), whether it has reported since the step began. A
-    /// step that ends on a drive's status ends on a fresh one: the last may predate a fault
-    /// the board latched, or the board falling silent.
-    fn fresh(&self) -> [bool; 3] {
-        let o = self.obs;
-        let now = [&o.servo, &o.gear, &o.stage].map(|s| s.reports);
-        std::array::from_fn(|i| now[i] > self.st.reports_at_start[i])
+    /// Whether the drive `board` has reported since the step began. A step that ends on a
+    /// drive's status ends on a fresh one: the last may predate a fault the board latched,
+    /// or the board falling silent.
+    fn fresh(&self, board: BoardId) -> bool {
+        let at_start = self.st.reports_at_start.get(board as usize);
+        matches!((self.obs.drive(board), at_start), (Some(s), Some(&n)) if s.reports > n)
     }
 
     /// Sets the deadline `within` after the start, once.
@@ -177,7 +182,7 @@ fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
     ];
     // Enabled by a report that came after the step began: an older one may predate a
     // fault (or a board gone silent) that the next report would show.
-    let fresh = cx.fresh();
+    let fresh = DRIVES.map(|b| cx.fresh(b));
     if wanted
         .iter()
         .zip(fresh)
@@ -204,14 +209,14 @@ fn enable(cx: &mut StepCtx, drives: Drives, within: DurationNs) -> Progress {
         let silent: Vec<&str> = wanted
             .iter()
             .zip(fresh)
-            .zip(["servo", "gear", "stage"])
+            .zip(DRIVES)
             .filter(|(((w, _), f), _)| *w && !f)
-            .map(|(_, n)| n)
+            .map(|(_, b)| b.name())
             .collect();
         let silent = match silent.as_slice() {
             [] => String::new(),
             names => format!(
-                " (no status from {} since the step began)",
+                " (no status from {} since the step began: {NO_STATUS_HINT})",
                 names.join(", ")
             ),
         };
@@ -242,11 +247,11 @@ fn states(wanted: &[(bool, &DriveStatus); 3]) -> String {
 /// A motion: on the first tick the setpoint goes out; without a deadline (`no_wait`) the
 /// step is done at once, else when the drive has arrived, or failed past the deadline.
 ///
-/// Arrival is judged on a status the drive (`drive`: 0 servo, 1 gear, 2 stage) reported
-/// after the step began ([`StepCtx::fresh`]).
+/// Arrival is judged on a status the drive (`drive`) reported after the step began
+/// ([`StepCtx::fresh`]).
 fn motion(
     cx: &mut StepCtx,
-    (within, drive): (Option<DurationNs>, usize),
+    (within, drive): (Option<DurationNs>, BoardId),
     set: impl FnOnce(&mut Master),
     arrived: bool,
     describe: impl FnOnce() -> String,
@@ -259,7 +264,7 @@ fn motion(
             None => return Progress::Done,
         }
     }
-    let fresh = cx.fresh()[drive];
+    let fresh = cx.fresh(drive);
     if arrived && fresh {
         Progress::Done
     } else if cx.late() {
@@ -268,9 +273,12 @@ fn motion(
             .deadline
             .map_or(DurationNs::ZERO, |d| d.since(cx.st.start));
         let silent = if fresh {
-            ""
+            String::new()
         } else {
-            " (no status from the drive since the step began)"
+            format!(
+                " (no status from the drive since the step began: the {} board; {NO_STATUS_HINT})",
+                drive.name()
+            )
         };
         Progress::Failed(format!("deadline of {took} missed: {}{silent}", describe()))
     } else {
@@ -302,8 +310,8 @@ fn move_to(
     };
     let arrived = (at - target).abs() <= tolerance;
     let drive = match axis {
-        Axis::Stage => 2,
-        Axis::Gear => 1,
+        Axis::Stage => BoardId::Stage,
+        Axis::Gear => BoardId::Gear,
     };
     motion(cx, (within, drive), set, arrived, || match axis {
         Axis::Stage => format!("stage at {at:.2} mm, target {target} mm"),
@@ -329,7 +337,7 @@ fn reel_to(cx: &mut StepCtx, reel: Reel, speed_mm_s: f64, within: Option<Duratio
         Reel::Release(s) => (s, at <= s + STROKE_TOL_MM),
     };
     let set = |m: &mut Master| m.servo = setpoint(stroke_mm, speed_mm_s);
-    motion(cx, (within, 0), set, arrived, || {
+    motion(cx, (within, BoardId::Servo), set, arrived, || {
         format!("stroke at {at:.3} mm, target {stroke_mm} mm")
     })
 }
